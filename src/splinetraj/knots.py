@@ -3,9 +3,9 @@
 The objective (integral of squared jerk or squared acceleration over the whole
 motion) is a quadratic form in the Hermite data of the segments, and each
 segment couples only its two knots, so the optimum is one symmetric positive
-definite block-tridiagonal solve: banded Cholesky (LAPACK ``dpbsv``, the routine behind
-``scipy.linalg.solveh_banded``)
-in O(n) time and memory for all joints at once.
+definite block-tridiagonal solve: a banded LDLᵀ (`._banded.spd_band_solve`,
+checked against LAPACK's ``dpbsv``, which it replaces for speed) in O(n) time and
+memory for all joints at once.
 """
 
 from __future__ import annotations
@@ -16,8 +16,8 @@ from typing import Any
 import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
-from scipy.linalg.lapack import dpbsv
 
+from ._banded import spd_band_solve
 from ._validation import as_choice, as_float_array, as_knots, as_times, check_finite
 from .exceptions import IllConditionedError, InputError
 from .trig import (
@@ -452,13 +452,13 @@ def _optimal_derivatives(
             _nb_band_uniform(qhat[0], pinned, xk, ab, rhs)
         else:
             _nb_band(qhat, lam, weight, pinned, xk, ab, rhs)
-        # LAPACK banded Cholesky (what scipy.linalg.solveh_banded calls); ab.T is
-        # Fortran-ordered, so nothing is copied.
-        _, sol, info = dpbsv(ab.T, rhs, lower=1, overwrite_ab=1, overwrite_b=1)
+        info = spd_band_solve(ab, rhs)  # compiled LDL^T (_banded.py: why not dpbsv)
         if info != 0:  # pragma: no cover - SPD for any valid input
             raise IllConditionedError(
-                f"the knot-derivative system is not positive definite (LAPACK dpbsv info={info})"
+                f"the knot-derivative system is not numerically positive definite (pivot of "
+                f"row {info - 1} of {ab.shape[0]} not positive)"
             )
+        sol = rhs
         cj = np.empty(nj)
         _nb_finish(qhat, lam, weight, sol, xk, pinned, unit, values, joints, out, cj)
         cost[joints] = ref ** (2 * p - 1) * cj[joints]

@@ -1,0 +1,105 @@
+"""Symmetric positive definite banded solve, compiled (numba): ``A x = b`` by LDLᵀ.
+
+Why not LAPACK. ``dpbsv`` (what ``scipy.linalg.solveh_banded`` calls) is the
+reference and the tests check this kernel against it. For the narrow bands of
+this library (half-bandwidth 1..9: ``2 (m-1) - 1`` for the knot-derivative
+system of an order-m trigonometric spline) its unblocked factorisation makes two
+BLAS calls per row, and the call overhead dominates: 50-75 ns per row on our
+machines against about 10 ns for this kernel, whose loops are unrolled for the
+bandwidth (the measurements are in ``docs/trig.md``). There is no
+block-tridiagonal or small-band SPD solver in numpy or scipy that avoids it.
+
+Numerics. LDLᵀ without pivoting is Cholesky without the square roots: for a
+symmetric positive definite matrix it is backward stable with the same bound
+(no pivoting is needed, the pivots are the squares of Cholesky's diagonal). A
+pivot that is not positive and finite means the matrix is not (numerically)
+positive definite; the kernel stops there and reports the row, like LAPACK's
+``info``.
+
+Storage. ``ab[j, d] = A[j + d, j]`` for ``d = 0..kd`` (LAPACK's lower band
+storage, transposed so that each column's band is one contiguous row of ``ab``);
+entries past the end of the matrix are ignored.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+__all__ = ["spd_band_solve"]
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _eliminate(ab, rhs, j, lim):  # pragma: no cover - compiled
+    """Pivot row j: store ``L[j+a, j]`` in ``ab[j, a]``, update the trailing band and the
+    right-hand side (forward substitution fused in). ``lim`` = rows below j in the band."""
+    inv = 1.0 / ab[j, 0]
+    nj = rhs.shape[1]
+    for a in range(1, lim + 1):
+        f = ab[j, a] * inv
+        for c in range(a, lim + 1):
+            ab[j + a, c - a] -= f * ab[j, c]
+        ab[j, a] = f
+        for k in range(nj):
+            rhs[j + a, k] -= f * rhs[j, k]
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _solve_kd(ab, rhs, kd):  # pragma: no cover - compiled
+    """The whole solve for half-bandwidth `kd` (a constant after inlining, so that the
+    loops of `_eliminate` unroll). Returns 0, or the 1-based row of a bad pivot."""
+    size = ab.shape[0]
+    nj = rhs.shape[1]
+    body = max(size - kd, 0)
+    for j in range(body):
+        d = ab[j, 0]
+        if not (d > 0.0 and d < np.inf):
+            return j + 1
+        _eliminate(ab, rhs, j, kd)
+    for j in range(body, size):
+        d = ab[j, 0]
+        if not (d > 0.0 and d < np.inf):
+            return j + 1
+        _eliminate(ab, rhs, j, size - 1 - j)
+    for j in range(size - 1, -1, -1):  # x = L^-T (D^-1 z)
+        inv = 1.0 / ab[j, 0]
+        lim = min(kd, size - 1 - j)
+        for k in range(nj):
+            acc = rhs[j, k] * inv
+            for a in range(1, lim + 1):
+                acc -= ab[j, a] * rhs[j + a, k]
+            rhs[j, k] = acc
+    return 0
+
+
+@njit(cache=True, nogil=True)
+def spd_band_solve(ab, rhs):  # pragma: no cover - compiled
+    """Solve ``A X = B`` in place for SPD banded ``A``.
+
+    Parameters
+    ----------
+    ab : (size, kd + 1) float64, C-contiguous
+        ``ab[j, d] = A[j + d, j]``; overwritten by the factor (``ab[j, 0]`` the pivot
+        ``D[j]``, ``ab[j, d]`` = ``L[j + d, j]``).
+    rhs : (size, n_rhs) float64, C-contiguous
+        ``B``, overwritten by ``X``.
+
+    Returns
+    -------
+    int
+        0 on success; otherwise the 1-based row whose pivot was not positive and
+        finite (``A`` is not numerically positive definite; `rhs` is then partial).
+    """
+    kd = ab.shape[1] - 1
+    # One specialised copy per bandwidth this library uses (m = 2..6 -> kd = 1..9).
+    if kd == 5:
+        return _solve_kd(ab, rhs, 5)
+    if kd == 3:
+        return _solve_kd(ab, rhs, 3)
+    if kd == 1:
+        return _solve_kd(ab, rhs, 1)
+    if kd == 7:
+        return _solve_kd(ab, rhs, 7)
+    if kd == 9:
+        return _solve_kd(ab, rhs, 9)
+    return _solve_kd(ab, rhs, kd)
