@@ -8,12 +8,14 @@ perturbation (every small change of a free derivative raises the cost).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from splinetraj import min_jerk_derivatives, trig_segments
+from splinetraj import knots, min_jerk_derivatives, trig, trig_segments
 from splinetraj.exceptions import InputError
 
 Q = np.array([120.0, 60.0, 80.0, 120.0, 0.0])
@@ -162,6 +164,90 @@ def test_large_n_solves() -> None:
     # far from the ends the optimum is the smooth sine's derivatives, to a few per cent
     mid = n // 2
     assert kd[mid, 1, 0] == pytest.approx(np.cos(mid / 50.0) / 50.0, rel=0.05, abs=1e-4)
+
+
+def _both_paths(monkeypatch, times, q, m, objective, ends, time_scale=None):
+    """(block-Toeplitz fast path, general banded path) results for equal intervals."""
+    nk = times.size
+    mask = np.zeros((nk, m, q.shape[1]), dtype=bool)
+    mask[0] = mask[-1] = True
+    values = np.zeros(mask.shape)
+    values[0, 1:], values[-1, 1:] = ends
+    fast = min_jerk_derivatives(times, q, m, objective=objective, fixed=(mask, values),
+                                time_scale=time_scale)
+    with monkeypatch.context() as mp:
+        mp.setattr(knots, "_ends_pinned_only", lambda mask: False)
+        general = min_jerk_derivatives(times, q, m, objective=objective,
+                                       fixed=(mask, values), time_scale=time_scale)
+    return fast, general
+
+
+@pytest.mark.parametrize("m", [2, 3, 4, 5, 6])
+@pytest.mark.parametrize("objective", ["min_jerk", "min_acceleration"])
+@pytest.mark.parametrize("n", [2, 3, 4, 25, 400])
+def test_toeplitz_path_matches_general_banded_path(monkeypatch, m, objective, n) -> None:
+    """Equal intervals with only the ends pinned take the block-Toeplitz solver, whose
+    factor is frozen once it has converged (n = 400: after ~15-25 knots; n <= 25:
+    mostly never). It agrees with the general banded LDL^T to 1e-11 of the data."""
+    rng = np.random.default_rng(100 * m + n)
+    times = np.linspace(0.0, 2.0 * n, n + 1)
+    q = rng.uniform(-1, 1, (n + 1, 2))
+    ends = rng.standard_normal((2, m - 1, 2))
+    (kd_f, c_f), (kd_g, c_g) = _both_paths(monkeypatch, times, q, m, objective, ends)
+    unit = (2.0 / 2) ** np.arange(m)  # derivative r on the scale (h/2)**r, h = 2 s
+    scale = np.abs(kd_g * unit[None, :, None]).max()
+    np.testing.assert_allclose(kd_f * unit[None, :, None], kd_g * unit[None, :, None],
+                               rtol=0, atol=1e-11 * scale)
+    np.testing.assert_allclose(c_f, c_g, rtol=1e-11)
+    assert np.array_equal(kd_f[[0, -1]], kd_g[[0, -1]])  # pinned data copied exactly
+
+
+def test_toeplitz_factor_freezes_and_still_solves_exactly() -> None:
+    """The kernel reports where the factor froze; the result satisfies the normal
+    equations (dense check) on a long spline."""
+    m, n = 4, 300
+    theta = math.pi / m
+    qh = np.asarray(trig._unit_hessian(m, 3, theta))
+    rng = np.random.default_rng(5)
+    xk = np.zeros((n + 1, m, 1))
+    xk[:, 0, 0] = rng.uniform(-1, 1, n + 1)
+    xk[0, 1:, 0] = rng.standard_normal(m - 1)
+    out = np.empty_like(xk)
+    cost = np.empty(1)
+    frozen = knots._nb_toeplitz_solve(qh, xk, xk, np.ones(m), out, cost)
+    assert 5 <= frozen <= 60
+    # gradient of sum_i x_i^T Q x_i with respect to every free entry vanishes
+    grad = np.zeros((n + 1, m))
+    x = out[:, :, 0]
+    for i in range(n):
+        v = np.r_[x[i], x[i + 1]]
+        g = 2.0 * qh @ v
+        grad[i] += g[:m]
+        grad[i + 1] += g[m:]
+    scale = np.abs(qh).max() * np.abs(x).max()
+    assert np.abs(grad[1:-1, 1:]).max() <= 1e-12 * scale
+    direct = sum(np.r_[x[i], x[i + 1]] @ qh @ np.r_[x[i], x[i + 1]] for i in range(n))
+    assert cost[0] == pytest.approx(direct, rel=1e-12)
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    m=st.integers(2, 6),
+    n=st.integers(2, 80),
+    theta=st.floats(0.1, 3.0),
+    seed=st.integers(0, 2**31 - 1),
+)
+def test_property_toeplitz_path_agrees(m, n, theta, seed) -> None:
+    rng = np.random.default_rng(seed)
+    times = np.arange(n + 1.0)
+    q = rng.uniform(-1, 1, (n + 1, 1))
+    ends = rng.standard_normal((2, m - 1, 1))
+    with pytest.MonkeyPatch.context() as mp:
+        (kd_f, c_f), (kd_g, c_g) = _both_paths(mp, times, q, m, "min_jerk", ends, theta)
+    unit = 0.5 ** np.arange(m)  # derivative r on the scale (h/2)**r, h = 1 s
+    scale = np.abs(kd_g * unit[None, :, None]).max()
+    assert np.abs((kd_f - kd_g) * unit[None, :, None]).max() <= 1e-10 * scale
+    assert c_f[0] == pytest.approx(c_g[0], rel=1e-10)
 
 
 @settings(max_examples=25, deadline=None)

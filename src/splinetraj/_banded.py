@@ -91,15 +91,10 @@ def spd_band_solve(ab, rhs):  # pragma: no cover - compiled
         finite (``A`` is not numerically positive definite; `rhs` is then partial).
     """
     kd = ab.shape[1] - 1
-    # One specialised copy per bandwidth this library uses (m = 2..6 -> kd = 1..9).
+    # Specialised copies for the bands of orders m = 4 and 3 (kd = 2m - 3), which
+    # unroll (2-3x faster); one generic copy for the rest.
     if kd == 5:
         return _solve_kd(ab, rhs, 5)
     if kd == 3:
         return _solve_kd(ab, rhs, 3)
-    if kd == 1:
-        return _solve_kd(ab, rhs, 1)
-    if kd == 7:
-        return _solve_kd(ab, rhs, 7)
-    if kd == 9:
-        return _solve_kd(ab, rhs, 9)
     return _solve_kd(ab, rhs, kd)

@@ -385,6 +385,196 @@ def _nb_finish(qhat, lam, weight, sol, xk, pinned, unit, values, joints, out, co
         cost[j] = acc_all
 
 
+#: Relative change of the Schur complement below which the block factorisation of
+#: a block-Toeplitz system is taken as converged (a few rounding errors).
+_STEADY_TOL = 4.0 * np.finfo(np.float64).eps
+
+
+@njit(cache=True, nogil=True)
+def _nb_cholesky_small(a, g):  # pragma: no cover - compiled
+    """Lower Cholesky factor ``g`` of the small SPD matrix ``a``; ``g[i, i]`` holds the
+    reciprocal of the diagonal. Returns False when a pivot is not positive and finite."""
+    b = a.shape[0]
+    for i in range(b):
+        for j in range(i + 1):
+            acc = a[i, j]
+            for k in range(j):
+                acc -= g[i, k] * g[j, k]
+            if i == j:
+                if not (acc > 0.0 and acc < np.inf):
+                    return False
+                g[i, i] = 1.0 / math.sqrt(acc)
+            else:
+                g[i, j] = acc * g[j, j]
+        for j in range(i + 1, b):
+            g[i, j] = 0.0
+    return True
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _nb_cholesky_apply(g_all, idx, v, w):  # pragma: no cover - compiled
+    """``w = (g g^T)^-1 v`` with ``g = g_all[idx]`` from `_nb_cholesky_small` (indexed,
+    not sliced: a view per call would cost a reference count in the sweeps)."""
+    b = g_all.shape[1]
+    for i in range(b):
+        acc = v[i]
+        for k in range(i):
+            acc -= g_all[idx, i, k] * w[k]
+        w[i] = acc * g_all[idx, i, i]
+    for i in range(b - 1, -1, -1):
+        acc = w[i]
+        for k in range(i + 1, b):
+            acc -= g_all[idx, k, i] * w[k]
+        w[i] = acc * g_all[idx, i, i]
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _toeplitz_impl(q, xk, values, unit, out, cost, m):  # pragma: no cover - compiled
+    """Equal segments, both end knots fully pinned, interior free: the whole optimum.
+
+    The unknowns are the scaled derivatives ``1..m-1`` of the interior knots
+    ``1..n-1``; with the ends eliminated the matrix is block-Toeplitz tridiagonal,
+    ``D`` on the diagonal and ``C`` (``A[k+1, k]``) below, both from the one scaled
+    Gram matrix ``q`` (2m, 2m). Block LDL^T: ``S_1 = D``,
+    ``S_{k+1} = D - C S_k^-1 C^T``, ``L_k = C S_k^-1``. The Schur complements
+    converge geometrically (typically in 15-25 knots); once a step changes them by
+    less than `_STEADY_TOL` relative, the last factor is reused for every later
+    knot (a perturbation at the level of the rounding errors of the factorisation
+    itself), so the O(n) part is two block sweeps with no division.
+
+    ``xk`` (nk, m, nj): scaled known data (positions; derivatives of the end knots),
+    ``values`` the same unscaled, ``unit`` (m,) the scale ``tau**r``. Writes ``out``
+    (nk, m, nj), real-time derivatives (known entries copied from `values`), and
+    ``cost`` (nj,) = ``sum_i x_i^T q x_i`` in scaled units. Returns the number of
+    interior knots factored before the factor was frozen (``n - 1`` if never), or
+    -1 if a Schur complement was not positive definite.
+    """
+    nk = xk.shape[0]
+    nj = xk.shape[2]
+    n = nk - 1
+    b = m - 1
+    nint = n - 1
+    d_blk = np.empty((b, b))
+    c_blk = np.empty((b, b))
+    for ra in range(b):
+        for rb in range(b):
+            d_blk[ra, rb] = q[m + 1 + ra, m + 1 + rb] + q[1 + ra, 1 + rb]
+            c_blk[ra, rb] = q[m + 1 + ra, 1 + rb]
+    g_all = np.empty((nint, b, b))  # Cholesky factor of S_k (reciprocal diagonal)
+    l_all = np.empty((nint, b, b))  # L_k = C S_k^-1
+    s_cur = d_blk.copy()
+    s_new = np.empty((b, b))
+    col = np.empty(b)
+    tmp = np.empty(b)
+    frozen = nint
+    for k in range(nint):
+        if not _nb_cholesky_small(s_cur, g_all[k]):
+            return -1
+        if k == nint - 1:
+            break
+        for ra in range(b):  # row ra of L = S^-1 (row ra of C)^T, S symmetric
+            for rb in range(b):
+                col[rb] = c_blk[ra, rb]
+            _nb_cholesky_apply(g_all, k, col, tmp)
+            for rb in range(b):
+                l_all[k, ra, rb] = tmp[rb]
+        change = 0.0
+        size = 0.0
+        for ra in range(b):  # S_next = D - L C^T
+            for rb in range(b):
+                acc = d_blk[ra, rb]
+                for t in range(b):
+                    acc -= l_all[k, ra, t] * c_blk[rb, t]
+                s_new[ra, rb] = acc
+                change = max(change, abs(acc - s_cur[ra, rb]))
+                size = max(size, abs(acc))
+        if change <= _STEADY_TOL * size:
+            frozen = k + 1
+            break
+        for ra in range(b):
+            for rb in range(b):
+                s_cur[ra, rb] = s_new[ra, rb]
+    z = np.empty((max(nint, 1), b))
+    xs = np.empty((nk, m))
+    v = np.empty(2 * m)
+    for j in range(nj):
+        for kk in range(nk):
+            xs[kk, 0] = xk[kk, 0, j]
+        for r in range(1, m):
+            xs[0, r] = xk[0, r, j]
+            xs[n, r] = xk[n, r, j]
+        # forward sweep, right-hand side formed on the fly: z_k = r_k - L_{k-1} z_{k-1}
+        for k in range(nint):
+            kn = k + 1  # knot
+            for ra in range(b):
+                acc = -(q[m + 1 + ra, 0] * xs[kn - 1, 0]
+                        + (q[m + 1 + ra, m] + q[1 + ra, 0]) * xs[kn, 0]
+                        + q[1 + ra, m] * xs[kn + 1, 0])
+                if kn == 1:
+                    for rb in range(1, m):
+                        acc -= q[m + 1 + ra, rb] * xs[0, rb]
+                if kn == n - 1:
+                    for rb in range(1, m):
+                        acc -= q[1 + ra, m + rb] * xs[n, rb]
+                if k > 0:
+                    il = min(k - 1, frozen - 1)
+                    for t in range(b):
+                        acc -= l_all[il, ra, t] * z[k - 1, t]
+                z[k, ra] = acc
+        # backward sweep: x_k = S_k^-1 z_k - L_k^T x_{k+1}
+        for k in range(nint - 1, -1, -1):
+            for ra in range(b):
+                col[ra] = z[k, ra]
+            _nb_cholesky_apply(g_all, min(k, frozen - 1), col, tmp)
+            if k < nint - 1:
+                il = min(k, frozen - 1)
+                for ra in range(b):
+                    acc = tmp[ra]
+                    for t in range(b):
+                        acc -= l_all[il, t, ra] * xs[k + 2, 1 + t]
+                    tmp[ra] = acc
+            for ra in range(b):
+                xs[k + 1, 1 + ra] = tmp[ra]
+        for kk in range(nk):
+            out[kk, 0, j] = values[kk, 0, j]
+            for r in range(1, m):
+                out[kk, r, j] = xs[kk, r] / unit[r]
+        for r in range(1, m):
+            out[0, r, j] = values[0, r, j]
+            out[n, r, j] = values[n, r, j]
+        acc_all = 0.0
+        for i in range(n):
+            for r in range(m):
+                v[r] = xs[i, r]
+                v[m + r] = xs[i + 1, r]
+            acc = 0.0
+            for fa in range(2 * m):
+                row = 0.5 * q[fa, fa] * v[fa]
+                for fb in range(fa + 1, 2 * m):
+                    row += q[fa, fb] * v[fb]
+                acc += v[fa] * row
+            acc_all += 2.0 * acc
+        cost[j] = acc_all
+    return frozen
+
+
+@njit(cache=True, nogil=True)
+def _nb_toeplitz_solve(q, xk, values, unit, out, cost):  # pragma: no cover - compiled
+    """`_toeplitz_impl` with the order a compile-time constant for m = 3 and 4 (the
+    small loops unroll: three times faster), generic otherwise."""
+    m = xk.shape[1]
+    if m == 4:
+        return _toeplitz_impl(q, xk, values, unit, out, cost, 4)
+    if m == 3:
+        return _toeplitz_impl(q, xk, values, unit, out, cost, 3)
+    return _toeplitz_impl(q, xk, values, unit, out, cost, m)
+
+
+def _ends_pinned_only(mask: NDArray[np.bool_]) -> bool:
+    """True for the usual pattern: every derivative pinned at both ends, none inside."""
+    return bool(mask[0].all() and mask[-1].all() and not mask[1:-1, 1:].any())
+
+
 def _groups(mask: NDArray[np.bool_]) -> list[NDArray[np.intp]]:
     """Joints sharing one pinning pattern (usually all of them)."""
     nj = mask.shape[2]
@@ -443,6 +633,9 @@ def _optimal_derivatives(
     x_known = values * unit[:, :, None]  # scaled pinned data
     out = np.empty((nk, m, nj))
     cost = np.empty(nj)
+    if uniform and n >= 2 and _ends_pinned_only(mask):
+        if _nb_toeplitz_solve(qhat[0], x_known, values, unit[0], out, cost) >= 0:
+            return out, ref ** (2 * p - 1) * cost
     for joints in _groups(mask):
         pinned = np.ascontiguousarray(mask[:, :, joints[0]])
         xk = np.ascontiguousarray(x_known[:, :, joints])

@@ -249,8 +249,8 @@ def _nb_phi(m, eff, phi, ws):  # pragma: no cover - compiled
 _FACTOR_SLOTS = 64
 
 
-@njit(cache=True, nogil=True)
-def _nb_hermite(m, big_m, theta, s, kd, out):  # pragma: no cover - compiled
+@njit(cache=True, nogil=True, inline="always")
+def _hermite_impl(m, big_m, theta, s, kd, out):  # pragma: no cover - compiled
     """(E, O) coefficients ``out`` (n, 2 big_m, nj) (zero-initialised) of every segment.
 
     ``kd`` (n+1, m, nj): real-time derivatives 0..m-1 at the knots. Segments
@@ -324,6 +324,18 @@ def _nb_hermite(m, big_m, theta, s, kd, out):  # pragma: no cover - compiled
                     acc_o += c_io[cur, r, k] * do[k]
                 out[i, r, j] = acc_e
                 out[i, big_m + r, j] = acc_o
+
+
+@njit(cache=True, nogil=True)
+def _nb_hermite(m, big_m, theta, s, kd, out):  # pragma: no cover - compiled
+    """`_hermite_impl` with the order a compile-time constant for m = 3 and 4 (the
+    small loops unroll), generic otherwise."""
+    if m == 4 and big_m == 4:
+        _hermite_impl(4, 4, theta, s, kd, out)
+    elif m == 3 and big_m == 3:
+        _hermite_impl(3, 3, theta, s, kd, out)
+    else:
+        _hermite_impl(m, big_m, theta, s, kd, out)
 
 
 @njit(cache=True, nogil=True)
@@ -1232,12 +1244,9 @@ def _trajectory(
     for val in info.values():
         if isinstance(val, np.ndarray):
             val.setflags(write=False)
-    n = t.size - 1
-    return Trajectory(
-        t,
-        [block],
-        np.zeros(n, dtype=np.intp),
-        np.arange(n, dtype=np.intp),
+    return Trajectory._trusted(
+        t,  # validated by as_times, which returns a fresh array
+        block,
         method=f"trig{m}",
         info=info,
         scalar_joint=scalar,
