@@ -209,12 +209,12 @@ def test_toeplitz_factor_freezes_and_still_solves_exactly() -> None:
     theta = math.pi / m
     qh = np.asarray(trig._unit_hessian(m, 3, theta))
     rng = np.random.default_rng(5)
-    xk = np.zeros((n + 1, m, 1))
-    xk[:, 0, 0] = rng.uniform(-1, 1, n + 1)
-    xk[0, 1:, 0] = rng.standard_normal(m - 1)
-    out = np.empty_like(xk)
+    pos = rng.uniform(-1, 1, (n + 1, 1))
+    ends = np.zeros((2, m, 1))
+    ends[0, 1:, 0] = rng.standard_normal(m - 1)
+    out = np.empty((n + 1, m, 1))
     cost = np.empty(1)
-    frozen = knots._nb_toeplitz_solve(qh, xk, xk, np.ones(m), out, cost)
+    frozen = knots._nb_toeplitz_solve(qh, pos, ends, 1.0, out, cost)
     assert 5 <= frozen <= 60
     # gradient of sum_i x_i^T Q x_i with respect to every free entry vanishes
     grad = np.zeros((n + 1, m))

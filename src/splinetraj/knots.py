@@ -146,22 +146,21 @@ def _solve(
     m: int,
     p: int,
     mode: str,
-    mask: NDArray[np.bool_],
+    mask: NDArray[np.bool_] | None,
     values: FloatArray,
     s_given: float | None,
     mb: int,
 ) -> tuple[FloatArray, FloatArray, Any]:
-    """Validated core of `min_jerk_derivatives`.
+    """Validated core of `min_jerk_derivatives` (`mask`, `values`: see `_optimal_derivatives`).
 
     Returns ``(knot_derivatives, cost, block)`` where `block` is the order-`mb`
     TrigonometricBlock on the real times when it had to be built for the cost
     (None when the optimised problem is the built one and its cost is exact).
     """
-    values[:, 0] = q
     h = np.diff(t)
     s = _default_scale(t, m) if s_given is None else s_given
     h_opt = np.full(h.size, float(t[-1] - t[0]) / h.size) if mode == "equal" else h
-    kd, cost = _optimal_derivatives(h_opt, s, m, p, mask, values)
+    kd, cost = _optimal_derivatives(h_opt, s, m, p, mask, values, q)
     s_build = _default_scale(t, mb) if s_given is None else s_given
     block = None
     if not (mb == m and s_build == s and np.array_equal(h_opt, h)):
@@ -173,14 +172,12 @@ def _solve(
 
 def _as_fixed(
     fixed: tuple[ArrayLike, ArrayLike] | None, n_knots: int, m: int, nj: int
-) -> tuple[NDArray[np.bool_], FloatArray]:
-    """Validate `fixed` -> (mask, values), both (n_knots, m, nj), mask[:, 0] true."""
+) -> tuple[NDArray[np.bool_] | None, FloatArray]:
+    """Validate `fixed` -> (mask, values), both (n_knots, m, nj), mask[:, 0] true; or
+    (None, end values (2, m, nj)) for the usual pattern (ends pinned, interior free)."""
     shape = (n_knots, m, nj)
     if fixed is None:
-        mask = np.zeros(shape, dtype=bool)
-        mask[0] = mask[-1] = True
-        mask[:, 0] = True
-        return mask, np.zeros(shape)
+        return None, np.zeros((2, m, nj))
     if not isinstance(fixed, (tuple, list)) or len(fixed) != 2:
         raise InputError(f"`fixed` must be a pair (mask, values); got {type(fixed).__name__}")
     mask_in = np.asarray(fixed[0])
@@ -201,6 +198,8 @@ def _as_fixed(
     mask[:, 0] = True
     values = np.where(mask, out[1], 0.0)
     check_finite(values, "fixed[1]")
+    if n_knots >= 2 and _ends_pinned_only(mask):
+        return None, np.ascontiguousarray(values[[0, -1]])
     return mask, values
 
 
@@ -429,7 +428,7 @@ def _nb_cholesky_apply(g_all, idx, v, w):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _toeplitz_impl(q, xk, values, unit, out, cost, m):  # pragma: no cover - compiled
+def _toeplitz_impl(q, pos, ends, tau, out, cost, m):  # pragma: no cover - compiled
     """Equal segments, both end knots fully pinned, interior free: the whole optimum.
 
     The unknowns are the scaled derivatives ``1..m-1`` of the interior knots
@@ -442,18 +441,23 @@ def _toeplitz_impl(q, xk, values, unit, out, cost, m):  # pragma: no cover - com
     knot (a perturbation at the level of the rounding errors of the factorisation
     itself), so the O(n) part is two block sweeps with no division.
 
-    ``xk`` (nk, m, nj): scaled known data (positions; derivatives of the end knots),
-    ``values`` the same unscaled, ``unit`` (m,) the scale ``tau**r``. Writes ``out``
-    (nk, m, nj), real-time derivatives (known entries copied from `values`), and
-    ``cost`` (nj,) = ``sum_i x_i^T q x_i`` in scaled units. Returns the number of
-    interior knots factored before the factor was frozen (``n - 1`` if never), or
-    -1 if a Schur complement was not positive definite.
+    ``pos`` (nk, nj) positions, ``ends`` (2, m, nj) real-time derivatives of the
+    first and last knot (column 0 unused), ``tau`` the scaled-derivative unit
+    (derivative r is scaled by ``tau**r``). Writes ``out`` (nk, m, nj), real-time
+    derivatives (known entries copied exactly), and ``cost`` (nj,) =
+    ``sum_i x_i^T q x_i`` in scaled units. Returns the number of interior knots
+    factored before the factor was frozen (``n - 1`` if never), or -1 if a Schur
+    complement was not positive definite (`out` is then partial).
     """
-    nk = xk.shape[0]
-    nj = xk.shape[2]
+    nk = pos.shape[0]
+    nj = pos.shape[1]
     n = nk - 1
     b = m - 1
     nint = n - 1
+    unit = np.empty(m)  # tau**r by repeated products (as the general path)
+    unit[0] = 1.0
+    for r in range(1, m):
+        unit[r] = unit[r - 1] * tau
     d_blk = np.empty((b, b))
     c_blk = np.empty((b, b))
     for ra in range(b):
@@ -495,27 +499,27 @@ def _toeplitz_impl(q, xk, values, unit, out, cost, m):  # pragma: no cover - com
             for rb in range(b):
                 s_cur[ra, rb] = s_new[ra, rb]
     z = np.empty((max(nint, 1), b))
-    xs = np.empty((nk, m))
     v = np.empty(2 * m)
     for j in range(nj):
+        # `out[:, :, j]` holds the scaled data until the final unscaling
         for kk in range(nk):
-            xs[kk, 0] = xk[kk, 0, j]
+            out[kk, 0, j] = pos[kk, j]
         for r in range(1, m):
-            xs[0, r] = xk[0, r, j]
-            xs[n, r] = xk[n, r, j]
+            out[0, r, j] = ends[0, r, j] * unit[r]
+            out[n, r, j] = ends[1, r, j] * unit[r]
         # forward sweep, right-hand side formed on the fly: z_k = r_k - L_{k-1} z_{k-1}
         for k in range(nint):
             kn = k + 1  # knot
             for ra in range(b):
-                acc = -(q[m + 1 + ra, 0] * xs[kn - 1, 0]
-                        + (q[m + 1 + ra, m] + q[1 + ra, 0]) * xs[kn, 0]
-                        + q[1 + ra, m] * xs[kn + 1, 0])
+                acc = -(q[m + 1 + ra, 0] * pos[kn - 1, j]
+                        + (q[m + 1 + ra, m] + q[1 + ra, 0]) * pos[kn, j]
+                        + q[1 + ra, m] * pos[kn + 1, j])
                 if kn == 1:
                     for rb in range(1, m):
-                        acc -= q[m + 1 + ra, rb] * xs[0, rb]
+                        acc -= q[m + 1 + ra, rb] * out[0, rb, j]
                 if kn == n - 1:
                     for rb in range(1, m):
-                        acc -= q[1 + ra, m + rb] * xs[n, rb]
+                        acc -= q[1 + ra, m + rb] * out[n, rb, j]
                 if k > 0:
                     il = min(k - 1, frozen - 1)
                     for t in range(b):
@@ -531,22 +535,15 @@ def _toeplitz_impl(q, xk, values, unit, out, cost, m):  # pragma: no cover - com
                 for ra in range(b):
                     acc = tmp[ra]
                     for t in range(b):
-                        acc -= l_all[il, t, ra] * xs[k + 2, 1 + t]
+                        acc -= l_all[il, t, ra] * out[k + 2, 1 + t, j]
                     tmp[ra] = acc
             for ra in range(b):
-                xs[k + 1, 1 + ra] = tmp[ra]
-        for kk in range(nk):
-            out[kk, 0, j] = values[kk, 0, j]
-            for r in range(1, m):
-                out[kk, r, j] = xs[kk, r] / unit[r]
-        for r in range(1, m):
-            out[0, r, j] = values[0, r, j]
-            out[n, r, j] = values[n, r, j]
+                out[k + 1, 1 + ra, j] = tmp[ra]
         acc_all = 0.0
         for i in range(n):
             for r in range(m):
-                v[r] = xs[i, r]
-                v[m + r] = xs[i + 1, r]
+                v[r] = out[i, r, j]
+                v[m + r] = out[i + 1, r, j]
             acc = 0.0
             for fa in range(2 * m):
                 row = 0.5 * q[fa, fa] * v[fa]
@@ -555,24 +552,41 @@ def _toeplitz_impl(q, xk, values, unit, out, cost, m):  # pragma: no cover - com
                 acc += v[fa] * row
             acc_all += 2.0 * acc
         cost[j] = acc_all
+        for kk in range(1, n):
+            for r in range(1, m):
+                out[kk, r, j] /= unit[r]
+        for r in range(1, m):
+            out[0, r, j] = ends[0, r, j]
+            out[n, r, j] = ends[1, r, j]
     return frozen
 
 
 @njit(cache=True, nogil=True)
-def _nb_toeplitz_solve(q, xk, values, unit, out, cost):  # pragma: no cover - compiled
+def _nb_toeplitz_solve(q, pos, ends, tau, out, cost):  # pragma: no cover - compiled
     """`_toeplitz_impl` with the order a compile-time constant for m = 3 and 4 (the
     small loops unroll: three times faster), generic otherwise."""
-    m = xk.shape[1]
+    m = ends.shape[1]
     if m == 4:
-        return _toeplitz_impl(q, xk, values, unit, out, cost, 4)
+        return _toeplitz_impl(q, pos, ends, tau, out, cost, 4)
     if m == 3:
-        return _toeplitz_impl(q, xk, values, unit, out, cost, 3)
-    return _toeplitz_impl(q, xk, values, unit, out, cost, m)
+        return _toeplitz_impl(q, pos, ends, tau, out, cost, 3)
+    return _toeplitz_impl(q, pos, ends, tau, out, cost, m)
 
 
 def _ends_pinned_only(mask: NDArray[np.bool_]) -> bool:
     """True for the usual pattern: every derivative pinned at both ends, none inside."""
     return bool(mask[0].all() and mask[-1].all() and not mask[1:-1, 1:].any())
+
+
+def _expand_ends(ends: FloatArray, nk: int) -> tuple[NDArray[np.bool_], FloatArray]:
+    """The usual pattern as full arrays: (mask, values), both (nk, m, nj)."""
+    m, nj = ends.shape[1], ends.shape[2]
+    mask = np.zeros((nk, m, nj), dtype=bool)
+    mask[:, 0] = True
+    mask[0] = mask[-1] = True
+    values = np.zeros((nk, m, nj))
+    values[0], values[-1] = ends[0], ends[1]
+    return mask, values
 
 
 def _groups(mask: NDArray[np.bool_]) -> list[NDArray[np.intp]]:
@@ -591,13 +605,19 @@ def _optimal_derivatives(
     s: float,
     m: int,
     p: int,
-    mask: NDArray[np.bool_],
+    mask: NDArray[np.bool_] | None,
     values: FloatArray,
+    q: FloatArray,
 ) -> tuple[FloatArray, FloatArray]:
     """Solve the banded SPD system. Returns (knot_derivatives (n+1, m, nj), cost (nj,)).
 
-    Unknowns: derivatives 1..m-1 of every knot (b = m-1 per knot, pinned ones as
-    identity rows), scaled by a per-knot time unit so that the matrix is O(1).
+    ``q`` (n+1, nj) positions. ``mask`` (n+1, m, nj) with ``values`` the same shape
+    (column 0 ignored): the pinned derivatives; or ``mask=None``, the usual pattern
+    (ends fully pinned, interior free) with ``values`` (2, m, nj) the data of the
+    first and last knot. Unknowns: derivatives 1..m-1 of every knot (b = m-1 per
+    knot, pinned ones as identity rows), scaled by a per-knot time unit so that the
+    matrix is O(1). Equal intervals with the usual pattern take the block-Toeplitz
+    solver (`_nb_toeplitz_solve`).
     """
     n = h.size
     nk = n + 1
@@ -609,6 +629,15 @@ def _optimal_derivatives(
     hh = eff / (2.0 * s)  # scaled-derivative unit of each segment (s)
     uniform = bool(np.all(theta == theta[0]))
     powers = np.arange(m)
+    if uniform and mask is None and n >= 2:
+        qhat0 = np.asarray(_unit_hessian(m, p, float(theta[0])))
+        out = np.empty((nk, m, nj))
+        cost = np.empty(nj)
+        if _nb_toeplitz_solve(qhat0, q, values, float(hh[0]), out, cost) >= 0:
+            return out, (1.0 / float(hh[0])) ** (2 * p - 1) * cost
+    if mask is None:
+        mask, values = _expand_ends(values, nk)
+    values[:, 0] = q
     if uniform:
         tau = np.full(nk, hh[0])
         qhat = np.asarray(_unit_hessian(m, p, float(theta[0])))[None]
@@ -633,9 +662,6 @@ def _optimal_derivatives(
     x_known = values * unit[:, :, None]  # scaled pinned data
     out = np.empty((nk, m, nj))
     cost = np.empty(nj)
-    if uniform and n >= 2 and _ends_pinned_only(mask):
-        if _nb_toeplitz_solve(qhat[0], x_known, values, unit[0], out, cost) >= 0:
-            return out, ref ** (2 * p - 1) * cost
     for joints in _groups(mask):
         pinned = np.ascontiguousarray(mask[:, :, joints[0]])
         xk = np.ascontiguousarray(x_known[:, :, joints])

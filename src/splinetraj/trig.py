@@ -1437,14 +1437,11 @@ def trig_spline(
         for name, val in (("start_derivatives", start_derivatives),
                           ("end_derivatives", end_derivatives)):
             ends.append(_as_end_derivatives(val, name, m, mo, nj))
-        mask = np.zeros((t.size, mo, nj), dtype=bool)
-        mask[:, 0] = True
-        mask[0] = mask[-1] = True
-        values = np.zeros((t.size, mo, nj))
-        values[0, 1:], values[-1, 1:] = ends
+        end_values = np.zeros((2, mo, nj))  # ends pinned, interior free
+        end_values[0, 1:], end_values[1, 1:] = ends
         p = OBJECTIVES[objective]
-        kd_opt, cost, block = _solve(t, q, mo, p, mode, mask, values, s_given, m)
-        kd = np.array(kd_opt[:, :m])
+        kd_opt, cost, block = _solve(t, q, mo, p, mode, None, end_values, s_given, m)
+        kd = kd_opt if mo == m else np.array(kd_opt[:, :m])  # kd_opt is fresh
         options.update(
             derivatives=objective, optimize_order=mo,
             start_derivatives=ends[0][: m - 1].tolist(), end_derivatives=ends[1][: m - 1].tolist(),
