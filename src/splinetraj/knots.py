@@ -21,6 +21,7 @@ from ._banded import spd_band_solve
 from ._validation import as_choice, as_float_array, as_knots, as_times, check_finite
 from .exceptions import IllConditionedError, InputError
 from .trig import (
+    TWO_PI,
     _as_order,
     _as_time_scale,
     _batch_hessians,
@@ -159,11 +160,11 @@ def _solve(
     """
     h = np.diff(t)
     s = _default_scale(t, m) if s_given is None else s_given
-    h_opt = np.full(h.size, float(t[-1] - t[0]) / h.size) if mode == "equal" else h
+    h_opt: FloatArray | float = float(t[-1] - t[0]) / h.size if mode == "equal" else h
     kd, cost = _optimal_derivatives(h_opt, s, m, p, mask, values, q)
     s_build = _default_scale(t, mb) if s_given is None else s_given
     block = None
-    if not (mb == m and s_build == s and np.array_equal(h_opt, h)):
+    if not (mb == m and s_build == s and bool(np.all(h_opt == h))):
         kd_b = kd[:, :mb]
         block = _build_block(h, kd_b, mb, s_build)
         cost = _exact_cost(block, kd_b, mb, p)
@@ -388,6 +389,10 @@ def _nb_finish(qhat, lam, weight, sol, xk, pinned, unit, values, joints, out, co
 #: a block-Toeplitz system is taken as converged (a few rounding errors).
 _STEADY_TOL = 4.0 * np.finfo(np.float64).eps
 
+#: Knots the block-Toeplitz factorisation may take to converge (15-25 in practice,
+#: up to ~60 for order 2 on short segments); beyond, the banded path solves.
+_STEADY_CAP = 256
+
 
 @njit(cache=True, nogil=True)
 def _nb_cholesky_small(a, g):  # pragma: no cover - compiled
@@ -446,8 +451,9 @@ def _toeplitz_impl(q, pos, ends, tau, out, cost, m):  # pragma: no cover - compi
     (derivative r is scaled by ``tau**r``). Writes ``out`` (nk, m, nj), real-time
     derivatives (known entries copied exactly), and ``cost`` (nj,) =
     ``sum_i x_i^T q x_i`` in scaled units. Returns the number of interior knots
-    factored before the factor was frozen (``n - 1`` if never), or -1 if a Schur
-    complement was not positive definite (`out` is then partial).
+    factored before the factor was frozen (``n - 1`` if never); -1 if a Schur
+    complement was not positive definite, -2 if the factor did not converge within
+    `_STEADY_CAP` knots (`out` is then partial).
     """
     nk = pos.shape[0]
     nj = pos.shape[1]
@@ -464,14 +470,17 @@ def _toeplitz_impl(q, pos, ends, tau, out, cost, m):  # pragma: no cover - compi
         for rb in range(b):
             d_blk[ra, rb] = q[m + 1 + ra, m + 1 + rb] + q[1 + ra, 1 + rb]
             c_blk[ra, rb] = q[m + 1 + ra, 1 + rb]
-    g_all = np.empty((nint, b, b))  # Cholesky factor of S_k (reciprocal diagonal)
-    l_all = np.empty((nint, b, b))  # L_k = C S_k^-1
+    cap = min(nint, _STEADY_CAP)
+    g_all = np.empty((cap, b, b))  # Cholesky factor of S_k (reciprocal diagonal)
+    l_all = np.empty((cap, b, b))  # L_k = C S_k^-1
     s_cur = d_blk.copy()
     s_new = np.empty((b, b))
     col = np.empty(b)
     tmp = np.empty(b)
     frozen = nint
     for k in range(nint):
+        if k == cap:
+            return -2  # no steady state within the cap: the caller uses the banded path
         if not _nb_cholesky_small(s_cur, g_all[k]):
             return -1
         if k == nint - 1:
@@ -498,10 +507,10 @@ def _toeplitz_impl(q, pos, ends, tau, out, cost, m):  # pragma: no cover - compi
         for ra in range(b):
             for rb in range(b):
                 s_cur[ra, rb] = s_new[ra, rb]
-    z = np.empty((max(nint, 1), b))
     v = np.empty(2 * m)
     for j in range(nj):
-        # `out[:, :, j]` holds the scaled data until the final unscaling
+        # `out[:, :, j]` holds the scaled data until the final unscaling; the forward
+        # sweep's z_k sits where the solution x_k will be (knot k + 1)
         for kk in range(nk):
             out[kk, 0, j] = pos[kk, j]
         for r in range(1, m):
@@ -523,12 +532,12 @@ def _toeplitz_impl(q, pos, ends, tau, out, cost, m):  # pragma: no cover - compi
                 if k > 0:
                     il = min(k - 1, frozen - 1)
                     for t in range(b):
-                        acc -= l_all[il, ra, t] * z[k - 1, t]
-                z[k, ra] = acc
+                        acc -= l_all[il, ra, t] * out[kn - 1, 1 + t, j]
+                out[kn, 1 + ra, j] = acc
         # backward sweep: x_k = S_k^-1 z_k - L_k^T x_{k+1}
         for k in range(nint - 1, -1, -1):
             for ra in range(b):
-                col[ra] = z[k, ra]
+                col[ra] = out[k + 1, 1 + ra, j]
             _nb_cholesky_apply(g_all, min(k, frozen - 1), col, tmp)
             if k < nint - 1:
                 il = min(k, frozen - 1)
@@ -601,7 +610,7 @@ def _groups(mask: NDArray[np.bool_]) -> list[NDArray[np.intp]]:
 
 
 def _optimal_derivatives(
-    h: FloatArray,
+    h: FloatArray | float,
     s: float,
     m: int,
     p: int,
@@ -611,30 +620,36 @@ def _optimal_derivatives(
 ) -> tuple[FloatArray, FloatArray]:
     """Solve the banded SPD system. Returns (knot_derivatives (n+1, m, nj), cost (nj,)).
 
-    ``q`` (n+1, nj) positions. ``mask`` (n+1, m, nj) with ``values`` the same shape
-    (column 0 ignored): the pinned derivatives; or ``mask=None``, the usual pattern
-    (ends fully pinned, interior free) with ``values`` (2, m, nj) the data of the
-    first and last knot. Unknowns: derivatives 1..m-1 of every knot (b = m-1 per
-    knot, pinned ones as identity rows), scaled by a per-knot time unit so that the
-    matrix is O(1). Equal intervals with the usual pattern take the block-Toeplitz
-    solver (`_nb_toeplitz_solve`).
+    ``h`` (n,) intervals, or one float for n equal ones. ``q`` (n+1, nj) positions.
+    ``mask`` (n+1, m, nj) with ``values`` the same shape (column 0 ignored): the
+    pinned derivatives; or ``mask=None``, the usual pattern (ends fully pinned,
+    interior free) with ``values`` (2, m, nj) the data of the first and last knot.
+    Unknowns: derivatives 1..m-1 of every knot (b = m-1 per knot, pinned ones as
+    identity rows), scaled by a per-knot time unit so that the matrix is O(1).
+    Equal intervals with the usual pattern take the block-Toeplitz solver
+    (`_nb_toeplitz_solve`).
     """
-    n = h.size
-    nk = n + 1
+    nk = q.shape[0]
+    n = nk - 1
     nj = values.shape[2]
     b = m - 1
+    if np.ndim(h) == 0 and mask is None and n >= 2:
+        theta0 = s * float(h)
+        _check_theta(np.array([theta0]), m, s)
+        eff0 = TWO_PI - theta0 if theta0 > math.pi else theta0  # `_effective`
+        tau = eff0 / (2.0 * s)
+        qhat0 = np.asarray(_unit_hessian(m, p, theta0))
+        out = np.empty((nk, m, nj))
+        cost = np.empty(nj)
+        if _nb_toeplitz_solve(qhat0, q, values, tau, out, cost) >= 0:
+            return out, (1.0 / tau) ** (2 * p - 1) * cost
+    h = np.full(n, float(h)) if np.ndim(h) == 0 else np.asarray(h)
     theta = s * h
     _check_theta(theta, m, s)
     eff, _ = _effective(theta)
     hh = eff / (2.0 * s)  # scaled-derivative unit of each segment (s)
     uniform = bool(np.all(theta == theta[0]))
     powers = np.arange(m)
-    if uniform and mask is None and n >= 2:
-        qhat0 = np.asarray(_unit_hessian(m, p, float(theta[0])))
-        out = np.empty((nk, m, nj))
-        cost = np.empty(nj)
-        if _nb_toeplitz_solve(qhat0, q, values, float(hh[0]), out, cost) >= 0:
-            return out, (1.0 / float(hh[0])) ** (2 * p - 1) * cost
     if mask is None:
         mask, values = _expand_ends(values, nk)
     values[:, 0] = q

@@ -794,7 +794,8 @@ def _hermite_coefficients(
 ) -> FloatArray:
     """(E, O) coefficients (n, 2 big_m, nj) of segments with Hermite data ``kd`` (n+1, m, nj)."""
     big_m = m if big_m is None else big_m
-    out = np.zeros((theta.shape[0], 2 * big_m, kd.shape[2]))
+    shape = (theta.shape[0], 2 * big_m, kd.shape[2])
+    out = np.empty(shape) if big_m == m else np.zeros(shape)  # the kernel writes 2m rows
     _nb_hermite(m, big_m, theta, scale, np.ascontiguousarray(kd), out)
     return out
 
@@ -1179,7 +1180,7 @@ def _build_block(h: FloatArray, kd: FloatArray, m: int, s: float) -> Trigonometr
     n = h.size
     scale = np.full(n, s)
     coeffs = _hermite_coefficients(m, theta, scale, kd)
-    return TrigonometricBlock._trusted(theta, scale, np.full(n, m, dtype=np.intp), coeffs)
+    return TrigonometricBlock._trusted(theta, scale, _order_array(n, m), coeffs)
 
 
 @lru_cache(maxsize=64)
