@@ -633,18 +633,20 @@ def _optimal_derivatives(
     n = nk - 1
     nj = values.shape[2]
     b = m - 1
-    if np.ndim(h) == 0 and mask is None and n >= 2:
-        theta0 = s * float(h)
+    if isinstance(h, np.ndarray) and n >= 1 and bool(np.all(h == h[0])):
+        h = float(h[0])
+    if isinstance(h, float) and mask is None and n >= 2:
+        theta0 = s * h
         _check_theta(np.array([theta0]), m, s)
         eff0 = TWO_PI - theta0 if theta0 > math.pi else theta0  # `_effective`
-        tau = eff0 / (2.0 * s)
+        tau0 = eff0 / (2.0 * s)
         qhat0 = np.asarray(_unit_hessian(m, p, theta0))
         out = np.empty((nk, m, nj))
         cost = np.empty(nj)
-        if _nb_toeplitz_solve(qhat0, q, values, tau, out, cost) >= 0:
-            return out, (1.0 / tau) ** (2 * p - 1) * cost
-    h = np.full(n, float(h)) if np.ndim(h) == 0 else np.asarray(h)
-    theta = s * h
+        if _nb_toeplitz_solve(qhat0, q, values, tau0, out, cost) >= 0:
+            return out, (1.0 / tau0) ** (2 * p - 1) * cost
+    h_arr = np.full(n, h) if isinstance(h, float) else np.asarray(h)
+    theta = s * h_arr
     _check_theta(theta, m, s)
     eff, _ = _effective(theta)
     hh = eff / (2.0 * s)  # scaled-derivative unit of each segment (s)
