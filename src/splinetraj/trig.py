@@ -378,6 +378,10 @@ def _nb_derivative_sets(c, par, max_r, out):  # pragma: no cover - compiled
                     f *= ri
 
 
+#: Distinct segment lengths whose evaluation constants `_nb_setup` keeps.
+_SETUP_SLOTS = 16
+
+
 @njit(cache=True, nogil=True)
 def _nb_setup(theta, s, par, back):  # pragma: no cover - compiled
     """Per-segment evaluation constants, ``par`` (7, n) and ``back`` (n,).
@@ -388,17 +392,38 @@ def _nb_setup(theta, s, par, back):  # pragma: no cover - compiled
     form is centred on (`_effective`). Scalar code, once per segment (consecutive
     equal lengths reuse the constants): every entry depends only on its own
     segment's ``theta`` and ``s``, so blocks that are taken, concatenated or
-    reloaded get the same bits.
+    reloaded get the same bits. The last `_SETUP_SLOTS` distinct lengths are kept
+    (nearly equal intervals alternate between a handful of floats).
     """
     n = theta.shape[0]
     last = -1.0
     inv_c = inv_sh = a = b = c = eff = 0.0
     bk = False
+    keys = np.full(_SETUP_SLOTS, -1.0)
+    vals = np.empty((_SETUP_SLOTS, 6))  # eff, inv_c, inv_sh, a, b, c
+    backs = np.zeros(_SETUP_SLOTS, dtype=np.bool_)
+    n_used = 0
     for i in range(n):
         th = theta[i]
         if th != last:
-            bk, eff, inv_c, inv_sh = _nb_form(th)
-            a, b, c = _nb_dparams(eff)
+            hit = -1
+            for k in range(min(n_used, _SETUP_SLOTS)):
+                if keys[k] == th:
+                    hit = k
+                    break
+            if hit >= 0:
+                bk = backs[hit]
+                eff, inv_c, inv_sh = vals[hit, 0], vals[hit, 1], vals[hit, 2]
+                a, b, c = vals[hit, 3], vals[hit, 4], vals[hit, 5]
+            else:
+                bk, eff, inv_c, inv_sh = _nb_form(th)
+                a, b, c = _nb_dparams(eff)
+                slot = n_used % _SETUP_SLOTS
+                n_used += 1
+                keys[slot] = th
+                backs[slot] = bk
+                vals[slot, 0], vals[slot, 1], vals[slot, 2] = eff, inv_c, inv_sh
+                vals[slot, 3], vals[slot, 4], vals[slot, 5] = a, b, c
             last = th
         back[i] = bk
         par[0, i] = 0.5 * th
@@ -410,8 +435,8 @@ def _nb_setup(theta, s, par, back):  # pragma: no cover - compiled
         par[6, i] = c
 
 
-@njit(cache=True, nogil=True)
-def _nb_gram_cost(m, p, theta, s, kd, glx, glw, max_distinct, out):  # pragma: no cover
+@njit(cache=True, nogil=True, inline="always")
+def _gram_cost_impl(m, p, theta, s, kd, glx, glw, max_distinct, out):  # pragma: no cover
     """``out[j]`` = sum over segments of ``(2s/eff)**(2p-1) x^T Q(theta_i) x`` (exact cost).
 
     ``x`` = the segment's Hermite data (left, right knot; real-time derivatives
@@ -431,10 +456,17 @@ def _nb_gram_cost(m, p, theta, s, kd, glx, glw, max_distinct, out):  # pragma: n
     cur = -1
     last = -1.0
     x = np.empty(size)
+    last_s = -1.0
+    hh = w = 0.0
     for j in range(nj):
         out[j] = 0.0
     for i in range(n):
         th = theta[i]
+        if th != last or s[i] != last_s:
+            eff = 2.0 * math.pi - th if th > math.pi else th
+            hh = eff / (2.0 * s[i])
+            w = (1.0 / hh) ** (2 * p - 1)
+            last_s = s[i]
         if th != last:
             cur = -1
             for k in range(n_used):
@@ -451,9 +483,6 @@ def _nb_gram_cost(m, p, theta, s, kd, glx, glw, max_distinct, out):  # pragma: n
                 grams[cur] = g1[0]
                 n_used += 1
             last = th
-        eff = 2.0 * math.pi - th if th > math.pi else th
-        hh = eff / (2.0 * s[i])
-        w = (1.0 / hh) ** (2 * p - 1)
         for j in range(nj):
             f = 1.0
             for r in range(m):
@@ -469,6 +498,16 @@ def _nb_gram_cost(m, p, theta, s, kd, glx, glw, max_distinct, out):  # pragma: n
                 acc += xa * row
             out[j] += w * (2.0 * acc)
     return True
+
+
+@njit(cache=True, nogil=True)
+def _nb_gram_cost(m, p, theta, s, kd, glx, glw, max_distinct, out):  # pragma: no cover
+    """`_gram_cost_impl` with the order a compile-time constant for m = 3 and 4."""
+    if m == 4:
+        return _gram_cost_impl(4, p, theta, s, kd, glx, glw, max_distinct, out)
+    if m == 3:
+        return _gram_cost_impl(3, p, theta, s, kd, glx, glw, max_distinct, out)
+    return _gram_cost_impl(m, p, theta, s, kd, glx, glw, max_distinct, out)
 
 
 # Taylor coefficients of sin and cos in x**2 (highest first), for |x| <= pi/4 + a few
