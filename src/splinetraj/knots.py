@@ -112,8 +112,10 @@ def min_jerk_derivatives(
     exact Gram matrix of ``D^p`` of the segment's cardinal functions (Gauss-Legendre
     quadrature exact to rounding for these trigonometric polynomials; one
     cached matrix for equal intervals). Summing over segments gives a block
-    tridiagonal SPD system (blocks of size ``order`` per knot, pinned rows
-    replaced by identities), solved by banded Cholesky for all joints at once.
+    tridiagonal SPD system (blocks of size ``order - 1`` per knot, pinned rows
+    replaced by identities), solved by a banded LDL^T for all joints at once;
+    equal intervals with only the ends pinned (the default) by a block-Toeplitz
+    factorisation that is frozen once it has converged (docs/trig.md).
     The paper (Section 2.3, ref. 6) states that this optimum has a closed form;
     this is it.
 

@@ -575,17 +575,21 @@ def _nb_horner4(stack, i, r, top, big_m, z, sv, out, d, k, j0):  # pragma: no co
     o1 = stack[i, r, 2 * big_m, j0 + 1]
     o2 = stack[i, r, 2 * big_m, j0 + 2]
     o3 = stack[i, r, 2 * big_m, j0 + 3]
-    for kk in range(top - 1, -1, -1):
+    for kk in range(top - 1, big_m - 2, -1):  # E's top terms (O has degree M-1)
         e0 = e0 * z + stack[i, r, kk, j0]
         e1 = e1 * z + stack[i, r, kk, j0 + 1]
         e2 = e2 * z + stack[i, r, kk, j0 + 2]
         e3 = e3 * z + stack[i, r, kk, j0 + 3]
-        if kk <= big_m - 2:
-            ko = big_m + 1 + kk
-            o0 = o0 * z + stack[i, r, ko, j0]
-            o1 = o1 * z + stack[i, r, ko, j0 + 1]
-            o2 = o2 * z + stack[i, r, ko, j0 + 2]
-            o3 = o3 * z + stack[i, r, ko, j0 + 3]
+    for kk in range(big_m - 2, -1, -1):  # both chains: a constant trip count
+        e0 = e0 * z + stack[i, r, kk, j0]
+        e1 = e1 * z + stack[i, r, kk, j0 + 1]
+        e2 = e2 * z + stack[i, r, kk, j0 + 2]
+        e3 = e3 * z + stack[i, r, kk, j0 + 3]
+        ko = big_m + 1 + kk
+        o0 = o0 * z + stack[i, r, ko, j0]
+        o1 = o1 * z + stack[i, r, ko, j0 + 1]
+        o2 = o2 * z + stack[i, r, ko, j0 + 2]
+        o3 = o3 * z + stack[i, r, ko, j0 + 3]
     out[d, k, j0] = e0 + sv * o0
     out[d, k, j0 + 1] = e1 + sv * o1
     out[d, k, j0 + 2] = e2 + sv * o2
@@ -593,16 +597,16 @@ def _nb_horner4(stack, i, r, top, big_m, z, sv, out, d, k, j0):  # pragma: no co
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _nb_point(stack, s, par, back, i, x, derivs, out, k, e, od):  # pragma: no cover
+def _nb_point(stack, s, par, back, i, x, derivs, out, k, e, od, big_m):  # pragma: no cover
     """``out[d, k, :]`` = derivative ``derivs[d]`` of segment i at local time x.
 
     ``y^(r) = E_r(z) + S O_r(z)`` by Horner's rule, E from degree M-1 for the
     position (its E_M is zero) and from M otherwise. The joints' chains are
     independent and interleaved: four at a time in registers (`_nb_horner4`; the
     last group overlaps the previous one when ``nj % 4 != 0``, recomputing the same
-    values), fewer than four joints in the scratch arrays `e`, `od`.
+    values), fewer than four joints in the scratch arrays `e`, `od`. ``big_m`` is
+    ``(stack.shape[2] - 1) // 2``, passed so that callers can make it a constant.
     """
-    big_m = (stack.shape[2] - 1) // 2
     nj = stack.shape[3]
     z, sv = _nb_zs(s[i] * x - par[0, i], back[i], par[1, i], par[2, i])
     for d in range(derivs.shape[0]):
@@ -617,31 +621,43 @@ def _nb_point(stack, s, par, back, i, x, derivs, out, k, e, od):  # pragma: no c
         for j in range(nj):
             e[j] = stack[i, r, top, j]
             od[j] = stack[i, r, 2 * big_m, j]
-        for kk in range(top - 1, -1, -1):
+        for kk in range(top - 1, big_m - 2, -1):  # as in `_nb_horner4`
             for j in range(nj):
                 e[j] = e[j] * z + stack[i, r, kk, j]
-            if kk <= big_m - 2:
-                for j in range(nj):
-                    od[j] = od[j] * z + stack[i, r, big_m + 1 + kk, j]
+        for kk in range(big_m - 2, -1, -1):
+            for j in range(nj):
+                e[j] = e[j] * z + stack[i, r, kk, j]
+            for j in range(nj):
+                od[j] = od[j] * z + stack[i, r, big_m + 1 + kk, j]
         for j in range(nj):
             out[d, k, j] = e[j] + sv * od[j]
 
 
-@njit(cache=True, nogil=True)
-def _nb_evaluate(stack, s, par, back, seg, x, derivs, out):  # pragma: no cover - compiled
-    """``out[d, k, j]`` = derivative ``derivs[d]`` of segment ``seg[k]`` at local time x[k]."""
+@njit(cache=True, nogil=True, inline="always")
+def _evaluate_impl(stack, s, par, back, seg, x, derivs, out, big_m):  # pragma: no cover
     e = np.empty(stack.shape[3])
     od = np.empty(stack.shape[3])
     for k in range(x.shape[0]):
-        _nb_point(stack, s, par, back, seg[k], x[k], derivs, out, k, e, od)
+        _nb_point(stack, s, par, back, seg[k], x[k], derivs, out, k, e, od, big_m)
 
 
 @njit(cache=True, nogil=True)
-def _nb_evaluate_times(breaks, stack, s, par, back, t, derivs, out):  # pragma: no cover
-    """Locate and evaluate in one pass (block holds the whole trajectory, in order).
+def _nb_evaluate(stack, s, par, back, seg, x, derivs, out):  # pragma: no cover - compiled
+    """``out[d, k, j]`` = derivative ``derivs[d]`` of segment ``seg[k]`` at local time x[k].
 
-    Returns the index of the first time outside the domain (or NaN), else -1.
-    """
+    Orders 3 and 4 (``M`` = 3, 4) get copies with ``M`` a compile-time constant (the
+    Horner loops unroll); the arithmetic is the same, so are the bits."""
+    big_m = (stack.shape[2] - 1) // 2
+    if big_m == 4:
+        _evaluate_impl(stack, s, par, back, seg, x, derivs, out, 4)
+    elif big_m == 3:
+        _evaluate_impl(stack, s, par, back, seg, x, derivs, out, 3)
+    else:
+        _evaluate_impl(stack, s, par, back, seg, x, derivs, out, big_m)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _evaluate_times_impl(breaks, stack, s, par, back, t, derivs, out, big_m):  # pragma: no cover
     e = np.empty(stack.shape[3])
     od = np.empty(stack.shape[3])
     n_seg = breaks.shape[0] - 1
@@ -653,8 +669,23 @@ def _nb_evaluate_times(breaks, stack, s, par, back, t, derivs, out):  # pragma: 
         if not (tk >= t0 and tk <= tn):
             return k
         i = _find(breaks, n_seg, tk, i)
-        _nb_point(stack, s, par, back, i, tk - breaks[i], derivs, out, k, e, od)
+        _nb_point(stack, s, par, back, i, tk - breaks[i], derivs, out, k, e, od, big_m)
     return -1
+
+
+@njit(cache=True, nogil=True)
+def _nb_evaluate_times(breaks, stack, s, par, back, t, derivs, out):  # pragma: no cover
+    """Locate and evaluate in one pass (block holds the whole trajectory, in order).
+
+    Returns the index of the first time outside the domain (or NaN), else -1.
+    Order-specialised like `_nb_evaluate`.
+    """
+    big_m = (stack.shape[2] - 1) // 2
+    if big_m == 4:
+        return _evaluate_times_impl(breaks, stack, s, par, back, t, derivs, out, 4)
+    if big_m == 3:
+        return _evaluate_times_impl(breaks, stack, s, par, back, t, derivs, out, 3)
+    return _evaluate_times_impl(breaks, stack, s, par, back, t, derivs, out, big_m)
 
 
 @njit(cache=True, nogil=True)
@@ -664,7 +695,8 @@ def _nb_state(stack, s, par, back, i, x, max_r):  # pragma: no cover - compiled
     out = np.empty((max_r + 1, 1, nj))
     e = np.empty(nj)
     od = np.empty(nj)
-    _nb_point(stack, s, par, back, i, x, np.arange(max_r + 1), out, 0, e, od)
+    big_m = (stack.shape[2] - 1) // 2
+    _nb_point(stack, s, par, back, i, x, np.arange(max_r + 1), out, 0, e, od, big_m)
     return out.reshape((max_r + 1, nj))
 
 
