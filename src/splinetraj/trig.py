@@ -597,6 +597,19 @@ def _nb_horner4(stack, i, r, top, big_m, z, sv, out, d, k, j0):  # pragma: no co
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _nb_horner1(stack, i, r, top, big_m, z, sv, out, d, k, j):  # pragma: no cover
+    """`_nb_horner4` for one joint (the same operations)."""
+    e0 = stack[i, r, top, j]
+    o0 = stack[i, r, 2 * big_m, j]
+    for kk in range(top - 1, big_m - 2, -1):
+        e0 = e0 * z + stack[i, r, kk, j]
+    for kk in range(big_m - 2, -1, -1):
+        e0 = e0 * z + stack[i, r, kk, j]
+        o0 = o0 * z + stack[i, r, big_m + 1 + kk, j]
+    out[d, k, j] = e0 + sv * o0
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _nb_point(stack, s, par, back, i, x, derivs, out, k, e, od, big_m):  # pragma: no cover
     """``out[d, k, :]`` = derivative ``derivs[d]`` of segment i at local time x.
 
@@ -619,18 +632,7 @@ def _nb_point(stack, s, par, back, i, x, derivs, out, k, e, od, big_m):  # pragm
                 _nb_horner4(stack, i, r, top, big_m, z, sv, out, d, k, nj - 4)
             continue
         for j in range(nj):
-            e[j] = stack[i, r, top, j]
-            od[j] = stack[i, r, 2 * big_m, j]
-        for kk in range(top - 1, big_m - 2, -1):  # as in `_nb_horner4`
-            for j in range(nj):
-                e[j] = e[j] * z + stack[i, r, kk, j]
-        for kk in range(big_m - 2, -1, -1):
-            for j in range(nj):
-                e[j] = e[j] * z + stack[i, r, kk, j]
-            for j in range(nj):
-                od[j] = od[j] * z + stack[i, r, big_m + 1 + kk, j]
-        for j in range(nj):
-            out[d, k, j] = e[j] + sv * od[j]
+            _nb_horner1(stack, i, r, top, big_m, z, sv, out, d, k, j)
 
 
 @njit(cache=True, nogil=True, inline="always")
