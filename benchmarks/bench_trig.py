@@ -9,7 +9,7 @@ Run: ``python benchmarks/bench_trig.py [--quick] [--accuracy-only|--timing-only]
    order gives the growth: max |y| inside the segment over the data's scale.
 2. Construction: ``trig_spline`` (min-jerk, order 4) vs ``cubic_spline`` at
    n = 10 .. 1e5 knots, equal and random intervals, one joint; ratios printed.
-3. Evaluation: ns per sample (7 joints, 1e5 sorted samples) of position and of
+3. Evaluation: ns per sample (7 joints and 1 joint, 1e5 sorted samples) of position and of
    ``evaluate_all(t, 3)``, vs the cubic; ``state()`` in microseconds; the
    two-segment replanning window (min_jerk_derivatives + trig_segments, 3 knots).
 
@@ -100,24 +100,26 @@ def construction(quick: bool) -> None:
 def evaluation() -> None:
     rng = np.random.default_rng(1)
     t = np.arange(11.0)
-    q = rng.uniform(-1, 1, (11, 7))
-    cub = cubic_spline(t, q)
-    tri = trig_spline(t, q)
     x = np.linspace(0.0, 10.0, 100000)
-    print("\nEvaluation (7 joints, 1e5 sorted samples): median ns/sample; state() us")
-    res = {}
-    for name, traj in (("cubic", cub), ("trig4", tri)):
-        traj.evaluate(x)
-        traj.evaluate_all(x, 3)
-        pos, _ = _median_time(lambda traj=traj: traj.evaluate(x), 15)
-        allv, _ = _median_time(lambda traj=traj: traj.evaluate_all(x, 3), 15)
-        st, _ = _median_time(lambda traj=traj: [traj.state(3.3) for _ in range(2000)], 7)
-        res[name] = (pos / x.size * 1e9, allv / x.size * 1e9, st / 2000 * 1e6)
-        print(f"{name:6s} position {res[name][0]:7.1f}  evaluate_all(3) {res[name][1]:7.1f}  "
-              f"state {res[name][2]:5.2f} us")
-    c, g = res["cubic"], res["trig4"]
-    print(f"ratio  position {g[0] / c[0]:5.2f}x  evaluate_all(3) {g[1] / c[1]:5.2f}x  "
-          f"state {g[2] / c[2]:5.2f}x")
+    for nj in (7, 1):
+        q = rng.uniform(-1, 1, (11, nj))
+        cub = cubic_spline(t, q)
+        tri = trig_spline(t, q)
+        print(f"\nEvaluation ({nj} joint{'s' if nj > 1 else ''}, 1e5 sorted samples): "
+              "median ns/sample; state() us")
+        res = {}
+        for name, traj in (("cubic", cub), ("trig4", tri)):
+            traj.evaluate(x)
+            traj.evaluate_all(x, 3)
+            pos, _ = _median_time(lambda traj=traj: traj.evaluate(x), 15)
+            allv, _ = _median_time(lambda traj=traj: traj.evaluate_all(x, 3), 15)
+            st, _ = _median_time(lambda traj=traj: [traj.state(3.3) for _ in range(2000)], 7)
+            res[name] = (pos / x.size * 1e9, allv / x.size * 1e9, st / 2000 * 1e6)
+            print(f"{name:6s} position {res[name][0]:7.1f}  evaluate_all(3) {res[name][1]:7.1f}  "
+                  f"state {res[name][2]:5.2f} us")
+        c, g = res["cubic"], res["trig4"]
+        print(f"ratio  position {g[0] / c[0]:5.2f}x  evaluate_all(3) {g[1] / c[1]:5.2f}x  "
+              f"state {g[2] / c[2]:5.2f}x")
     # The two-segment replanning window of the online module.
     tw = np.array([0.0, 1.5, 3.0])
     qw = rng.uniform(-1, 1, (3, 7))

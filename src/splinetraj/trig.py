@@ -510,11 +510,11 @@ def _nb_gram_cost(m, p, theta, s, kd, glx, glw, max_distinct, out):  # pragma: n
     return _gram_cost_impl(m, p, theta, s, kd, glx, glw, max_distinct, out)
 
 
-# Taylor coefficients of sin and cos in x**2 (highest first), for |x| <= pi/4 + a few
-# ulps: the first omitted terms are below 1e-19 relative, so both are correct to
-# about one ulp (Horner, like libm's 0.5-1 ulp) at a fraction of a libm call.
+# Taylor coefficients of sin in x**2 (highest first), for |x| <= pi/4 + a few ulps: the
+# first omitted term is below 1e-16 relative, so sin is correct to about one ulp
+# (Horner, like libm's 0.5-1 ulp) at a fraction of a libm call. cos = sqrt(1 - sin^2)
+# (no cancellation: sin^2 <= 1/2 there; about 1.5 ulp), cheaper than a second series.
 _SIN_C = tuple((-1.0) ** k / math.factorial(2 * k + 1) for k in range(8, -1, -1))
-_COS_C = tuple((-1.0) ** k / math.factorial(2 * k) for k in range(8, -1, -1))
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -522,11 +522,10 @@ def _nb_sincos(x):  # pragma: no cover - compiled
     """``(sin x, cos x)`` for ``|x| <= pi/4`` (the half angles of front segments)."""
     x2 = x * x
     sp = _SIN_C[0]
-    cp = _COS_C[0]
     for k in range(1, 9):
         sp = sp * x2 + _SIN_C[k]
-        cp = cp * x2 + _COS_C[k]
-    return x * sp, cp
+    sx = x * sp
+    return sx, math.sqrt(1.0 - sx * sx)
 
 
 @njit(cache=True, nogil=True, inline="always")
