@@ -419,3 +419,29 @@ def test_theta_errors_name_segment_and_theta() -> None:
         trig_segments([0.0, 1.0, 6.0], np.zeros((3, 6)), order=6, time_scale=1.0)
     lo, hi = theta_limits(4)
     assert lo == 0.0 and hi == pytest.approx(1.9 * math.pi)
+
+
+def test_half_angle_sine_cosine_kernel_is_correct_to_about_an_ulp() -> None:
+    """The evaluation kernel's sin/cos of the half angle (|x| <= pi/4: a degree-13
+    minimax polynomial and sqrt(1 - sin^2)) against 50-digit mpmath."""
+    from numba import njit
+
+    from splinetraj.trig import _nb_sincos
+
+    @njit
+    def both(xs, s_out, c_out):
+        for i in range(xs.shape[0]):
+            s_out[i], c_out[i] = _nb_sincos(xs[i])
+
+    xs = np.r_[np.linspace(-np.pi / 4, np.pi / 4, 4001), np.pi / 4 * (1 + 4e-16), 1e-300, 0.0]
+    s_got, c_got = np.empty(xs.size), np.empty(xs.size)
+    both(xs, s_got, c_got)
+    mpmath.mp.dps = 50
+    s_ref = np.array([float(mpmath.sin(mpmath.mpf(float(x)))) for x in xs])
+    c_ref = np.array([float(mpmath.cos(mpmath.mpf(float(x)))) for x in xs])
+    tiny = np.finfo(float).tiny
+    s_ulp = np.abs(s_got - s_ref) / np.spacing(np.maximum(np.abs(s_ref), tiny))
+    c_ulp = np.abs(c_got - c_ref) / np.spacing(c_ref)
+    assert s_ulp.max() <= 1.0
+    assert c_ulp.max() <= 2.0
+    assert s_got[-1] == 0.0 and c_got[-1] == 1.0

@@ -510,11 +510,21 @@ def _nb_gram_cost(m, p, theta, s, kd, glx, glw, max_distinct, out):  # pragma: n
     return _gram_cost_impl(m, p, theta, s, kd, glx, glw, max_distinct, out)
 
 
-# Taylor coefficients of sin in x**2 (highest first), for |x| <= pi/4 + a few ulps: the
-# first omitted term is below 1e-16 relative, so sin is correct to about one ulp
-# (Horner, like libm's 0.5-1 ulp) at a fraction of a libm call. cos = sqrt(1 - sin^2)
-# (no cancellation: sin^2 <= 1/2 there; about 1.5 ulp), cheaper than a second series.
-_SIN_C = tuple((-1.0) ** k / math.factorial(2 * k + 1) for k in range(8, -1, -1))
+# sin x = x P(x^2) for |x| <= pi/4 + a few ulps, P of degree 6 (highest coefficient
+# first): the minimax fit of sin(x)/x in relative error (Remez exchange in 50-digit
+# mpmath; approximation error 3.3e-18), so sin is correct to about one ulp (Horner, like
+# libm's 0.5-1 ulp; tests/test_trig.py checks it against mpmath) with two multiply-adds
+# fewer than the Taylor series of the same accuracy. cos = sqrt(1 - sin^2) (no
+# cancellation: sin^2 <= 1/2 there; about 1.5 ulp), cheaper than a second series.
+_SIN_C = (
+    1.589413637832711e-10,
+    -2.5050705846484803e-08,
+    2.755731329901569e-06,
+    -0.00019841269828402131,
+    0.008333333333320002,
+    -0.16666666666666616,
+    1.0,
+)
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -522,7 +532,7 @@ def _nb_sincos(x):  # pragma: no cover - compiled
     """``(sin x, cos x)`` for ``|x| <= pi/4`` (the half angles of front segments)."""
     x2 = x * x
     sp = _SIN_C[0]
-    for k in range(1, 9):
+    for k in range(1, 7):
         sp = sp * x2 + _SIN_C[k]
     sx = x * sp
     return sx, math.sqrt(1.0 - sx * sx)
