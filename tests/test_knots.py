@@ -214,7 +214,7 @@ def test_toeplitz_factor_freezes_and_still_solves_exactly() -> None:
     ends[0, 1:, 0] = rng.standard_normal(m - 1)
     out = np.empty((n + 1, m, 1))
     cost = np.empty(1)
-    frozen = knots._nb_toeplitz_solve(qh, pos, ends, 1.0, out, cost)
+    frozen = knots._toeplitz_solve(qh, pos, ends, 1.0, out, cost)
     assert 5 <= frozen <= 60
     # gradient of sum_i x_i^T Q x_i with respect to every free entry vanishes
     grad = np.zeros((n + 1, m))

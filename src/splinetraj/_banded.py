@@ -73,7 +73,27 @@ def _solve_kd(ab, rhs, kd):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True)
-def spd_band_solve(ab, rhs):  # pragma: no cover - compiled
+def _solve_kd5(ab, rhs):  # pragma: no cover - compiled
+    return _solve_kd(ab, rhs, 5)
+
+
+@njit(cache=True, nogil=True)
+def _solve_kd3(ab, rhs):  # pragma: no cover - compiled
+    return _solve_kd(ab, rhs, 3)
+
+
+@njit(cache=True, nogil=True)
+def _solve_any(ab, rhs):  # pragma: no cover - compiled
+    return _solve_kd(ab, rhs, ab.shape[1] - 1)
+
+
+#: Copies with the half-bandwidth a compile-time constant (their loops unroll: 2-3x
+#: faster) for the bands of orders 4 and 3 (kd = 2m - 3); separate functions, so that
+#: only the copy a program uses is compiled.
+_BY_BANDWIDTH = {5: _solve_kd5, 3: _solve_kd3}
+
+
+def spd_band_solve(ab: np.ndarray, rhs: np.ndarray) -> int:
     """Solve ``A X = B`` in place for SPD banded ``A``.
 
     Parameters
@@ -90,11 +110,4 @@ def spd_band_solve(ab, rhs):  # pragma: no cover - compiled
         0 on success; otherwise the 1-based row whose pivot was not positive and
         finite (``A`` is not numerically positive definite; `rhs` is then partial).
     """
-    kd = ab.shape[1] - 1
-    # Specialised copies for the bands of orders m = 4 and 3 (kd = 2m - 3), which
-    # unroll (2-3x faster); one generic copy for the rest.
-    if kd == 5:
-        return _solve_kd(ab, rhs, 5)
-    if kd == 3:
-        return _solve_kd(ab, rhs, 3)
-    return _solve_kd(ab, rhs, kd)
+    return int(_BY_BANDWIDTH.get(ab.shape[1] - 1, _solve_any)(ab, rhs))

@@ -573,15 +573,32 @@ def _toeplitz_impl(q, pos, ends, tau, out, cost, m):  # pragma: no cover - compi
 
 
 @njit(cache=True, nogil=True)
-def _nb_toeplitz_solve(q, pos, ends, tau, out, cost):  # pragma: no cover - compiled
-    """`_toeplitz_impl` with the order a compile-time constant for m = 3 and 4 (the
-    small loops unroll: three times faster), generic otherwise."""
-    m = ends.shape[1]
-    if m == 4:
-        return _toeplitz_impl(q, pos, ends, tau, out, cost, 4)
-    if m == 3:
-        return _toeplitz_impl(q, pos, ends, tau, out, cost, 3)
-    return _toeplitz_impl(q, pos, ends, tau, out, cost, m)
+def _nb_toeplitz_m4(q, pos, ends, tau, out, cost):  # pragma: no cover - compiled
+    return _toeplitz_impl(q, pos, ends, tau, out, cost, 4)
+
+
+@njit(cache=True, nogil=True)
+def _nb_toeplitz_m3(q, pos, ends, tau, out, cost):  # pragma: no cover - compiled
+    return _toeplitz_impl(q, pos, ends, tau, out, cost, 3)
+
+
+@njit(cache=True, nogil=True)
+def _nb_toeplitz_any(q, pos, ends, tau, out, cost):  # pragma: no cover - compiled
+    return _toeplitz_impl(q, pos, ends, tau, out, cost, ends.shape[1])
+
+
+#: `_toeplitz_impl` with the order a compile-time constant for m = 4 and 3 (the small
+#: loops unroll: three times faster); separate functions, compiled only when used.
+_TOEPLITZ_BY_ORDER = {4: _nb_toeplitz_m4, 3: _nb_toeplitz_m3}
+
+
+def _toeplitz_solve(
+    q: FloatArray, pos: FloatArray, ends: FloatArray, tau: float, out: FloatArray,
+    cost: FloatArray,
+) -> int:
+    """`_toeplitz_impl` (arguments and return value there) for the order of `ends`."""
+    fn = _TOEPLITZ_BY_ORDER.get(ends.shape[1], _nb_toeplitz_any)
+    return int(fn(q, pos, ends, tau, out, cost))
 
 
 def _ends_pinned_only(mask: NDArray[np.bool_]) -> bool:
@@ -629,7 +646,7 @@ def _optimal_derivatives(
     Unknowns: derivatives 1..m-1 of every knot (b = m-1 per knot, pinned ones as
     identity rows), scaled by a per-knot time unit so that the matrix is O(1).
     Equal intervals with the usual pattern take the block-Toeplitz solver
-    (`_nb_toeplitz_solve`).
+    (`_toeplitz_solve`).
     """
     nk = q.shape[0]
     n = nk - 1
@@ -645,7 +662,7 @@ def _optimal_derivatives(
         qhat0 = np.asarray(_unit_hessian(m, p, theta0))
         out = np.empty((nk, m, nj))
         cost = np.empty(nj)
-        if _nb_toeplitz_solve(qhat0, q, values, tau0, out, cost) >= 0:
+        if _toeplitz_solve(qhat0, q, values, tau0, out, cost) >= 0:
             return out, (1.0 / tau0) ** (2 * p - 1) * cost
     h_arr = np.full(n, h) if isinstance(h, float) else np.asarray(h)
     theta = s * h_arr

@@ -328,14 +328,23 @@ def _hermite_impl(m, big_m, theta, s, kd, out):  # pragma: no cover - compiled
 
 @njit(cache=True, nogil=True)
 def _nb_hermite(m, big_m, theta, s, kd, out):  # pragma: no cover - compiled
-    """`_hermite_impl` with the order a compile-time constant for m = 3 and 4 (the
-    small loops unroll), generic otherwise."""
-    if m == 4 and big_m == 4:
-        _hermite_impl(4, 4, theta, s, kd, out)
-    elif m == 3 and big_m == 3:
-        _hermite_impl(3, 3, theta, s, kd, out)
-    else:
-        _hermite_impl(m, big_m, theta, s, kd, out)
+    """`_hermite_impl`, any order (the online window calls it from compiled code)."""
+    _hermite_impl(m, big_m, theta, s, kd, out)
+
+
+@njit(cache=True, nogil=True)
+def _nb_hermite_m4(theta, s, kd, out):  # pragma: no cover - compiled
+    _hermite_impl(4, 4, theta, s, kd, out)
+
+
+@njit(cache=True, nogil=True)
+def _nb_hermite_m3(theta, s, kd, out):  # pragma: no cover - compiled
+    _hermite_impl(3, 3, theta, s, kd, out)
+
+
+#: `_hermite_impl` with the order a compile-time constant (the small loops unroll;
+#: the same operations, so the same bits as `_nb_hermite`), compiled only when used.
+_HERMITE_BY_ORDER = {4: _nb_hermite_m4, 3: _nb_hermite_m3}
 
 
 @njit(cache=True, nogil=True)
@@ -502,12 +511,30 @@ def _gram_cost_impl(m, p, theta, s, kd, glx, glw, max_distinct, out):  # pragma:
 
 @njit(cache=True, nogil=True)
 def _nb_gram_cost(m, p, theta, s, kd, glx, glw, max_distinct, out):  # pragma: no cover
-    """`_gram_cost_impl` with the order a compile-time constant for m = 3 and 4."""
-    if m == 4:
-        return _gram_cost_impl(4, p, theta, s, kd, glx, glw, max_distinct, out)
-    if m == 3:
-        return _gram_cost_impl(3, p, theta, s, kd, glx, glw, max_distinct, out)
+    """`_gram_cost_impl`, any order."""
     return _gram_cost_impl(m, p, theta, s, kd, glx, glw, max_distinct, out)
+
+
+@njit(cache=True, nogil=True)
+def _nb_gram_cost_m4(p, theta, s, kd, glx, glw, max_distinct, out):  # pragma: no cover
+    return _gram_cost_impl(4, p, theta, s, kd, glx, glw, max_distinct, out)
+
+
+@njit(cache=True, nogil=True)
+def _nb_gram_cost_m3(p, theta, s, kd, glx, glw, max_distinct, out):  # pragma: no cover
+    return _gram_cost_impl(3, p, theta, s, kd, glx, glw, max_distinct, out)
+
+
+def _gram_cost(
+    m: int, p: int, theta: FloatArray, s: FloatArray, kd: FloatArray, glx: FloatArray,
+    glw: FloatArray, max_distinct: int, out: FloatArray,
+) -> bool:
+    """`_gram_cost_impl` (arguments there), order-specialised for m = 4 and 3."""
+    if m == 4:
+        return bool(_nb_gram_cost_m4(p, theta, s, kd, glx, glw, max_distinct, out))
+    if m == 3:
+        return bool(_nb_gram_cost_m3(p, theta, s, kd, glx, glw, max_distinct, out))
+    return bool(_nb_gram_cost(m, p, theta, s, kd, glx, glw, max_distinct, out))
 
 
 # sin x = x P(x^2) for |x| <= pi/4 + a few ulps, P of degree 6 (highest coefficient
@@ -654,17 +681,18 @@ def _evaluate_impl(stack, s, par, back, seg, x, derivs, out, big_m):  # pragma: 
 
 @njit(cache=True, nogil=True)
 def _nb_evaluate(stack, s, par, back, seg, x, derivs, out):  # pragma: no cover - compiled
-    """``out[d, k, j]`` = derivative ``derivs[d]`` of segment ``seg[k]`` at local time x[k].
+    """``out[d, k, j]`` = derivative ``derivs[d]`` of segment ``seg[k]`` at local time x[k]."""
+    _evaluate_impl(stack, s, par, back, seg, x, derivs, out, (stack.shape[2] - 1) // 2)
 
-    Orders 3 and 4 (``M`` = 3, 4) get copies with ``M`` a compile-time constant (the
-    Horner loops unroll); the arithmetic is the same, so are the bits."""
-    big_m = (stack.shape[2] - 1) // 2
-    if big_m == 4:
-        _evaluate_impl(stack, s, par, back, seg, x, derivs, out, 4)
-    elif big_m == 3:
-        _evaluate_impl(stack, s, par, back, seg, x, derivs, out, 3)
-    else:
-        _evaluate_impl(stack, s, par, back, seg, x, derivs, out, big_m)
+
+@njit(cache=True, nogil=True)
+def _nb_evaluate_m4(stack, s, par, back, seg, x, derivs, out):  # pragma: no cover
+    _evaluate_impl(stack, s, par, back, seg, x, derivs, out, 4)
+
+
+@njit(cache=True, nogil=True)
+def _nb_evaluate_m3(stack, s, par, back, seg, x, derivs, out):  # pragma: no cover
+    _evaluate_impl(stack, s, par, back, seg, x, derivs, out, 3)
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -689,14 +717,28 @@ def _nb_evaluate_times(breaks, stack, s, par, back, t, derivs, out):  # pragma: 
     """Locate and evaluate in one pass (block holds the whole trajectory, in order).
 
     Returns the index of the first time outside the domain (or NaN), else -1.
-    Order-specialised like `_nb_evaluate`.
     """
     big_m = (stack.shape[2] - 1) // 2
-    if big_m == 4:
-        return _evaluate_times_impl(breaks, stack, s, par, back, t, derivs, out, 4)
-    if big_m == 3:
-        return _evaluate_times_impl(breaks, stack, s, par, back, t, derivs, out, 3)
     return _evaluate_times_impl(breaks, stack, s, par, back, t, derivs, out, big_m)
+
+
+@njit(cache=True, nogil=True)
+def _nb_evaluate_times_m4(breaks, stack, s, par, back, t, derivs, out):  # pragma: no cover
+    return _evaluate_times_impl(breaks, stack, s, par, back, t, derivs, out, 4)
+
+
+@njit(cache=True, nogil=True)
+def _nb_evaluate_times_m3(breaks, stack, s, par, back, t, derivs, out):  # pragma: no cover
+    return _evaluate_times_impl(breaks, stack, s, par, back, t, derivs, out, 3)
+
+
+#: Evaluation kernels with ``M`` (blocks' highest order) a compile-time constant for
+#: M = 4 and 3 (the Horner loops unroll; the same operations, so the same bits),
+#: compiled only when used: (evaluate, evaluate_times) per M.
+_EVALUATE_BY_ORDER = {
+    4: (_nb_evaluate_m4, _nb_evaluate_times_m4),
+    3: (_nb_evaluate_m3, _nb_evaluate_times_m3),
+}
 
 
 @njit(cache=True, nogil=True)
@@ -878,7 +920,12 @@ def _hermite_coefficients(
     big_m = m if big_m is None else big_m
     shape = (theta.shape[0], 2 * big_m, kd.shape[2])
     out = np.empty(shape) if big_m == m else np.zeros(shape)  # the kernel writes 2m rows
-    _nb_hermite(m, big_m, theta, scale, np.ascontiguousarray(kd), out)
+    kd = np.ascontiguousarray(kd)
+    fast = _HERMITE_BY_ORDER.get(m) if big_m == m else None
+    if fast is not None:
+        fast(theta, scale, kd, out)
+    else:
+        _nb_hermite(m, big_m, theta, scale, kd, out)
     return out
 
 
@@ -1092,7 +1139,8 @@ class TrigonometricBlock(SegmentBlock):
         derivs = np.asarray(derivatives, dtype=np.intp)
         stack = self._stack(int(derivs.max()) if derivs.size else 0)
         out = np.empty((derivs.size, x.shape[0], self.n_joints))
-        _nb_evaluate(
+        kernel = _EVALUATE_BY_ORDER.get(self._big_m, (_nb_evaluate,))[0]
+        kernel(
             stack, self._s, self._par, self._back,
             np.ascontiguousarray(seg, dtype=np.intp), np.ascontiguousarray(x, dtype=np.float64),
             derivs, out,
@@ -1105,7 +1153,8 @@ class TrigonometricBlock(SegmentBlock):
         derivs = np.asarray(derivatives, dtype=np.intp)
         stack = self._stack(int(derivs.max()) if derivs.size else 0)
         out = np.empty((derivs.size, t.shape[0], self.n_joints))
-        bad = _nb_evaluate_times(
+        kernel = _EVALUATE_BY_ORDER.get(self._big_m, (None, _nb_evaluate_times))[1]
+        bad = kernel(
             breaks, stack, self._s, self._par, self._back,
             np.ascontiguousarray(t, dtype=np.float64), derivs, out,
         )
@@ -1316,7 +1365,7 @@ def _exact_cost(block: TrigonometricBlock, kd: FloatArray, m: int, p: int) -> Fl
     if _nb_count_distinct(th, limit) <= limit:
         out = np.empty(kd.shape[2])
         glx, glw = _gauss_legendre(_quadrature_size(m, float(th.max())))
-        if _nb_gram_cost(m, p, th, block._s, np.ascontiguousarray(kd), glx, glw, limit, out):
+        if _gram_cost(m, p, th, block._s, np.ascontiguousarray(kd), glx, glw, limit, out):
             return out
     return block.cost(p).sum(axis=0)
 
