@@ -391,8 +391,9 @@ def _nb_finish(qhat, lam, weight, sol, xk, pinned, unit, values, joints, out, co
 #: a block-Toeplitz system is taken as converged (a few rounding errors).
 _STEADY_TOL = 4.0 * np.finfo(np.float64).eps
 
-#: Knots the block-Toeplitz factorisation may take to converge (15-25 in practice,
-#: up to ~60 for order 2 on short segments); beyond, the banded path solves.
+#: Knots the block-Toeplitz factorisation may take to converge (14-23 for m = 3..6;
+#: order 2 with the jerk objective is slow: 33-150 for theta in [1, 5], ~11 000 at
+#: theta = 0.1); beyond, the banded path solves.
 _STEADY_CAP = 256
 
 
