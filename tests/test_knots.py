@@ -230,6 +230,24 @@ def test_toeplitz_factor_freezes_and_still_solves_exactly() -> None:
     assert cost[0] == pytest.approx(direct, rel=1e-12)
 
 
+def test_toeplitz_factor_that_does_not_converge_falls_back_to_the_banded_path(
+    monkeypatch,
+) -> None:
+    """Order 2 with the jerk objective on short segments (theta = 0.1) needs ~11 000
+    knots to reach a steady factor: the kernel gives up at `_STEADY_CAP` and the
+    banded path solves, with the same result as when it is forced."""
+    m, n = 2, 600
+    qh = np.asarray(trig._unit_hessian(m, 3, 0.1))
+    pos = np.sin(np.arange(n + 1.0) / 20.0)[:, None]
+    ends = np.zeros((2, m, 1))
+    out = np.empty((n + 1, m, 1))
+    assert knots._toeplitz_solve(qh, pos, ends, 0.05, out, np.empty(1)) == -2
+    times = np.arange(n + 1.0)
+    (kd_f, c_f), (kd_g, c_g) = _both_paths(monkeypatch, times, pos, m, "min_jerk",
+                                           ends[:, 1:], time_scale=0.1)
+    assert np.array_equal(kd_f, kd_g) and np.array_equal(c_f, c_g)
+
+
 @settings(max_examples=30, deadline=None)
 @given(
     m=st.integers(2, 6),
