@@ -445,3 +445,28 @@ def test_half_angle_sine_cosine_kernel_is_correct_to_about_an_ulp() -> None:
     assert s_ulp.max() <= 1.0
     assert c_ulp.max() <= 2.0
     assert s_got[-1] == 0.0 and c_got[-1] == 1.0
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    m=st.integers(2, 6),
+    r=st.integers(0, 7),
+    theta=st.floats(0.1, 5.0),
+    seed=st.integers(0, 2**31 - 1),
+)
+def test_property_derivative_bound_holds_on_the_whole_segment(m, r, theta, seed) -> None:
+    """`derivative_bound` (used by the limit checks) is at least the dense-sampled
+    maximum of |derivative r| over each closed segment, front (theta <= pi) and back
+    (theta > pi) segments alike."""
+    theta = min(theta, float(theta_limits(m)[1]))
+    rng = np.random.default_rng(seed)
+    n = 3
+    times = np.arange(n + 1.0)
+    kd = rng.standard_normal((n + 1, m, 2)) * 0.5 ** np.arange(m)[None, :, None]
+    traj = trig_segments(times, kd, order=m, time_scale=theta)
+    block = traj._blocks[0]
+    bound = block.derivative_bound(np.arange(n), r)
+    x = np.linspace(0.0, 1.0, 801)
+    for i in range(n):
+        (vals,) = block.evaluate(np.full(x.size, i), x, [r])
+        assert (np.abs(vals).max(axis=0) <= bound[i]).all()

@@ -110,6 +110,12 @@ class SegmentBlock(ABC):
         ``(0, n_joints)`` array when `t` is outside the domain. None: no fast path."""
         return None
 
+    def derivative_bound(self, rows: IntArray, derivative: int) -> FloatArray | None:
+        """Optional: an upper bound of ``|derivative|`` over each of the segments
+        `rows` (whole closed segment), ``(len(rows), n_joints)``; None if the family
+        has none (limit checks then estimate one from samples)."""
+        return None
+
     @abstractmethod
     def state(self, seg: int, x: float, max_derivative: int) -> FloatArray:
         """Derivatives ``0..max_derivative`` of one segment at one local time.

@@ -395,8 +395,10 @@ def _sampled_extremes(
     (two stationary points inside one cell) needs ``|derivative r + 2| <= M3 *
     delta`` and ``|derivative r + 1| <= M3 * delta**2 / 2`` at both ends of its
     cell (Rolle) and lies within ``2 * M3 * delta**3`` of its end values, where
-    ``delta`` is the cell width and ``M3`` twice the largest sampled
-    ``|derivative r + 3|``; how far such cells could reach beyond the reported
+    ``delta`` is the cell width and ``M3`` the block's bound of
+    ``|derivative r + 3|`` over the segment (`SegmentBlock.derivative_bound`; twice
+    the largest sampled value for a family without one); how far such cells could
+    reach beyond the reported
     extreme is returned as the accuracy (usually 0). Returns per order
     ``(max_value, max_x, min_value, min_x, accuracy)``.
     """
@@ -471,10 +473,14 @@ def _sampled_extremes(
         # Two stationary points c1 < c2 in one cell without a sign change need a
         # root of f'' between them (Rolle), so at both ends of the cell
         # |f''| <= M3 delta and |f'| <= M3 delta**2 / 2; only such "suspect" cells
-        # can hide an extremum, at most 2 M3 delta**3 beyond their end values (M3,
-        # the sampled max of |derivative r + 3|, is doubled against under-sampling).
+        # can hide an extremum, at most 2 M3 delta**3 beyond their end values (M3: the
+        # block's bound of |derivative r + 3| over the segment, or, for a family
+        # without one, twice its sampled maximum, an estimate).
         delta = (h / (n_s - 1))[:, None, None]
-        m3 = 2.0 * np.abs(vals[r + 3].reshape(n_seg, n_s, n_j)).max(axis=1)[:, None, :]
+        bound = block.derivative_bound(rows, r + 3)  # rigorous where the family has one
+        if bound is None:
+            bound = 2.0 * np.abs(vals[r + 3].reshape(n_seg, n_s, n_j)).max(axis=1)
+        m3 = bound[:, None, :]
         d2v = vals[r + 2].reshape(n_seg, n_s, n_j)
         near = (np.abs(dv) <= m3 * delta**2 / 2.0) & (np.abs(d2v) <= m3 * delta)
         suspect = ~change & near[:, :-1] & near[:, 1:]
@@ -692,8 +698,9 @@ def check_limits(trajectory: Trajectory, limits: Limits, *, rtol: float = 1e-12)
     unbracketed extremum (two stationary points in one cell) could add: such a
     cell has ``|derivative r + 2| <= M3 * delta`` and ``|derivative r + 1| <= M3 *
     delta**2 / 2`` at both ends, and its values stay within ``2 * M3 * delta**3``
-    of the end values (``delta`` the cell width, ``M3`` twice the sampled maximum
-    of ``|derivative r + 3|``, an estimate); it is usually exactly 0. The value
+    of the end values (``delta`` the cell width, ``M3`` a bound of
+    ``|derivative r + 3|`` from the segment's coefficients, so the accuracy is a
+    bound too, up to rounding); it is usually exactly 0. The value
     of a trajectory at ``t_0`` and ``t_n`` is checked, not the jump from or to
     rest outside the trajectory (a clamped cubic starts with a non-zero
     acceleration unless its end accelerations are fixed).

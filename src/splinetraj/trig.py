@@ -1169,6 +1169,25 @@ class TrigonometricBlock(SegmentBlock):
             max_derivative,
         )
 
+    def derivative_bound(self, rows: IntArray, derivative: int) -> FloatArray:
+        """Upper bound of ``|derivative|`` over each segment `rows`, (len(rows), nj).
+
+        On a segment ``y^(r) = E(z) + S O(z)`` with ``0 <= z <= 1``, ``|S| <= 1``
+        (front segments) or ``1 <= z <= 1/cos^2(theta/4)``, ``|S| <= 1/|sin(theta/2)|``
+        (back segments, `_nb_zs`), so ``sum |E_k| z_max^k + S_max sum |O_k| z_max^k``
+        bounds it; the factor ``1 + 1e-12`` covers the rounding of these sums.
+        """
+        rows = np.asarray(rows, dtype=np.intp)
+        big_m = self._big_m
+        c = self._stack(derivative)[rows, derivative]  # (k, 2M+1, nj)
+        back = self._back[rows]
+        z_max = np.where(back, self._par[1, rows], 1.0)
+        s_max = np.where(back, np.abs(self._par[2, rows]), 1.0)
+        powers = z_max[:, None] ** np.arange(big_m + 1)
+        even = (np.abs(c[:, : big_m + 1]) * powers[:, :, None]).sum(axis=1)
+        odd = (np.abs(c[:, big_m + 1 :]) * powers[:, :big_m, None]).sum(axis=1)
+        return (even + s_max[:, None] * odd) * (1.0 + 1e-12)
+
     def state(self, seg: int, x: float, max_derivative: int) -> FloatArray:
         stack = self._stack_cache
         if stack is None or stack.shape[1] <= max_derivative:
