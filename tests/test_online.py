@@ -494,3 +494,23 @@ def test_long_replanning_chain_keeps_the_executed_part_bit_for_bit(seed: int) ->
             checked += 1
         traj = new
     assert checked > 100
+
+
+def test_replanned_trajectory_evaluates_the_same_sorted_or_shuffled() -> None:
+    """Sorted samples take the run-by-run path of a multi-block trajectory, shuffled
+    ones the gather path: the same bits, and the same as evaluating one time at a time."""
+    rng = np.random.default_rng(11)
+    traj = cubic_spline(np.linspace(0.0, 7.0, 8), rng.normal(size=(8, 3)))
+    traj = replace_via_point(traj, 3, rng.normal(size=3), now=1.0, method="trig", order=4)
+    traj = replace_via_point(traj, 5, rng.normal(size=3), now=3.5, method="quintic", order=4)
+    assert len(traj._blocks) >= 2
+    t = np.linspace(0.0, 7.0, 2001)
+    perm = rng.permutation(t.size)
+    for d in range(4):
+        sorted_vals = traj.evaluate(t, d)
+        shuffled = traj.evaluate(t[perm], d)
+        assert np.array_equal(shuffled, sorted_vals[perm])
+        for k in (0, 700, 1500, 2000):
+            assert np.array_equal(traj.evaluate(t[k], d), sorted_vals[k])
+    allv = traj.evaluate_all(t, 3)
+    assert all(np.array_equal(a, traj.evaluate(t, d)) for d, a in enumerate(allv))

@@ -54,6 +54,11 @@ class Samples(NamedTuple):
     jerk: FloatArray
 
 
+#: Largest number of block changes along the samples for which a multi-block
+#: trajectory evaluates runs of samples as slices (else one gather per block).
+_MAX_RUNS = 64
+
+
 class Trajectory:
     """A piecewise trajectory: position and all its derivatives at any time.
 
@@ -372,6 +377,18 @@ class Trajectory:
         out = [np.empty((t.shape[0], self._n_joints)) for _ in derivatives]
         blk = self._seg_block[idx]
         local = self._seg_index[idx]
+        cuts = np.flatnonzero(blk[1:] != blk[:-1]) + 1
+        if cuts.size < _MAX_RUNS:
+            # Few runs of consecutive samples in one block (sorted times: a replanned
+            # trajectory has a handful): evaluate each run as a slice, no gathering.
+            starts = np.concatenate(([0], cuts))
+            ends = np.concatenate((cuts, [t.shape[0]]))
+            for a, b in zip(starts.tolist(), ends.tolist(), strict=True):
+                block = self._blocks[int(blk[a])]
+                vals = block.evaluate(local[a:b], x[a:b], derivatives)
+                for o, v in zip(out, vals, strict=True):
+                    o[a:b] = v
+            return out
         for k, block in enumerate(self._blocks):
             mask = blk == k
             if not mask.any():
