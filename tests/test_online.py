@@ -514,3 +514,4 @@ def test_replanned_trajectory_evaluates_the_same_sorted_or_shuffled() -> None:
             assert np.array_equal(traj.evaluate(t[k], d), sorted_vals[k])
     allv = traj.evaluate_all(t, 3)
     assert all(np.array_equal(a, traj.evaluate(t, d)) for d, a in enumerate(allv))
+    assert traj.evaluate(np.empty(0)).shape == (0, 3)  # no samples, no runs

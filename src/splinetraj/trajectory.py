@@ -375,6 +375,8 @@ class Trajectory:
         if self._single:
             return self._blocks[0].evaluate(idx, x, derivatives)
         out = [np.empty((t.shape[0], self._n_joints)) for _ in derivatives]
+        if t.shape[0] == 0:
+            return out
         blk = self._seg_block[idx]
         local = self._seg_index[idx]
         cuts = np.flatnonzero(blk[1:] != blk[:-1]) + 1
