@@ -398,6 +398,13 @@ def test_errors_many_joints_and_bad_trajectory() -> None:
         replace_via_point(old, 2, 1.0, now=0.0)
     with pytest.raises(InputError, match=r"`position` must have shape \(7,\).*\(3,\)"):
         replace_via_point(old, 2, np.zeros(3), now=0.0)
+    frozen = np.zeros(3)
+    frozen.setflags(write=False)  # a read-only array is checked like any other
+    with pytest.raises(InputError, match=r"`position` must have shape \(7,\).*\(3,\)"):
+        replace_via_point(old, 2, frozen, now=0.0)
+    good = np.zeros(7)
+    good.setflags(write=False)
+    assert replace_via_point(old, 2, good, now=0.0).evaluate(0.0).shape == (7,)
     with pytest.raises(InputError, match=r"`position` must be finite; position\[4\]=nan"):
         replace_via_point(old, 2, np.r_[np.zeros(4), np.nan, np.zeros(2)], now=0.0)
     with pytest.raises(InputError, match=r"`trajectory` must be a splinetraj Trajectory"):

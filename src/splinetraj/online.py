@@ -296,9 +296,7 @@ def _as_position(position: ArrayLike, nj: int) -> FloatArray:
         raise InputError(f"`position` must be numeric; got {position!r} ({exc})") from None
     if p.ndim == 0 and nj == 1:
         p = p.reshape(1)
-    if not p.flags.writeable:  # read-only input: copy (kernels see one array type)
-        p = p.copy()
-    elif p.shape != (nj,):
+    if p.shape != (nj,):
         raise InputError(
             f"`position` must have shape ({nj},) (one new position per joint"
             f"{'; a float is accepted for one joint' if nj == 1 else ''}); got shape {p.shape}"
@@ -306,6 +304,8 @@ def _as_position(position: ArrayLike, nj: int) -> FloatArray:
     for i, v in enumerate(p.tolist()):
         if not -_INF < v < _INF:
             raise InputError(f"`position` must be finite; position[{i}]={v!r}")
+    if not p.flags.writeable:  # read-only input: copy (kernels see one array type)
+        p = p.copy()
     return p
 
 
