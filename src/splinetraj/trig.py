@@ -489,7 +489,9 @@ def _gram_cost_impl(m, p, theta, s, kd, glx, glw, max_distinct, out):  # pragma:
                 _nb_hessians(m, p, one, glx, glw, g1)
                 cur = n_used
                 keys[cur] = th
-                grams[cur] = g1[0]
+                for a_ in range(size):
+                    for b_ in range(size):
+                        grams[cur, a_, b_] = g1[0, a_, b_]
                 n_used += 1
             last = th
         for j in range(nj):
@@ -845,7 +847,9 @@ def _nb_hessians(m, p, theta, glx, glw, out):  # pragma: no cover - compiled
     for i in range(n):
         th = theta[i]
         if th == last:
-            out[i] = out[i - 1]
+            for a_ in range(size):
+                for b_ in range(size):
+                    out[i, a_, b_] = out[i - 1, a_, b_]
             continue
         last = th
         eff = _nb_nodes(th, glx, glw, w, zs, ss)
@@ -853,16 +857,20 @@ def _nb_hessians(m, p, theta, glx, glw, out):  # pragma: no cover - compiled
         _nb_phi(m, eff, phi, ws)
         a, b, c = _nb_dparams(eff)
         for col in range(size):
-            pp[:] = 0.0
-            qq[:] = 0.0
+            for k in range(m + 1):
+                pp[k] = 0.0
+            for k in range(m):
+                qq[k] = 0.0
             if col < m:
                 pp[col] = 1.0
             else:
                 qq[col - m] = 1.0
             for _ in range(p):
                 _nb_apply_d(pp, qq, a, b, c, np_, nq)
-                pp[:] = np_
-                qq[:] = nq
+                for k in range(m + 1):
+                    pp[k] = np_[k]
+                for k in range(m):
+                    qq[k] = nq[k]
             for k in range(m + 1):
                 dmap[k, col] = pp[k]
             for k in range(m):
