@@ -184,8 +184,9 @@ def clamped_system(t, q, v0, vn, d, e, rhs):  # pragma: no cover - compiled
     """
     n = t.shape[0] - 1
     nj = q.shape[1]
+    g1 = 1.0 / (t[1] - t[0])
     for i in range(1, n):
-        g0 = 1.0 / (t[i] - t[i - 1])
+        g0 = g1  # 1/h of the interval before knot i: the previous row's g1 (same bits)
         g1 = 1.0 / (t[i + 1] - t[i])
         d[i - 1] = 2.0 * (g0 + g1)
         if i <= n - 2:
