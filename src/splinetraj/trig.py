@@ -172,50 +172,77 @@ def _nb_workspace(m):  # pragma: no cover - compiled
     return me, mo, pp, qq, k[0:m], k[m : 2 * m], xe, xo
 
 
+def _hermite_tables(max_order: int) -> FloatArray:
+    """Integer coefficients of the Hermite matrices, ``(max_order + 1, 2, M, M, J)``.
+
+    ``ME[r, k] = D^r z^k`` and ``MO[r, k] = D^r (S z^k)`` at the right knot
+    (``z = 1, S = 1``). ``D`` maps even to odd multiplying by ``A`` and odd to even
+    multiplying by ``B`` (`_nb_dparams`), with integer coefficients otherwise
+    (``D E = A S E'``, ``D (S O) = B[(1 - 2cz) O + 2z(1 - cz) O']``, rewritten per
+    power of ``z``), so ``ME[r, k] = A^alpha B^beta sum_j T[m, 0, r, k, j] c^j`` with
+    ``(alpha, beta)`` = ``((r+1)//2, r//2)`` (even data; ``(r//2, (r+1)//2)`` odd).
+    The integers (at most 124 124 for m = 6) are exact in floating point; the
+    table is built once, exactly, by running that recurrence on polynomials in ``c``.
+    """
+    big = max_order
+    n_c = big // 2 + 1  # degree in c: at most (m - 1) // 2
+    table = np.zeros((big + 1, 2, big, big, n_c))
+    for m in range(1, big + 1):
+        for odd in (0, 1):
+            for k in range(m):
+                # even part P[l] and odd part Q[l]: polynomials in c (lists of ints)
+                p_ = [[0] * n_c for _ in range(m + 1)]
+                q_ = [[0] * n_c for _ in range(m)]
+                (q_ if odd else p_)[k][0] = 1
+                for r in range(m):
+                    in_p = (r % 2 == 0) != (odd == 1)
+                    src = p_ if in_p else q_
+                    for j in range(n_c):
+                        table[m, odd, r, k, j] = sum(poly[j] for poly in src)
+                    if r == m - 1:
+                        break
+                    if in_p:  # D (even) -> odd: Q_l = (l + 1) P_{l+1}
+                        q_ = [[(l_ + 1) * p_[l_ + 1][j] for j in range(n_c)] for l_ in range(m)]
+                    else:  # D (odd) -> even: P_l = (2l + 1) Q_l - 2 c l Q_{l-1}
+                        zero = [0] * n_c
+                        p_ = [
+                            [
+                                (2 * l_ + 1) * (q_[l_] if l_ < m else zero)[j]
+                                - (2 * l_ * (q_[l_ - 1] if l_ else zero)[j - 1] if j else 0)
+                                for j in range(n_c)
+                            ]
+                            for l_ in range(m + 1)
+                        ]
+    return table
+
+
+#: `_hermite_tables` for orders up to `MAX_ORDER` (a compile-time constant in the kernels).
+_HERMITE_TABLE = _hermite_tables(MAX_ORDER)
+
+
 @njit(cache=True, nogil=True)
 def _nb_factor(m, eff, ws):  # pragma: no cover - compiled
     """Hermite matrices of length `eff`, LU-factorised in ``ws``.
 
     ``ME[r, k]`` = ``D^r z^k`` and ``MO[r, k]`` = ``D^r (S z^k)`` at ``u = +eff/2``
-    (``z = 1, S = 1``): D alternates the parity, so each step writes the other
-    part (even coefficients P, odd Q) for all m basis functions at once.
+    (``z = 1, S = 1``), from the integer tables of `_hermite_tables`: per entry a
+    Horner polynomial in ``c`` times ``A^alpha B^beta`` (as accurate as running the
+    recurrence on ``D`` numerically, about ten times faster).
     """
-    me, mo, pp, qq, piv_e, piv_o, _, _ = ws
+    me, mo, _, _, piv_e, piv_o, _, _ = ws
     a, b, c = _nb_dparams(eff)
+    top = _HERMITE_TABLE.shape[4] - 1
     for odd in range(2):
         mat = mo if odd else me
-        for k in range(m):
-            for l_ in range(m + 1):
-                pp[k, l_] = 0.0
-            for l_ in range(m):
-                qq[k, l_] = 0.0
-            if odd:
-                qq[k, k] = 1.0
-            else:
-                pp[k, k] = 1.0
+        scale = 1.0
         for r in range(m):
-            in_p = (r % 2 == 0) != (odd == 1)  # where the coefficients are now
             for k in range(m):
-                acc = 0.0
-                if in_p:
-                    for l_ in range(m + 1):
-                        acc += pp[k, l_]
-                else:
-                    for l_ in range(m):
-                        acc += qq[k, l_]
-                mat[r, k] = acc
-            if r == m - 1:
-                break
-            for k in range(m):
-                if in_p:  # D (even) -> odd
-                    for l_ in range(m):
-                        qq[k, l_] = (a * (l_ + 1.0)) * pp[k, l_ + 1]
-                else:  # D (odd) -> even
-                    prev = 0.0
-                    for l_ in range(m + 1):
-                        cur = qq[k, l_] if l_ < m else 0.0
-                        pp[k, l_] = b * ((2.0 * l_ + 1.0) * cur - (2.0 * c) * l_ * prev)
-                        prev = cur
+                acc = _HERMITE_TABLE[m, odd, r, k, top]
+                for j in range(top - 1, -1, -1):
+                    acc = acc * c + _HERMITE_TABLE[m, odd, r, k, j]
+                mat[r, k] = scale * acc
+            # the next D multiplies by A from even data, by B from odd data
+            scale *= a if (r % 2 == 0) != (odd == 1) else b
     _nb_lu(me, piv_e)
     _nb_lu(mo, piv_o)
 
