@@ -675,15 +675,16 @@ def _nb_horner1(stack, i, r, top, big_m, z, sv, out, d, k, j):  # pragma: no cov
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _nb_point(stack, s, par, back, i, x, derivs, out, k, e, od, big_m):  # pragma: no cover
+def _nb_point(stack, s, par, back, i, x, derivs, out, k, big_m):  # pragma: no cover
     """``out[d, k, :]`` = derivative ``derivs[d]`` of segment i at local time x.
 
     ``y^(r) = E_r(z) + S O_r(z)`` by Horner's rule, E from degree M-1 for the
     position (its E_M is zero) and from M otherwise. The joints' chains are
     independent and interleaved: four at a time in registers (`_nb_horner4`; the
     last group overlaps the previous one when ``nj % 4 != 0``, recomputing the same
-    values), fewer than four joints in the scratch arrays `e`, `od`. ``big_m`` is
-    ``(stack.shape[2] - 1) // 2``, passed so that callers can make it a constant.
+    values), fewer than four joints one at a time (`_nb_horner1`, also in registers).
+    ``big_m`` is ``(stack.shape[2] - 1) // 2``, passed so that callers can make it a
+    constant.
     """
     nj = stack.shape[3]
     z, sv = _nb_zs(s[i] * x - par[0, i], back[i], par[1, i], par[2, i])
@@ -702,10 +703,8 @@ def _nb_point(stack, s, par, back, i, x, derivs, out, k, e, od, big_m):  # pragm
 
 @njit(cache=True, nogil=True, inline="always")
 def _evaluate_impl(stack, s, par, back, seg, x, derivs, out, big_m):  # pragma: no cover
-    e = np.empty(stack.shape[3])
-    od = np.empty(stack.shape[3])
     for k in range(x.shape[0]):
-        _nb_point(stack, s, par, back, seg[k], x[k], derivs, out, k, e, od, big_m)
+        _nb_point(stack, s, par, back, seg[k], x[k], derivs, out, k, big_m)
 
 
 @njit(cache=True, nogil=True)
@@ -726,18 +725,31 @@ def _nb_evaluate_m3(stack, s, par, back, seg, x, derivs, out):  # pragma: no cov
 
 @njit(cache=True, nogil=True, inline="always")
 def _evaluate_times_impl(breaks, stack, s, par, back, t, derivs, out, big_m):  # pragma: no cover
-    e = np.empty(stack.shape[3])
-    od = np.empty(stack.shape[3])
     n_seg = breaks.shape[0] - 1
     t0 = breaks[0]
     tn = breaks[n_seg]
+    nj = stack.shape[3]
     i = 0
+    if derivs.shape[0] == 1 and nj < 4:
+        # One derivative of a few joints (e.g. a single joint's position): the same
+        # operations as `_nb_point`, with the derivative's degree hoisted out of the loop.
+        r = derivs[0]
+        top = big_m - 1 if r == 0 else big_m
+        for k in range(t.shape[0]):
+            tk = t[k]
+            if not (tk >= t0 and tk <= tn):
+                return k
+            i = _find(breaks, n_seg, tk, i)
+            z, sv = _nb_zs(s[i] * (tk - breaks[i]) - par[0, i], back[i], par[1, i], par[2, i])
+            for j in range(nj):
+                _nb_horner1(stack, i, r, top, big_m, z, sv, out, 0, k, j)
+        return -1
     for k in range(t.shape[0]):
         tk = t[k]
         if not (tk >= t0 and tk <= tn):
             return k
         i = _find(breaks, n_seg, tk, i)
-        _nb_point(stack, s, par, back, i, tk - breaks[i], derivs, out, k, e, od, big_m)
+        _nb_point(stack, s, par, back, i, tk - breaks[i], derivs, out, k, big_m)
     return -1
 
 
@@ -775,10 +787,8 @@ def _nb_state(stack, s, par, back, i, x, max_r):  # pragma: no cover - compiled
     """Derivatives 0..max_r of segment i at local time x: (max_r + 1, nj), C-contiguous."""
     nj = stack.shape[3]
     out = np.empty((max_r + 1, 1, nj))
-    e = np.empty(nj)
-    od = np.empty(nj)
     big_m = (stack.shape[2] - 1) // 2
-    _nb_point(stack, s, par, back, i, x, np.arange(max_r + 1), out, 0, e, od, big_m)
+    _nb_point(stack, s, par, back, i, x, np.arange(max_r + 1), out, 0, big_m)
     return out.reshape((max_r + 1, nj))
 
 
