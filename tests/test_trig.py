@@ -470,3 +470,20 @@ def test_property_derivative_bound_holds_on_the_whole_segment(m, r, theta, seed)
     for i in range(n):
         (vals,) = block.evaluate(np.full(x.size, i), x, [r])
         assert (np.abs(vals).max(axis=0) <= bound[i]).all()
+
+
+@pytest.mark.parametrize("m", [2, 3, 4, 5, 6])
+@pytest.mark.parametrize("nj", [1, 2, 3, 4, 7])
+def test_every_evaluation_path_gives_the_same_bits(m, nj) -> None:
+    """One derivative (the hoisted loop for fewer than four joints), several derivatives
+    fused, the scalar control-loop call and per-segment evaluation agree bit for bit."""
+    rng = np.random.default_rng(10 * m + nj)
+    times = np.r_[0.0, np.cumsum(rng.uniform(0.5, 1.5, 5))]
+    traj = trig_spline(times, rng.normal(size=(6, nj)), order=m)
+    t = np.linspace(times[0], times[-1], 501)
+    fused = traj.evaluate_all(t, 3)
+    for d in range(4):
+        alone = traj.evaluate(t, d)
+        assert np.array_equal(alone, fused[d])
+        for k in (0, 123, 250, 500):
+            assert np.array_equal(traj.state(t[k], 3)[d], alone[k])
