@@ -30,6 +30,7 @@ from .trig import (
     _default_scale,
     _effective,
     _exact_cost,
+    _nb_quadratic_form,
     _unit_hessian,
 )
 
@@ -376,14 +377,7 @@ def _nb_finish(qhat, lam, weight, sol, xk, pinned, unit, values, joints, out, co
             for r in range(m):
                 v[r] = lam[ii, r] * xs[i, r]
                 v[m + r] = lam[ii, m + r] * xs[i + 1, r]
-            acc = 0.0  # x^T Q x with Q symmetric: 2 sum_a v_a (Q_aa v_a / 2 + sum_b>a Q_ab v_b)
-            for fa in range(size):
-                va = v[fa]
-                row = 0.5 * qhat[ii, fa, fa] * va
-                for fb in range(fa + 1, size):
-                    row += qhat[ii, fa, fb] * v[fb]
-                acc += va * row
-            acc_all += weight[ii] * (2.0 * acc)
+            acc_all += weight[ii] * _nb_quadratic_form(qhat, ii, v, size)
         cost[j] = acc_all
 
 
@@ -467,6 +461,7 @@ def _toeplitz_impl(q, pos, ends, tau, out, cost, m):  # pragma: no cover - compi
     unit[0] = 1.0
     for r in range(1, m):
         unit[r] = unit[r - 1] * tau
+    q3 = q.reshape((1, 2 * m, 2 * m))  # one Gram matrix, in `_nb_quadratic_form`'s layout
     d_blk = np.empty((b, b))
     c_blk = np.empty((b, b))
     for ra in range(b):
@@ -556,13 +551,7 @@ def _toeplitz_impl(q, pos, ends, tau, out, cost, m):  # pragma: no cover - compi
             for r in range(m):
                 v[r] = out[i, r, j]
                 v[m + r] = out[i + 1, r, j]
-            acc = 0.0
-            for fa in range(2 * m):
-                row = 0.5 * q[fa, fa] * v[fa]
-                for fb in range(fa + 1, 2 * m):
-                    row += q[fa, fb] * v[fb]
-                acc += v[fa] * row
-            acc_all += 2.0 * acc
+            acc_all += _nb_quadratic_form(q3, 0, v, 2 * m)
         cost[j] = acc_all
         for kk in range(1, n):
             for r in range(1, m):

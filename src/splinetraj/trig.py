@@ -247,6 +247,18 @@ def _nb_factor(m, eff, ws):  # pragma: no cover - compiled
     _nb_lu(mo, piv_o)
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _nb_inverse_column(m, col, ws):  # pragma: no cover - compiled
+    """Column `col` of the inverses of the factorised even and odd Hermite matrices
+    (`_nb_factor`), left in the workspace vectors ``xe``, ``xo``."""
+    me, mo, _, _, piv_e, piv_o, xe, xo = ws
+    for r in range(m):
+        xe[r] = 1.0 if r == col else 0.0
+        xo[r] = xe[r]
+    _nb_lu_solve(me, piv_e, xe)
+    _nb_lu_solve(mo, piv_o, xo)
+
+
 @njit(cache=True, nogil=True)
 def _nb_phi(m, eff, phi, ws):  # pragma: no cover - compiled
     """Fill ``phi`` (2m, 2m): scaled Hermite data -> (E, O) coefficients, for length `eff`.
@@ -255,13 +267,9 @@ def _nb_phi(m, eff, phi, ws):  # pragma: no cover - compiled
     ``[E_0..E_{m-1}, O_0..O_{m-1}]``. The even/odd split makes two m x m systems.
     """
     _nb_factor(m, eff, ws)
-    me, mo, _, _, piv_e, piv_o, xe, xo = ws
+    xe, xo = ws[6], ws[7]
     for col in range(m):
-        for r in range(m):
-            xe[r] = 1.0 if r == col else 0.0
-            xo[r] = xe[r]
-        _nb_lu_solve(me, piv_e, xe)
-        _nb_lu_solve(mo, piv_o, xo)
+        _nb_inverse_column(m, col, ws)
         sg = 1.0 if col % 2 == 0 else -1.0
         for i in range(m):
             phi[i, col] = 0.5 * xe[i] * sg
@@ -291,7 +299,7 @@ def _hermite_impl(m, big_m, theta, s, kd, out):  # pragma: no cover - compiled
     n = theta.shape[0]
     nj = kd.shape[2]
     ws = _nb_workspace(m)
-    me, mo, _, _, piv_e, piv_o, xe, xo = ws
+    xe, xo = ws[6], ws[7]
     slots = min(_FACTOR_SLOTS, n)
     mm = m * m
     buf = np.empty(slots * (1 + 2 * mm) + 2 * m)  # one allocation for the cache
@@ -319,11 +327,7 @@ def _hermite_impl(m, big_m, theta, s, kd, out):  # pragma: no cover - compiled
                 _nb_factor(m, eff, ws)
                 keys[cur] = eff
                 for col in range(m):
-                    for r in range(m):
-                        xe[r] = 1.0 if r == col else 0.0
-                        xo[r] = xe[r]
-                    _nb_lu_solve(me, piv_e, xe)
-                    _nb_lu_solve(mo, piv_o, xo)
+                    _nb_inverse_column(m, col, ws)
                     for r in range(m):
                         c_ie[cur, r, col] = xe[r]
                         c_io[cur, r, col] = xo[r]
@@ -472,6 +476,21 @@ def _nb_setup(theta, s, par, back):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _nb_quadratic_form(q, ii, v, size):  # pragma: no cover - compiled
+    """``v^T Q v`` for the symmetric ``Q = q[ii]`` (size x size), as
+    ``2 sum_a v_a (Q_aa v_a / 2 + sum_{b>a} Q_ab v_b)``: exactly symmetric in rounding,
+    the one evaluation of the segments' Gram forms (costs of knots.py and of this module)."""
+    acc = 0.0
+    for a_ in range(size):
+        va = v[a_]
+        row = 0.5 * q[ii, a_, a_] * va
+        for b_ in range(a_ + 1, size):
+            row += q[ii, a_, b_] * v[b_]
+        acc += va * row
+    return 2.0 * acc
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _gram_cost_impl(m, p, theta, s, kd, glx, glw, max_distinct, out):  # pragma: no cover
     """``out[j]`` = sum over segments of ``(2s/eff)**(2p-1) x^T Q(theta_i) x`` (exact cost).
 
@@ -527,14 +546,7 @@ def _gram_cost_impl(m, p, theta, s, kd, glx, glw, max_distinct, out):  # pragma:
                 x[r] = kd[i, r, j] * f
                 x[m + r] = kd[i + 1, r, j] * f
                 f *= hh
-            acc = 0.0  # x^T Q x, Q symmetric (exactly: a sum of symmetric products)
-            for a_ in range(size):
-                xa = x[a_]
-                row = 0.5 * grams[cur, a_, a_] * xa
-                for b_ in range(a_ + 1, size):
-                    row += grams[cur, a_, b_] * x[b_]
-                acc += xa * row
-            out[j] += w * (2.0 * acc)
+            out[j] += w * _nb_quadratic_form(grams, cur, x, size)
     return True
 
 
