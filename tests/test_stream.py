@@ -179,3 +179,19 @@ def test_tick_overtaking_the_planner_forces_a_replan(retries: int,
     else:
         assert res.accepted and calls == [pytest.approx(0.45), pytest.approx(0.46)]
         assert res.effective_tick == 46 and res.trajectory.info["window"][0] == pytest.approx(0.46)
+
+
+def test_published_trajectories_have_every_evaluation_table_built() -> None:
+    """A replacement builds the tables of its new (trigonometric) blocks before it is
+    published, and does not rebuild the shared old ones."""
+    traj = cubic_spline(np.linspace(0.0, 7.0, 8), np.random.default_rng(3).normal(size=(8, 2)))
+    stream = SetpointStream(traj, rate=100)
+    shared = stream.trajectory._blocks[0]
+    res = stream.request_replace(3, np.array([0.5, -0.5]), method="trig", order=4)
+    assert res.accepted and shared in res.trajectory._blocks
+    trig_blocks = [b for b in res.trajectory._blocks if b.kind == "trigonometric"]
+    assert trig_blocks and all(b._stack_cache is not None for b in trig_blocks)
+    res = stream.request_replace(5, np.array([0.1, 0.2]), method="trig", order=3)
+    assert res.accepted
+    assert all(b._stack_cache is not None for b in res.trajectory._blocks
+               if b.kind == "trigonometric")

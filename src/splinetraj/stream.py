@@ -40,6 +40,15 @@ def warm_up(trajectory: Trajectory, max_derivative: int = 3) -> None:
         block.state(0, 0.0, max_derivative)
 
 
+def _warm_new_blocks(new: Trajectory, base: Trajectory, max_derivative: int = 3) -> None:
+    """`warm_up` for the blocks of `new` that `base` does not already hold (a
+    replacement shares the old blocks, whose tables the stream built before)."""
+    old = {id(b) for b in base._blocks}
+    for block in new._blocks:
+        if id(block) not in old:
+            block.state(0, 0.0, max_derivative)
+
+
 class Setpoint(NamedTuple):
     """One command of the stream.
 
@@ -330,7 +339,7 @@ class SetpointStream:
                 error = exc
                 break
             start = new.info["window"][0]
-            warm_up(new)
+            _warm_new_blocks(new, base)
             with self._lock:
                 k_now = self._k
                 if self._traj is base and (k_now == 0 or self._t0 + (k_now - 1) * self._dt < start):
