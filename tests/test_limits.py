@@ -409,6 +409,25 @@ def test_per_interval_stretches_only_what_needs_it() -> None:
     assert out.duration < scale_to_limits(traj, lim, shrink=False).duration
 
 
+def test_per_interval_repairs_a_timing_the_fixed_point_leaves_short() -> None:
+    """Found by hypothesis: quintic ends with zero end accelerations and an asymmetric
+    velocity limit. The fixed point ends 1-10 % short; stretching the free intervals by
+    the needed factor is not enough (the first interval's peak falls slowly with its
+    length), so the repair iterates (secant on the needed factor) to a feasible timing."""
+    t = [0.0, 1.35114968, 2.09764341, 2.99708187, 4.01555315, 4.93851674]
+    q = [0.79394559, -0.21435774, 0.25939988, -0.58059246, -0.77666797, -0.58658046]
+    traj = cubic_spline(t, q, start_acceleration=0.0, end_acceleration=0.0)
+    lim = Limits(max_velocity=[0.91414989], max_acceleration=[12.28761169],
+                 min_velocity=[-0.67717586])
+    out = scale_to_limits(traj, lim, method="per_interval")
+    assert check_limits(out, lim).ok and sampled_ok(out, lim)[0]
+    info = out.info["limits_scaling"]
+    never = ~np.array(info["ever_violated"])
+    assert never.any() and np.all(np.array(info["interval_factors"])[never] == 1.0)
+    np.testing.assert_allclose(np.diff(out.knot_times)[never], np.diff(t)[never], rtol=1e-14)
+    assert np.all(np.diff(out.knot_times) >= np.diff(t) * (1 - 1e-15))
+
+
 def test_per_interval_with_shrink_reaches_every_interval_at_a_limit() -> None:
     rng = np.random.default_rng(2)
     q = rng.uniform(-2.0, 2.0, (7, 7))

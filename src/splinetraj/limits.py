@@ -20,6 +20,7 @@ the spline times" (Section 5). This module is that level.
 from __future__ import annotations
 
 import importlib
+import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -829,6 +830,13 @@ def _interval_of_segments(traj: Trajectory) -> NDArray[np.intp]:
     return np.clip(idx, 0, knots.size - 2)
 
 
+def _interval_factors(traj: Trajectory, lim: Limits, n_int: int) -> FloatArray:
+    """`_needed_factors` per knot interval (the largest of its segments), (n_int,)."""
+    f = np.zeros(n_int)
+    np.maximum.at(f, _interval_of_segments(traj), _needed_factors(traj, lim))
+    return f
+
+
 def _needed_factors(traj: Trajectory, lim: Limits) -> FloatArray:
     """Per segment: the time factor that would bring each derivative within its
     limit if the segment were scaled alone, ``max_r ratio_r**(1/r)``."""
@@ -1215,12 +1223,14 @@ def _scale_per_interval(
             break  # a million times slower and still violating: give up (raised below)
         current_or_none = plan(h)
     if best is None and least_bad is not None:
-        # No feasible iterate (e.g. the budget ran out a fraction of a per cent short):
-        # stretch the free intervals of the mildest violation by its needed factor,
-        # exact for homogeneous producers and verified in every case.
+        # No feasible iterate (e.g. the budget ran out a few per cent short): stretch
+        # the free intervals of the mildest violation until it is feasible (the needed
+        # factor first, exact for homogeneous producers; see `_stretch_to_feasible`).
         repaired = _stretch_to_feasible(plan, least_bad[1], least_bad[0], free, lim)
         if repaired is not None:
             best = (float(repaired[0].sum()), repaired[0], repaired[1])
+            ever |= repaired[2] & ~free  # they violated in a visited timing
+            free |= repaired[2]
     polished = False
     fixed_point = best[0] if best is not None else None
     if polish is None:
@@ -1269,7 +1279,6 @@ def _scale_per_interval(
     _, h_best, result = best
     _raise_positions(result, lim)
     factors = h_best / h0
-    factors[~free] = 1.0  # (they are: such intervals are never touched)
     info = {
         "limits_scaling": {
             "method": "per_interval",
@@ -1456,8 +1465,7 @@ def _polish(
         traj = plan(h)
         if traj is None:
             return None
-        f = np.zeros(h.size)
-        np.maximum.at(f, _interval_of_segments(traj), _needed_factors(traj, lim))
+        f = _interval_factors(traj, lim, h.size)
         if not np.any(f > 1.0):
             return h, traj, plans[0]
         if attempt < 2:
@@ -1468,20 +1476,53 @@ def _polish(
     return None
 
 
+#: Stretch rounds `_stretch_to_feasible` may take.
+_REPAIR_ROUNDS = 24
+
+
 def _stretch_to_feasible(
     plan: Callable[[FloatArray], Trajectory | None],
     h: FloatArray,
     factor: float,
     free: NDArray[np.bool_],
     lim: Limits,
-) -> tuple[FloatArray, Trajectory] | None:
-    """Stretch the free intervals of a violating timing by its needed `factor` (> 1),
-    with a little padding for rounding; the feasible ``(h, trajectory)`` or None."""
-    for pad in (1e-12, 1e-9, 1e-6, 1e-3):
-        cand = np.where(free, h * (factor * (1.0 + pad)), h)
-        out = plan(cand)
-        if out is not None and not np.any(_needed_factors(out, lim) > 1.0):
-            return cand, out
+) -> tuple[FloatArray, Trajectory, NDArray[np.bool_]] | None:
+    """Stretch the free intervals of a violating timing by a common factor until it
+    meets the limits; the feasible ``(h, trajectory, free)`` or None.
+
+    The first factor is the needed `factor` (> 1, exact for homogeneous producers),
+    with a little padding for rounding. Re-planning couples the intervals (fixed
+    boundary values, quintic ends), so the stretched timing may still violate: the
+    next factor comes from a secant step on ``log(largest needed factor)`` against
+    ``log(stretch)``, and intervals that start violating join the free ones (as in
+    the fixed point; the secant restarts then).
+    """
+    free = free.copy()
+    stretch = factor
+    history: list[tuple[float, float]] = []  # (log stretch, log largest needed factor)
+    for _ in range(_REPAIR_ROUNDS):
+        f = None
+        for pad in (1e-12, 1e-9, 1e-6, 1e-3):
+            cand = np.where(free, h * (stretch * (1.0 + pad)), h)
+            out = plan(cand)
+            if out is None:
+                continue
+            f = _interval_factors(out, lim, h.size)
+            if not np.any(f > 1.0):
+                return cand, out, free
+        if f is None:
+            return None
+        f_max = float(f.max())
+        if np.any((f > 1.0) & ~free):
+            free |= f > 1.0
+            history = []
+        history.append((math.log(stretch), math.log(f_max)))
+        step = math.log(f_max)  # the homogeneous law: slope -1
+        if len(history) >= 2:
+            (x0, y0), (x1, y1) = history[-2], history[-1]
+            if x1 != x0 and (y1 - y0) / (x1 - x0) < 0.0:
+                step = -y1 / ((y1 - y0) / (x1 - x0))
+        stretch *= math.exp(min(max(step, math.log(f_max)), 20.0 * math.log(f_max)))
     return None
 
 
