@@ -6,10 +6,13 @@ Run: ``python benchmarks/bench_trig.py [--quick] [--accuracy-only|--timing-only]
    scale (derivative r times ``(h/2)**r``, divided by the largest such datum),
    worst of 20 random Hermite data sets, for m = 2..6 and theta from 0.05 to 6.2
    (built directly, bypassing the producers' accuracy limit). A second line per
-   order gives the growth: max |y| inside the segment over the data's scale.
+   order gives the growth: max |y| inside the segment over the data's scale. Then
+   the worst of 300 cases at each order's limit ``theta_limits(m)[1]``, and how many
+   knots the block-Toeplitz factor of the equal-interval optimum takes to freeze.
 2. Construction: ``trig_spline`` (min-jerk, order 4) vs ``cubic_spline`` at
    n = 10 .. 1e5 knots, equal and random intervals, one joint; ratios printed.
-3. Evaluation: ns per sample (7 joints and 1 joint, 1e5 sorted samples) of position and of
+3. The compiled banded solver against LAPACK ``dpbsv`` (copies of the band included).
+4. Evaluation: ns per sample (7 joints and 1 joint, 1e5 sorted samples) of position and of
    ``evaluate_all(t, 3)``, vs the cubic; ``state()`` in microseconds; the
    two-segment replanning window (min_jerk_derivatives + trig_segments, 3 knots).
 
@@ -26,7 +29,7 @@ import time
 import numpy as np
 
 from splinetraj import cubic_spline, min_jerk_derivatives, trig_segments, trig_spline
-from splinetraj.trig import TrigonometricBlock, _hermite_coefficients
+from splinetraj.trig import TrigonometricBlock, _hermite_coefficients, _unit_hessian, theta_limits
 
 THETAS = [0.05, 0.1, 0.3, math.pi / 4, 1.0, 2.0, 3.0, math.pi, 4.0, 5.0, 5.5, 1.8 * math.pi,
           1.9 * math.pi, 6.1, 6.2]
@@ -58,6 +61,49 @@ def accuracy_table(trials: int = 20) -> None:
             growth.append(grow)
         print(f"m={m}   " + " ".join(f"{e:8.1e}" for e in errs))
         print("growth " + " ".join(f"{g:8.0e}" for g in growth))
+
+
+def limit_cases(trials: int = 300) -> None:
+    """Worst knot-constraint error of `trials` random cases at each order's accuracy
+    limit ``theta_limits(m)[1]`` (where producers start raising IllConditionedError)."""
+    rng = np.random.default_rng(2024)
+    print(f"\nAt the limit: worst of {trials} cases")
+    for m in range(2, 7):
+        th = float(theta_limits(m)[1])
+        sc = (th / 2) ** np.arange(m)
+        worst = 0.0
+        for _ in range(trials):
+            kd = rng.standard_normal((2, m, 1)) / sc[None, :, None]
+            coef = _hermite_coefficients(m, np.array([th]), np.array([1.0]), kd)
+            blk = TrigonometricBlock([th], [1.0], [m], coef)
+            scale = np.abs(kd[..., 0] * sc).max()
+            for end, x in ((0, 0.0), (1, th)):
+                st = blk.state(0, x, m - 1)[:, 0]
+                worst = max(worst, float((np.abs(st - kd[end, :, 0]) * sc).max() / scale))
+        print(f"m={m} theta={th:.4f}  {worst:.1e}")
+
+
+def toeplitz_convergence() -> None:
+    """Knots the block-Toeplitz factor of the equal-interval optimum takes to freeze
+    (`knots._toeplitz_solve`; "cap" when it gives up and the banded path solves)."""
+    from splinetraj import knots
+
+    thetas = [0.1, 0.5, 1.0, 2.0, 3.0, 4.0, 5.0]
+    print("\nToeplitz factor: knots until frozen (n = 600, per theta); p = 3 jerk, 2 acceleration")
+    print("theta      " + " ".join(f"{th:6.2f}" for th in thetas))
+    for p in (3, 2):
+        for m in range(2, 7):
+            cells = []
+            for th in thetas:
+                if th > float(theta_limits(m)[1]):
+                    cells.append("     -")
+                    continue
+                qh = np.asarray(_unit_hessian(m, p, th))
+                pos = np.zeros((601, 1))
+                frozen = knots._toeplitz_solve(qh, pos, np.zeros((2, m, 1)), 0.5,
+                                               np.empty((601, m, 1)), np.empty(1))
+                cells.append("   cap" if frozen == -2 else f"{frozen:6d}")
+            print(f"m={m} p={p}   " + " ".join(cells))
 
 
 def _median_time(fn, repeat: int) -> tuple[float, float]:
@@ -95,6 +141,29 @@ def construction(quick: bool) -> None:
             f"{tne * 1e3:8.3f} [{tne_min * 1e3:6.3f}] {tne / cub:5.1f}x "
             f"{trd * 1e3:8.3f} [{trd_min * 1e3:6.3f}] {trd / cub:5.1f}x"
         )
+
+
+def banded_solver() -> None:
+    """The compiled banded LDL^T (knots' general path) against LAPACK dpbsv, the routine
+    behind scipy.linalg.solveh_banded, on the same SPD band: ns per row."""
+    from scipy.linalg.lapack import dpbsv
+
+    from splinetraj._banded import spd_band_solve
+
+    rng = np.random.default_rng(2)
+    rows = 30000
+    print(f"\nBanded SPD solve, {rows} rows, one right-hand side: best ns per row")
+    print(f"{'kd':>4} {'spd_band_solve':>15} {'dpbsv':>8} {'ratio':>7}")
+    for kd in (1, 3, 5, 9):
+        ab = np.zeros((rows, kd + 1))
+        ab[:, 0] = 2.0 * kd + 2.0  # diagonally dominant: SPD
+        ab[:, 1:] = rng.uniform(-1.0, 1.0, (rows, kd))
+        rhs = rng.standard_normal((rows, 1))
+        spd_band_solve(ab.copy(), rhs.copy())
+        ours = min(_median_time(lambda: spd_band_solve(ab.copy(), rhs.copy()), 30)[1:])
+        ref = min(_median_time(lambda: dpbsv(ab.T.copy(), rhs.copy(), lower=1,
+                                             overwrite_ab=1, overwrite_b=1), 30)[1:])
+        print(f"{kd:>4} {ours / rows * 1e9:>15.1f} {ref / rows * 1e9:>8.1f} {ours / ref:>7.2f}")
 
 
 def evaluation() -> None:
@@ -144,8 +213,11 @@ def main() -> None:
     args = ap.parse_args()
     if not args.timing_only:
         accuracy_table()
+        limit_cases()
+        toeplitz_convergence()
     if not args.accuracy_only:
         construction(args.quick)
+        banded_solver()
         evaluation()
 
 

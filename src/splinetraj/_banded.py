@@ -4,9 +4,10 @@ Why not LAPACK. ``dpbsv`` (what ``scipy.linalg.solveh_banded`` calls) is the
 reference and the tests check this kernel against it. For the narrow bands of
 this library (half-bandwidth 1..9: ``2 (m-1) - 1`` for the knot-derivative
 system of an order-m trigonometric spline) its unblocked factorisation makes two
-BLAS calls per row, and the call overhead dominates: 50-75 ns per row on our
-machines against about 10 ns for this kernel, whose loops are unrolled for the
-bandwidth (the measurements are in ``docs/trig.md``). There is no
+BLAS calls per row, and the call overhead dominates: ``python
+benchmarks/bench_trig.py --timing-only`` times both on one band (40-75 ns per row for
+``dpbsv`` at half-bandwidths 1-5 against 12-20 ns for this kernel, whose loops are
+unrolled for the bands of orders 3 and 4; 138 against 69 ns at 9). There is no
 block-tridiagonal or small-band SPD solver in numpy or scipy that avoids it.
 
 Numerics. LDLᵀ without pivoting is Cholesky without the square roots: for a

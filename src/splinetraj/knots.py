@@ -385,9 +385,10 @@ def _nb_finish(qhat, lam, weight, sol, xk, pinned, unit, values, joints, out, co
 #: a block-Toeplitz system is taken as converged (a few rounding errors).
 _STEADY_TOL = 4.0 * np.finfo(np.float64).eps
 
-#: Knots the block-Toeplitz factorisation may take to converge (14-23 for m = 3..6;
-#: order 2 with the jerk objective is slow: 33-150 for theta in [1, 5], ~11 000 at
-#: theta = 0.1); beyond, the banded path solves.
+#: Knots the block-Toeplitz factorisation may take to converge (`python
+#: benchmarks/bench_trig.py --accuracy-only` prints them: 14-23 for m = 3..6 and
+#: theta <= 3, up to ~100 near theta = 4; order 2 with the jerk objective 34-150 for
+#: theta >= 1 and more for shorter segments); beyond, the banded path solves.
 _STEADY_CAP = 256
 
 
@@ -438,7 +439,7 @@ def _toeplitz_impl(q, pos, ends, tau, out, cost, m):  # pragma: no cover - compi
     ``D`` on the diagonal and ``C`` (``A[k+1, k]``) below, both from the one scaled
     Gram matrix ``q`` (2m, 2m). Block LDL^T: ``S_1 = D``,
     ``S_{k+1} = D - C S_k^-1 C^T``, ``L_k = C S_k^-1``. The Schur complements
-    converge geometrically (typically in 15-25 knots); once a step changes them by
+    converge geometrically (14-23 knots for theta <= 3; `_STEADY_CAP`); once a step changes them by
     less than `_STEADY_TOL` relative, the last factor is reused for every later
     knot (a perturbation at the level of the rounding errors of the factorisation
     itself), so the O(n) part is two block sweeps with no division.

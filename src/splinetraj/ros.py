@@ -32,7 +32,8 @@ breakpoint of the trajectory (where a cubic's jerk jumps). Between two
 breakpoints a cubic or quintic segment is a polynomial of degree <= 5, which
 the controller's quintic reproduces exactly (up to rounding); trigonometric
 segments are reproduced with the error of quintic Hermite interpolation,
-O(period**6) (e.g. ~1e-13 rad for the paper's Example I at 100 Hz).
+O(period**6) (e.g. 8e-14 rad for ``examples/two_joints.yaml`` planned as trig4, exported
+at 100 Hz: docs/cli.md).
 ``time_from_start`` has nanosecond resolution: a breakpoint that is not a
 whole number of nanoseconds lies up to 0.5 ns inside one quintic interval,
 which adds about ``|jerk jump| * 0.5e-9 s * T**2 / 8`` (T: interval length) to

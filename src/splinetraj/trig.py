@@ -161,15 +161,13 @@ def _nb_workspace(m):  # pragma: no cover - compiled
     """Scratch arrays for `_nb_factor` / `_nb_phi` (allocated once per kernel call), as
     views of two buffers: allocations dominate the online window's small kernels."""
     mm = m * m
-    f = np.zeros(4 * mm + 3 * m)
+    f = np.zeros(2 * mm + 2 * m)
     k = np.empty(2 * m, dtype=np.intp)
     me = f[0:mm].reshape((m, m))
     mo = f[mm : 2 * mm].reshape((m, m))
-    pp = f[2 * mm : 3 * mm + m].reshape((m, m + 1))
-    qq = f[3 * mm + m : 4 * mm + m].reshape((m, m))
-    xe = f[4 * mm + m : 4 * mm + 2 * m]
-    xo = f[4 * mm + 2 * m : 4 * mm + 3 * m]
-    return me, mo, pp, qq, k[0:m], k[m : 2 * m], xe, xo
+    xe = f[2 * mm : 2 * mm + m]
+    xo = f[2 * mm + m : 2 * mm + 2 * m]
+    return me, mo, k[0:m], k[m : 2 * m], xe, xo
 
 
 def _hermite_tables(max_order: int) -> FloatArray:
@@ -185,7 +183,7 @@ def _hermite_tables(max_order: int) -> FloatArray:
     table is built once, exactly, by running that recurrence on polynomials in ``c``.
     """
     big = max_order
-    n_c = big // 2 + 1  # degree in c: at most (m - 1) // 2
+    n_c = big // 2 + 1  # degree in c: at most m // 2 (m = 6 uses c**3)
     table = np.zeros((big + 1, 2, big, big, n_c))
     for m in range(1, big + 1):
         for odd in (0, 1):
@@ -227,9 +225,9 @@ def _nb_factor(m, eff, ws):  # pragma: no cover - compiled
     ``ME[r, k]`` = ``D^r z^k`` and ``MO[r, k]`` = ``D^r (S z^k)`` at ``u = +eff/2``
     (``z = 1, S = 1``), from the integer tables of `_hermite_tables`: per entry a
     Horner polynomial in ``c`` times ``A^alpha B^beta`` (as accurate as running the
-    recurrence on ``D`` numerically, about ten times faster).
+    recurrence on ``D`` numerically, and cheaper).
     """
-    me, mo, _, _, piv_e, piv_o, _, _ = ws
+    me, mo, piv_e, piv_o, _, _ = ws
     a, b, c = _nb_dparams(eff)
     top = _HERMITE_TABLE.shape[4] - 1
     for odd in range(2):
@@ -251,7 +249,7 @@ def _nb_factor(m, eff, ws):  # pragma: no cover - compiled
 def _nb_inverse_column(m, col, ws):  # pragma: no cover - compiled
     """Column `col` of the inverses of the factorised even and odd Hermite matrices
     (`_nb_factor`), left in the workspace vectors ``xe``, ``xo``."""
-    me, mo, _, _, piv_e, piv_o, xe, xo = ws
+    me, mo, piv_e, piv_o, xe, xo = ws
     for r in range(m):
         xe[r] = 1.0 if r == col else 0.0
         xo[r] = xe[r]
@@ -267,7 +265,7 @@ def _nb_phi(m, eff, phi, ws):  # pragma: no cover - compiled
     ``[E_0..E_{m-1}, O_0..O_{m-1}]``. The even/odd split makes two m x m systems.
     """
     _nb_factor(m, eff, ws)
-    xe, xo = ws[6], ws[7]
+    xe, xo = ws[4], ws[5]
     for col in range(m):
         _nb_inverse_column(m, col, ws)
         sg = 1.0 if col % 2 == 0 else -1.0
@@ -299,7 +297,7 @@ def _hermite_impl(m, big_m, theta, s, kd, out):  # pragma: no cover - compiled
     n = theta.shape[0]
     nj = kd.shape[2]
     ws = _nb_workspace(m)
-    xe, xo = ws[6], ws[7]
+    xe, xo = ws[4], ws[5]
     slots = min(_FACTOR_SLOTS, n)
     mm = m * m
     buf = np.empty(slots * (1 + 2 * mm) + 2 * m)  # one allocation for the cache
@@ -579,8 +577,8 @@ def _gram_cost(
 
 
 # sin x = x P(x^2) for |x| <= pi/4 + a few ulps, P of degree 6 (highest coefficient
-# first): the minimax fit of sin(x)/x in relative error (Remez exchange in 50-digit
-# mpmath; approximation error 3.3e-18), so sin is correct to about one ulp (Horner, like
+# first): the minimax fit of sin(x)/x in relative error (a one-off Remez exchange in
+# 50-digit mpmath, not part of the package), so sin is correct to about one ulp (Horner, like
 # libm's 0.5-1 ulp; tests/test_trig.py checks it against mpmath) with two multiply-adds
 # fewer than the Taylor series of the same accuracy. cos = sqrt(1 - sin^2) (no
 # cancellation: sin^2 <= 1/2 there; about 1.5 ulp), cheaper than a second series.
@@ -1342,9 +1340,8 @@ def _default_scale(t: FloatArray, m: int) -> float:
 
 
 def _as_order(value: Any, name: str = "order") -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise InputError(f"`{name}` must be an integer in {MIN_ORDER}..{MAX_ORDER}; got {value!r}")
-    if not MIN_ORDER <= int(value) <= MAX_ORDER:
+    if (isinstance(value, bool) or not isinstance(value, (int, np.integer))
+            or not MIN_ORDER <= int(value) <= MAX_ORDER):
         raise InputError(f"`{name}` must be an integer in {MIN_ORDER}..{MAX_ORDER}; got {value!r}")
     return int(value)
 
