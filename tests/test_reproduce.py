@@ -54,6 +54,26 @@ def test_report_verdicts_are_recomputed_from_the_table(table, run):
     report = (out / "report.md").read_text()
     recomputed = evaluate_claims(table)
     assert [c["verdict"] for c in res["conclusions"]] == [r.verdict for r in recomputed]
+
+    def value(ref: str, metric: str) -> float:  # "example.method" or "f x example.method"
+        factor, _, ref = ref.rpartition(" x ")
+        example, method = ref.split(".", 1)
+        return (float(factor) if factor else 1.0) * table[example][method][metric]
+
+    for r in recomputed:
+        # each comparison uses the table's numbers, and the verdict follows from them
+        held = 0
+        for chk in r.checks:
+            lhs, rhs = value(chk.lhs, chk.metric), value(chk.rhs, chk.metric)
+            assert (chk.lhs_value, chk.rhs_value) == pytest.approx((lhs, rhs), rel=1e-12)
+            held += (lhs < rhs) if chk.relation == "<" else (lhs > rhs)
+        n = len(r.checks)
+        if r.claim.mode == "mixed":
+            expected = "holds" if 0 < held < n else "does not hold"
+        else:
+            expected = ("holds" if held == n else "does not hold" if held == 0
+                        else f"holds in part ({held} of {n} checks)")
+        assert r.verdict == expected
     for r in recomputed:
         assert f"### {r.claim.source}: {r.verdict}" in report
         for chk in r.checks:

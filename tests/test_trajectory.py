@@ -202,7 +202,8 @@ def test_time_scaled_laws(three_joints):
 
 
 def test_mixed_blocks_and_from_polynomials():
-    """Two polynomial families of different degree, spliced with _assemble."""
+    """Two polynomial trajectories of different degree, spliced with _assemble (which
+    merges them into one zero-padded block; several blocks: the next test)."""
     a = Trajectory.from_polynomials([0.0, 1.0, 2.0], [[0.0, 1.0], [1.0, 1.0]])  # linear pieces
     b = Trajectory.from_polynomials([2.0, 3.0], [[2.0, 1.0, 0.0, 0.5]])  # a cubic
     pieces = a._pieces(0, 2) + b._pieces(0, 1)
@@ -215,6 +216,34 @@ def test_mixed_blocks_and_from_polynomials():
     assert mixed.to_ppoly()(2.5) == pytest.approx(2.5625)
     back = Trajectory.from_json(mixed.to_json())
     np.testing.assert_array_equal(back.evaluate(x, 1), mixed.evaluate(x, 1))
+
+
+def test_several_blocks_every_evaluation_path():
+    """Two blocks of different degree alternating over 80 segments: sorted times take the
+    run-by-run path, shuffled ones (more than 64 block changes) the gather path; both
+    agree with `state`, `evaluate_segment`, `to_ppoly` and the JSON round trip."""
+    n = 80
+    lin = PolynomialBlock(np.stack([np.arange(n // 2, dtype=float), np.ones(n // 2)], 1)[:, :, None])
+    cub = PolynomialBlock(np.tile([0.0, 1.0, 0.0, 0.5], (n // 2, 1))[:, :, None])
+    seg_block = np.arange(n) % 2
+    seg_index = np.arange(n) // 2
+    traj = Trajectory(np.arange(n + 1.0), [lin, cub], seg_block, seg_index, scalar_joint=True)
+    assert len(traj._blocks) == 2 and not traj._single
+    t = np.linspace(0.0, n, 4001)
+    i = np.minimum(np.floor(t).astype(int), n - 1)
+    x = t - i
+    expected = np.where(i % 2 == 0, i // 2 + x, x + 0.5 * x**3)
+    for d, exp in enumerate([expected, np.where(i % 2 == 0, 1.0, 1.0 + 1.5 * x**2)]):
+        got = traj.evaluate(t, d)
+        np.testing.assert_allclose(got, exp, rtol=0, atol=1e-12)
+        perm = np.random.default_rng(0).permutation(t.size)
+        assert np.array_equal(traj.evaluate(t[perm], d), got[perm])
+    for k in (0, 1234, 2500, 4000):
+        assert np.array_equal(traj.state(t[k], 1), [traj.evaluate(t[k]), traj.evaluate(t[k], 1)])
+    np.testing.assert_allclose(traj.evaluate_segment(3, [0.0, 0.5, 1.0])[:, 0], [0.0, 0.5625, 1.5])
+    np.testing.assert_allclose(traj.to_ppoly()(t), expected, rtol=0, atol=1e-12)
+    back = Trajectory.from_json(traj.to_json())
+    assert np.array_equal(back.evaluate(t), traj.evaluate(t))
 
 
 def test_constructor_validation():
@@ -241,3 +270,12 @@ def test_evaluate_segment_closed_intervals(one_joint):
         tr.evaluate_segment(4, 0.0)
     with pytest.raises(TimeDomainError, match=r"local_time\[0\]=2.5 for segment 0 with h=2.0"):
         tr.evaluate_segment(0, 2.5)
+
+
+def test_from_polynomials_leaves_the_callers_arrays_alone() -> None:
+    coeffs = np.array([[0.0, 1.0, 0.5], [1.5, 2.0, -0.5]])
+    breaks = np.array([0.0, 1.0, 2.0])
+    traj = Trajectory.from_polynomials(breaks, coeffs)
+    assert coeffs.flags.writeable and breaks.flags.writeable
+    coeffs[:] = 0.0  # the trajectory holds its own copy
+    assert float(traj.evaluate(1.5)) == 1.5 + 2.0 * 0.5 - 0.5 * 0.25

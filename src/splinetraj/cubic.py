@@ -146,9 +146,6 @@ def _polynomial_trajectory(
     info: dict[str, object],
     via: NDArray[np.bool_] | None = None,
 ) -> Trajectory:
-    for val in info.values():
-        if isinstance(val, np.ndarray):
-            val.setflags(write=False)
     return Trajectory._trusted(
         breaks,  # a fresh array made by this module (as_times copies the user's)
         PolynomialBlock(coeffs),

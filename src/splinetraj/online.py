@@ -28,7 +28,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._hermite import hermite_inverse_exact, hermite_unit
 from ._segments import BLOCK_TYPES, PolynomialBlock, SegmentBlock
-from ._validation import as_choice
+from ._validation import as_choice, as_float_array, check_finite
 from .exceptions import InputError, ReplanError
 from .trajectory import Trajectory
 from .trig import (
@@ -320,10 +320,7 @@ def _as_now(now: Any) -> float:
 
 
 def _as_derivatives(derivatives: ArrayLike, m: int, nj: int) -> FloatArray:
-    try:
-        d = np.asarray(derivatives, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"`derivatives` must be numeric; got {derivatives!r} ({exc})") from None
+    d = as_float_array(derivatives, "derivatives")
     if d.ndim == 1 and nj == 1 and d.shape == (m - 1,):
         d = d.reshape(m - 1, 1)
     if d.shape != (m - 1, nj):
@@ -331,9 +328,7 @@ def _as_derivatives(derivatives: ArrayLike, m: int, nj: int) -> FloatArray:
             f"`derivatives` must have shape ({m - 1}, {nj}) (derivatives 1..{m - 1} at the "
             f"new knot, one column per joint); got shape {d.shape}"
         )
-    if not np.isfinite(d).all():
-        r, jj = (int(x) for x in np.argwhere(~np.isfinite(d))[0])
-        raise InputError(f"`derivatives` must be finite; derivatives[{r}, {jj}]={d[r, jj]!r}")
+    check_finite(d, "derivatives")
     return d
 
 

@@ -204,8 +204,12 @@ class Trajectory:
         scalar_joint: bool,
     ) -> Trajectory:
         """Producers' constructor: one block holding every segment in order, inputs
-        already validated by the producer (no checks, no copies: `breaks` must be a
-        fresh array that nobody else holds)."""
+        already validated by the producer (no checks, no copies: `breaks` and the arrays
+        in `info` must be fresh arrays that nobody else holds; they are flagged
+        read-only)."""
+        for val in (info or {}).values():
+            if isinstance(val, np.ndarray):
+                val.setflags(write=False)
         n_seg = breaks.shape[0] - 1
         self = object.__new__(cls)
         self._set(
@@ -257,14 +261,10 @@ class Trajectory:
                 f"got {np.shape(coefficients)}"
             )
         check_finite(c, "coefficients")
-        n = c.shape[0]
-        return cls(
-            breaks,
-            [PolynomialBlock(c)],
-            np.zeros(n, dtype=np.intp),
-            np.arange(n),
-            method=method,
-            scalar_joint=scalar,
+        # `breaks` is a fresh validated copy (as_times); the coefficients are copied so
+        # that the caller's array is not flagged read-only.
+        return cls._trusted(
+            breaks, PolynomialBlock(c.copy()), method=method, info=None, scalar_joint=scalar
         )
 
     # ------------------------------------------------------------ properties

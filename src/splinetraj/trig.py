@@ -1446,9 +1446,6 @@ def _exact_cost(block: TrigonometricBlock, kd: FloatArray, m: int, p: int) -> Fl
 def _trajectory(
     t: FloatArray, block: TrigonometricBlock, m: int, scalar: bool, info: dict[str, Any]
 ) -> Trajectory:
-    for val in info.values():
-        if isinstance(val, np.ndarray):
-            val.setflags(write=False)
     return Trajectory._trusted(
         t,  # validated by as_times, which returns a fresh array
         block,
