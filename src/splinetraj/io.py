@@ -811,14 +811,7 @@ def sample_times(trajectory: Trajectory, rate: float) -> FloatArray:
     """
     if not (isinstance(rate, (int, float)) and math.isfinite(rate) and rate > 0):
         raise InputError(f"`rate` must be a finite number > 0 Hz; got {rate!r}")
-    dt = 1.0 / float(rate)
-    t0, tn = trajectory.breakpoints[0], trajectory.breakpoints[-1]
-    n = int(np.floor((tn - t0) / dt * (1.0 + 1e-12))) + 1
-    times = t0 + dt * np.arange(n)
-    times[-1] = min(times[-1], tn)
-    if tn - times[-1] > 1e-9 * dt:
-        times = np.append(times, tn)
-    return times
+    return trajectory._sample_grid(1.0 / float(rate), include_end=True)
 
 
 def _iter_samples(

@@ -670,14 +670,20 @@ class Trajectory:
             dt = 1.0 / as_finite_scalar(rate, "rate", positive=True)
         else:
             dt = as_finite_scalar(period, "period", positive=True)
+        times = self._sample_grid(dt, include_end)
+        q, qd, qdd, qddd = self.evaluate_all(times, 3)
+        return Samples(times, q, qd, qdd, qddd)
+
+    def _sample_grid(self, dt: float, include_end: bool) -> FloatArray:
+        """``t_0 + k dt`` up to ``t_n`` (by multiplication: no drift), plus ``t_n``
+        itself when `include_end` and the grid misses it (the times of :meth:`sample`)."""
         t0, tn = self._breaks[0], self._breaks[-1]
         n = int(np.floor((tn - t0) / dt * (1.0 + 1e-12))) + 1
         times = t0 + dt * np.arange(n)
         times[-1] = min(times[-1], tn)
         if include_end and tn - times[-1] > 1e-9 * dt:
             times = np.append(times, tn)
-        q, qd, qdd, qddd = self.evaluate_all(times, 3)
-        return Samples(times, q, qd, qdd, qddd)
+        return times
 
     # ------------------------------------------------------------ conversion
     def to_ppoly(self) -> Any:
