@@ -8,6 +8,8 @@ ruckig's ``Ruckig.calculate`` on a comparable 7-joint state-to-state problem, in
   trajectory. Median and 99th percentile of single-call wall times.
 * End to end: ``SetpointStream.request_replace`` (plan, build the new blocks'
   evaluation tables, publish), each request applied to the previous result.
+* Evaluation of a replanned trajectory (several blocks) at sorted times, against the
+  cubic it came from.
 * Per tick: ``SetpointStream.tick()`` at 1 kHz over a whole 7-joint trajectory,
   before and after a replacement (the latter has polynomial and trigonometric blocks).
 * ruckig: ``Ruckig(7).calculate(input, trajectory)`` for random current states
@@ -173,6 +175,29 @@ def time_ruckig(n: int) -> tuple[float, float, int]:
     return med, p99, ok
 
 
+def time_replanned_evaluation() -> list[tuple[str, float, float]]:
+    """ns per sample of ``evaluate`` and ``evaluate_all(t, 3)`` at 1e5 sorted times: an
+    8-knot 7-joint cubic, and the same replanned twice (a trig and a quintic window)."""
+    rng = np.random.default_rng(0)
+    cubic = cubic_spline(np.linspace(0.0, 7.0, 8), rng.normal(size=(8, 7)))
+    once = replace_via_point(cubic, 3, rng.normal(size=7), now=1.0, method="trig", order=4)
+    twice = replace_via_point(once, 5, rng.normal(size=7), now=3.5, method="quintic", order=4)
+    t = np.linspace(0.0, 7.0, 100000)
+    rows = []
+    for name, traj in (("cubic", cubic), ("replanned twice", twice)):
+        per = []
+        for fn in (lambda traj=traj: traj.evaluate(t), lambda traj=traj: traj.evaluate_all(t, 3)):
+            fn()
+            ts = []
+            for _ in range(15):
+                t0 = time.perf_counter()
+                fn()
+                ts.append(time.perf_counter() - t0)
+            per.append(float(np.median(ts)) / t.size * 1e9)
+        rows.append((name, per[0], per[1]))
+    return rows
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer requests (smoke run)")
@@ -205,6 +230,9 @@ def main(argv: list[str] | None = None) -> int:
                 med, p99, acc = time_requests(method, equalize, n)
                 print(f"{method:>8} equalize={str(equalize):<5}: {n} requests ({acc} accepted), "
                       f"median {med:.1f} us, p99 {p99:.1f} us, median/ruckig {med / rk_med:.2f}")
+        print("\n# Evaluating a replanned trajectory, 7 joints, 1e5 sorted samples (ns/sample)")
+        for name, pos, allv in time_replanned_evaluation():
+            print(f"{name:>16}: position {pos:.1f}, evaluate_all(3) {allv:.1f}")
         print("\n# SetpointStream.tick() at 1 kHz, 7 joints (us)")
         for replanned in (False, True):
             med, p99, n = time_ticks(replanned)

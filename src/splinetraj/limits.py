@@ -1016,7 +1016,8 @@ def scale_to_limits(
     tolerance, inside the trust region), an unpolished converged fixed point
     has every free interval at one of its limits to within `tolerance`. Neither
     is a proven global minimum (polishing from other starts, the uniform timing
-    or equal intervals, reached durations within 0.3 % on benchmark sets; for
+    or equal intervals, reached durations within 0.3 % on benchmark sets in a one-off
+    experiment; for
     trigonometric splines eq (7)'s ``s = n pi / (m T_tot)`` couples every
     segment to the total duration, which the re-plans take into account).
     ``info['limits_scaling']`` says what was reached (``converged``,

@@ -798,8 +798,8 @@ def _splice(
 ) -> Trajectory:
     """Old segments ``0..keep-1``, the rows of `block`, old segments ``c..``.
 
-    Shares the old blocks and appends `block` as one more block (no data copied),
-    so the cost does not grow with the trajectory. Blocks no segment uses any more
+    Shares the old blocks and appends `block` as one more block (no coefficient data
+    copied; only O(n_segments) list work). Blocks no segment uses any more
     are dropped; beyond ``_MAX_BLOCKS`` blocks, those of one family are merged and
     their unused rows dropped (:func:`_compact`), which keeps evaluation, which
     visits every block, cheap.
