@@ -65,7 +65,6 @@ _REFINE_STEPS = 8
 #: does not count towards a polynomial's degree when its roots are sought.
 _DEGREE_RTOL = 1e-14
 
-_DERIVATIVE_NAMES = {1: "velocity", 2: "acceleration", 3: "jerk"}
 
 #: Per-interval scaling gives up when the duration has grown by this factor.
 _MAX_STRETCH = 1e6
@@ -78,9 +77,6 @@ _POLISH_ITERATIONS = 30
 _POLISH_FTOL = 1e-4
 _TRUST = float(np.log(2.0))
 
-#: At most this many polish rounds; another one only after a relative gain above _POLISH_GAIN.
-_POLISH_ROUNDS = 1
-_POLISH_GAIN = 1e-3
 
 
 # ====================================================================== Limits
@@ -222,8 +218,8 @@ class Limits:
     @property
     def derivative_orders(self) -> tuple[int, ...]:
         """Derivative orders that have limits (1 velocity, 2 acceleration, 3 jerk)."""
-        names = _DERIVATIVE_NAMES.items()
-        return tuple(r for r, q in names if getattr(self, f"max_{q}") is not None)
+        return tuple(r for r, q in enumerate(QUANTITIES)
+                     if r >= 1 and getattr(self, f"max_{q}") is not None)
 
     def _check_joints(self, n_joints: int) -> None:
         if self._n_joints is not None and self._n_joints != n_joints:
@@ -1248,22 +1244,16 @@ def _scale_per_interval(
             best = (float(tight[0].sum()), tight[0], tight[1])
             tightened = True
     polish_rounds = 0
-    while (polish and polish_rounds < _POLISH_ROUNDS and free.any()
-           and float(h.sum()) <= _MAX_STRETCH * float(h0.sum())):
-        # Each round re-centres the trust region; another round only after a gain.
-        polish_rounds += 1
+    if polish and free.any() and float(h.sum()) <= _MAX_STRETCH * float(h0.sum()):
+        polish_rounds = 1  # one round (the trust region is centred on the best timing)
         h_round = best[1] if best is not None else h
         cand = _polish(plan, h_round, free, lower, lim)
-        if cand is None:
-            break
-        polish_plans += cand[2]
-        gain = best is None or float(cand[0].sum()) < best[0] * (1 - _POLISH_GAIN)
-        if best is None or float(cand[0].sum()) < best[0] * (1 - 1e-12):
-            best = (float(cand[0].sum()), cand[0], cand[1])
-            polished = True
-            converged = True
-        if not gain:
-            break
+        if cand is not None:
+            polish_plans += cand[2]
+            if best is None or float(cand[0].sum()) < best[0] * (1 - 1e-12):
+                best = (float(cand[0].sum()), cand[0], cand[1])
+                polished = True
+                converged = True
     if best is not None and polished:
         tight = _tighten(plan, best[1], best[2], free, lower, lim)
         if tight is not None and float(tight[0].sum()) < best[0]:

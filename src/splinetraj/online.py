@@ -429,9 +429,6 @@ class _WindowTensors:
         )
         self.final = tf.reshape(-1, ne)
         self.size = size
-        self.m = m
-        self.r = np.arange(m, dtype=float)
-        self.r.setflags(write=False)
         self.kd_rows = np.array([m] + list(range(size + 1, 3 * m)), dtype=np.intp)
         for arr in (self.expo, self.table, self.final):
             arr.setflags(write=False)
