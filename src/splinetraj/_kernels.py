@@ -14,7 +14,6 @@ import numpy as np
 from numba import njit
 
 __all__ = [
-    "DOMAIN_OK",
     "locate",
     "locate_one",
     "poly_eval_local",
@@ -23,9 +22,6 @@ __all__ = [
     "poly_state",
     "poly_state_local",
 ]
-
-#: Returned by kernels when every sample lay in the domain.
-DOMAIN_OK = -1
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -59,7 +55,7 @@ def locate_one(breaks, tk):  # pragma: no cover - compiled
 @njit(cache=True, nogil=True)
 def locate(breaks, t, idx):  # pragma: no cover - compiled
     """Fill `idx` with the segment of each time; return the first sample outside
-    ``[breaks[0], breaks[-1]]`` (or NaN), or DOMAIN_OK."""
+    ``[breaks[0], breaks[-1]]`` (or NaN), or -1."""
     n_seg = breaks.shape[0] - 1
     t0 = breaks[0]
     tn = breaks[n_seg]
@@ -97,7 +93,7 @@ def poly_eval_one(breaks, cr, t, out):  # pragma: no cover - compiled
     """One derivative from pre-differentiated coefficients.
 
     cr (n_seg, deg_r+1, nj) ascending powers of local time (already multiplied by
-    the derivative factors), out (ns, nj). Returns the first bad sample or DOMAIN_OK.
+    the derivative factors), out (ns, nj). Returns the first bad sample or -1.
     """
     n_seg = cr.shape[0]
     deg = cr.shape[1] - 1

@@ -4,8 +4,9 @@ A :class:`~splinetraj.Trajectory` is a sequence of segments over breakpoints
 ``t_0 < ... < t_n``. Segments of one family (polynomials of any degree, or
 trigonometric segments of any order) live together in one *block*, which
 evaluates all samples that fall in its segments with a few array operations.
-A trajectory holds at most one block per family, so evaluation loops over
-families (at most two), never over segments or samples.
+A trajectory holds a few blocks (one per producer call: replanning appends one and
+merges blocks of a family beyond eight, see online.py), so evaluation loops over
+blocks, never over segments or samples.
 
 Every block works in *local time*: ``x = t - t_start`` of the segment, in
 seconds. A block never looks at the segment's end time, so a segment cut short

@@ -72,7 +72,8 @@ class Trajectory:
     breakpoints : (n_segments + 1,) array
         Strictly increasing segment boundaries, seconds.
     blocks : sequence of SegmentBlock
-        At most one block per segment family (private API, see ``_segments``).
+        The segment blocks (private API, see ``_segments``); segments of one family
+        may be spread over several blocks (replanning appends one per request).
     segment_block, segment_index : (n_segments,) int arrays
         Segment ``i`` is segment ``segment_index[i]`` of ``blocks[segment_block[i]]``.
     via : (n_segments + 1,) bool array, optional

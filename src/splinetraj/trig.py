@@ -969,18 +969,16 @@ def _effective(theta: FloatArray) -> tuple[FloatArray, NDArray[np.bool_]]:
 
 
 def _hermite_coefficients(
-    m: int, theta: FloatArray, scale: FloatArray, kd: FloatArray, big_m: int | None = None
+    m: int, theta: FloatArray, scale: FloatArray, kd: FloatArray
 ) -> FloatArray:
-    """(E, O) coefficients (n, 2 big_m, nj) of segments with Hermite data ``kd`` (n+1, m, nj)."""
-    big_m = m if big_m is None else big_m
-    shape = (theta.shape[0], 2 * big_m, kd.shape[2])
-    out = np.empty(shape) if big_m == m else np.zeros(shape)  # the kernel writes 2m rows
+    """(E, O) coefficients (n, 2m, nj) of segments with Hermite data ``kd`` (n+1, m, nj)."""
+    out = np.empty((theta.shape[0], 2 * m, kd.shape[2]))  # the kernel writes every entry
     kd = np.ascontiguousarray(kd)
-    fast = _HERMITE_BY_ORDER.get(m) if big_m == m else None
+    fast = _HERMITE_BY_ORDER.get(m)
     if fast is not None:
         fast(theta, scale, kd, out)
     else:
-        _nb_hermite(m, big_m, theta, scale, kd, out)
+        _nb_hermite(m, m, theta, scale, kd, out)
     return out
 
 
