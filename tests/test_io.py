@@ -421,6 +421,15 @@ def test_limits_file(tmp_path: Path) -> None:
     np.testing.assert_array_equal(lim["max_acceleration"], [150.0, 150.0])
     p = _write(tmp_path, "l.yaml", "max_velocity: .inf\n")
     assert np.isinf(read_limits(p, 1, None)["max_velocity"][0])
+    # per joint too (docs/limits.md: inf means "no limit for this joint")
+    p = _write(tmp_path, "l2.yaml", "max_velocity: [.inf, 2]\nmax_jerk: .inf\n")
+    lim = read_limits(p, 2, None)
+    np.testing.assert_array_equal(lim["max_velocity"], [np.inf, 2.0])
+    np.testing.assert_array_equal(lim["max_jerk"], [np.inf, np.inf])
+    for text in ("max_position: [.inf, 1]\nmin_position: [0, 0]\n", "max_velocity: -.inf\n",
+                 "max_velocity: [.nan, 1]\n"):
+        with pytest.raises(FileFormatError, match="non-finite"):
+            read_limits(_write(tmp_path, "l3.yaml", text), 2, None)
 
 
 LIMITS_BAD = {

@@ -470,9 +470,10 @@ def _csv_header(
 
 
 def _field_array(
-    value: Any, name: str, p: Path, shape: tuple[int, ...], what: str
+    value: Any, name: str, p: Path, shape: tuple[int, ...], what: str, *, inf: float = 0.0
 ) -> FloatArray:
-    """Convert a nested list to a float array of `shape`, naming the field."""
+    """Convert a nested list to a float array of `shape`, naming the field (`inf`: see
+    `_field_scalar`)."""
     where = f"{p}: field `{name}`"
     if isinstance(value, (str, bytes, Mapping)):
         raise FileFormatError(f"{where}: expected {what}; got {type(value).__name__} {value!r}")
@@ -493,16 +494,19 @@ def _field_array(
                 f"{where}: expected {shape[0]} values ({what}); got {len(value)} "
                 "(wrong number of joints)"
             )
-        return np.array([_field_scalar(v, f"{name}[{i}]", p) for i, v in enumerate(value)])
-    return np.array(_field_scalar(value, name, p))
+        return np.array([_field_scalar(v, f"{name}[{i}]", p, inf=inf)
+                         for i, v in enumerate(value)])
+    return np.array(_field_scalar(value, name, p, inf=inf))
 
 
-def _field_scalar(value: Any, name: str, p: Path) -> float:
+def _field_scalar(value: Any, name: str, p: Path, *, inf: float = 0.0) -> float:
+    """A finite number, naming the field; `inf` (``+inf``) is accepted too when given
+    (a limit that means "none")."""
     where = f"{p}: field `{name}`"
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise FileFormatError(f"{where}: non-numeric value {value!r}")
     x = float(value)
-    if not math.isfinite(x):
+    if not math.isfinite(x) and not (inf != 0.0 and x == inf):
         raise FileFormatError(f"{where}: non-finite value {value!r}")
     return x
 
@@ -678,11 +682,12 @@ def read_limits(
             raise FileFormatError(
                 f"{p}: unknown field `{key}` (known: unit, {', '.join(LIMIT_FIELDS)})"
             )
+        # .inf: no limit (velocity, acceleration and jerk maxima; bounds are finite)
+        inf = 0.0 if key.endswith("_position") else np.inf
         if isinstance(val, Sequence) and not isinstance(val, str):
-            arr = _field_array(val, key, p, (n_joints,), "one per joint")
+            arr = _field_array(val, key, p, (n_joints,), "one per joint", inf=inf)
         else:
-            x = _field_scalar_inf(val, key, p)
-            arr = np.full(n_joints, x)
+            arr = np.full(n_joints, _field_scalar(val, key, p, inf=inf))
         if key.startswith("max_") and key != "max_position" and np.any(arr <= 0):
             i = int(np.argmax(arr <= 0))
             raise FileFormatError(f"{p}: field `{key}[{i}]`: must be > 0; got {arr[i]!r}")
@@ -697,12 +702,6 @@ def read_limits(
     if not out:
         raise FileFormatError(f"{p}: no limits given (fields: {', '.join(LIMIT_FIELDS)})")
     return out
-
-
-def _field_scalar_inf(value: Any, name: str, p: Path) -> float:
-    if isinstance(value, float) and math.isinf(value) and value > 0:
-        return value
-    return _field_scalar(value, name, p)
 
 
 # ========================================================= saved trajectory
