@@ -246,10 +246,11 @@ def _nb_factor(m, eff, ws):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _nb_inverse_column(m, col, ws):  # pragma: no cover - compiled
+def _nb_inverse_column(m, col, me, mo, piv_e, piv_o, xe, xo):  # pragma: no cover
     """Column `col` of the inverses of the factorised even and odd Hermite matrices
-    (`_nb_factor`), left in the workspace vectors ``xe``, ``xo``."""
-    me, mo, piv_e, piv_o, xe, xo = ws
+    (`_nb_factor`, the workspace's arrays), left in ``xe``, ``xo``. The arrays are
+    passed, not the workspace tuple (`_nb_phi`, once per distinct length; the
+    per-segment path of `_hermite_impl` writes it out, see there)."""
     for r in range(m):
         xe[r] = 1.0 if r == col else 0.0
         xo[r] = xe[r]
@@ -265,9 +266,9 @@ def _nb_phi(m, eff, phi, ws):  # pragma: no cover - compiled
     ``[E_0..E_{m-1}, O_0..O_{m-1}]``. The even/odd split makes two m x m systems.
     """
     _nb_factor(m, eff, ws)
-    xe, xo = ws[4], ws[5]
+    me, mo, piv_e, piv_o, xe, xo = ws
     for col in range(m):
-        _nb_inverse_column(m, col, ws)
+        _nb_inverse_column(m, col, me, mo, piv_e, piv_o, xe, xo)
         sg = 1.0 if col % 2 == 0 else -1.0
         for i in range(m):
             phi[i, col] = 0.5 * xe[i] * sg
@@ -297,7 +298,7 @@ def _hermite_impl(m, big_m, theta, s, kd, out):  # pragma: no cover - compiled
     n = theta.shape[0]
     nj = kd.shape[2]
     ws = _nb_workspace(m)
-    xe, xo = ws[4], ws[5]
+    me, mo, piv_e, piv_o, xe, xo = ws
     slots = min(_FACTOR_SLOTS, n)
     mm = m * m
     buf = np.empty(slots * (1 + 2 * mm) + 2 * m)  # one allocation for the cache
@@ -325,7 +326,14 @@ def _hermite_impl(m, big_m, theta, s, kd, out):  # pragma: no cover - compiled
                 _nb_factor(m, eff, ws)
                 keys[cur] = eff
                 for col in range(m):
-                    _nb_inverse_column(m, col, ws)
+                    # `_nb_inverse_column` written out: as an inlined call with array
+                    # arguments it cost 40 % more instructions here (callgrind), once
+                    # per column and segment with random intervals.
+                    for r in range(m):
+                        xe[r] = 1.0 if r == col else 0.0
+                        xo[r] = xe[r]
+                    _nb_lu_solve(me, piv_e, xe)
+                    _nb_lu_solve(mo, piv_o, xo)
                     for r in range(m):
                         c_ie[cur, r, col] = xe[r]
                         c_io[cur, r, col] = xo[r]
