@@ -29,7 +29,8 @@ import time
 import numpy as np
 
 from splinetraj import cubic_spline, min_jerk_derivatives, trig_segments, trig_spline
-from splinetraj.trig import TrigonometricBlock, _hermite_coefficients, _unit_hessian, theta_limits
+from splinetraj.trig import TrigonometricBlock, theta_limits
+from splinetraj.trig.block import _segment_coefficients, _unit_gram
 
 THETAS = [0.05, 0.1, 0.3, math.pi / 4, 1.0, 2.0, 3.0, math.pi, 4.0, 5.0, 5.5, 1.8 * math.pi,
           1.9 * math.pi, 6.1, 6.2]
@@ -48,7 +49,7 @@ def accuracy_table(trials: int = 20) -> None:
             worst = grow = 0.0
             for _ in range(trials):
                 kd = rng.standard_normal((2, m, 1)) / sc[None, :, None]
-                coef = _hermite_coefficients(m, np.array([th]), np.array([s]), kd)
+                coef = _segment_coefficients(m, np.array([th]), np.array([s]), kd)
                 blk = TrigonometricBlock([th], [s], [m], coef)
                 scale = np.abs(kd[..., 0] * sc).max()
                 for end, x in ((0, 0.0), (1, h)):
@@ -74,7 +75,7 @@ def limit_cases(trials: int = 300) -> None:
         worst = 0.0
         for _ in range(trials):
             kd = rng.standard_normal((2, m, 1)) / sc[None, :, None]
-            coef = _hermite_coefficients(m, np.array([th]), np.array([1.0]), kd)
+            coef = _segment_coefficients(m, np.array([th]), np.array([1.0]), kd)
             blk = TrigonometricBlock([th], [1.0], [m], coef)
             scale = np.abs(kd[..., 0] * sc).max()
             for end, x in ((0, 0.0), (1, th)):
@@ -85,8 +86,8 @@ def limit_cases(trials: int = 300) -> None:
 
 def toeplitz_convergence() -> None:
     """Knots the block-Toeplitz factor of the equal-interval optimum takes to freeze
-    (`knots._toeplitz_solve`; "cap" when it gives up and the banded path solves)."""
-    from splinetraj import knots
+    (`trig._knot_kernels._toeplitz_solve`; "cap" when it gives up and the banded path solves)."""
+    from splinetraj.trig._knot_kernels import _toeplitz_solve
 
     thetas = [0.1, 0.5, 1.0, 2.0, 3.0, 4.0, 5.0]
     print("\nToeplitz factor: knots until frozen (n = 600, per theta); p = 3 jerk, 2 acceleration")
@@ -98,9 +99,9 @@ def toeplitz_convergence() -> None:
                 if th > float(theta_limits(m)[1]):
                     cells.append("     -")
                     continue
-                qh = np.asarray(_unit_hessian(m, p, th))
+                qh = np.asarray(_unit_gram(m, p, th))
                 pos = np.zeros((601, 1))
-                frozen = knots._toeplitz_solve(qh, pos, np.zeros((2, m, 1)), 0.5,
+                frozen = _toeplitz_solve(qh, pos, np.zeros((2, m, 1)), 0.5,
                                                np.empty((601, m, 1)), np.empty(1))
                 cells.append("   cap" if frozen == -2 else f"{frozen:6d}")
             print(f"m={m} p={p}   " + " ".join(cells))

@@ -13,7 +13,6 @@ from numpy.polynomial import polynomial as P
 from scipy.integrate import quad
 
 from splinetraj import Trajectory, cubic_spline
-from splinetraj._segments import SegmentBlock
 from splinetraj.exceptions import InputError, TimeDomainError
 from splinetraj.metrics import (
     FIGURES_OF_MERIT,
@@ -25,6 +24,7 @@ from splinetraj.metrics import (
     peak_jerk,
     peak_velocity,
 )
+from splinetraj.segments import SegmentBlock
 
 EX1_T = [0.0, 2.0, 4.0, 6.0, 8.0]
 KNOTS = [120.0, 60.0, 80.0, 120.0, 0.0]

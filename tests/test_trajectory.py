@@ -10,8 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from splinetraj import Samples, Trajectory, cubic_spline
-from splinetraj._segments import PolynomialBlock
 from splinetraj.exceptions import FileFormatError, InputError, TimeDomainError
+from splinetraj.segments import PolynomialBlock
 
 T = np.array([0.0, 2.0, 3.0, 5.0, 8.0])
 Q = np.array([120.0, 60.0, 80.0, 120.0, 0.0])
@@ -58,7 +58,7 @@ def test_properties(three_joints):
 def test_arrays_are_read_only(three_joints):
     tr = three_joints
     for arr in (tr.breakpoints, tr.knot_times, tr.knot_positions, tr.via_mask,
-                tr.info["knot_velocities"], tr._blocks[0].coefficients):
+                tr.info["knot_velocities"], tr.blocks[0].coefficients):
         with pytest.raises(ValueError, match="read-only"):
             arr[0] = 1.0
     with pytest.raises(AttributeError):
@@ -202,13 +202,13 @@ def test_time_scaled_laws(three_joints):
 
 
 def test_mixed_blocks_and_from_polynomials():
-    """Two polynomial trajectories of different degree, spliced with _assemble (which
-    merges them into one zero-padded block; several blocks: the next test)."""
+    """Two polynomial trajectories of different degree, their blocks concatenated into
+    one zero-padded block (several blocks: the next test)."""
     a = Trajectory.from_polynomials([0.0, 1.0, 2.0], [[0.0, 1.0], [1.0, 1.0]])  # linear pieces
     b = Trajectory.from_polynomials([2.0, 3.0], [[2.0, 1.0, 0.0, 0.5]])  # a cubic
-    pieces = a._pieces(0, 2) + b._pieces(0, 1)
-    mixed = Trajectory._assemble(np.array([0.0, 1.0, 2.0, 3.0]), pieces, via=[True] * 4,
-                                 method="mixed", info=None, scalar_joint=True)
+    merged = PolynomialBlock.concatenate(a.blocks + b.blocks)
+    mixed = Trajectory([0.0, 1.0, 2.0, 3.0], [merged], [0, 0, 0], [0, 1, 2],
+                       method="mixed", scalar_joint=True)
     x = np.array([0.5, 1.5, 2.5, 3.0])
     np.testing.assert_allclose(mixed.evaluate(x), [0.5, 1.5, 2.5 + 0.5 * 0.125, 3.5])
     np.testing.assert_allclose(mixed.evaluate(x, 3), [0.0, 0.0, 3.0, 3.0])
@@ -228,7 +228,7 @@ def test_several_blocks_every_evaluation_path():
     seg_block = np.arange(n) % 2
     seg_index = np.arange(n) // 2
     traj = Trajectory(np.arange(n + 1.0), [lin, cub], seg_block, seg_index, scalar_joint=True)
-    assert len(traj._blocks) == 2 and not traj._single
+    assert len(traj.blocks) == 2 and not traj._single
     t = np.linspace(0.0, n, 4001)
     i = np.minimum(np.floor(t).astype(int), n - 1)
     x = t - i

@@ -9,12 +9,11 @@ from __future__ import annotations
 
 from . import exceptions
 from .cubic import cubic_spline
-from .knots import min_jerk_derivatives
 from .limits import Limits, LimitsCheck, check_limits, scale_to_limits
 from .online import replace_via_point
-from .stream import ReplaceResult, Setpoint, SetpointStream
+from .online.stream import ReplaceResult, Setpoint, SetpointStream
 from .trajectory import Samples, Trajectory
-from .trig import trig_segments, trig_spline
+from .trig import min_jerk_derivatives, trig_segments, trig_spline
 
 __version__ = "0.1.0"
 

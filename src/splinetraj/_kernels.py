@@ -1,11 +1,18 @@
-"""Compiled evaluation kernels (numba).
+"""Compiled kernels (numba) of the polynomial family and the shared locator.
 
-One pass over the samples: locate the segment (O(1) for sorted times thanks to
-the previous sample's segment as a hint, a binary search otherwise), then
-Horner for every requested derivative. This is what makes evaluation as fast
-as scipy's compiled ``PPoly`` while keeping the library pure Python.
+Evaluation: one pass over the samples: locate the segment (O(1) for sorted times
+thanks to the previous sample's segment as a hint, a binary search otherwise), then
+Horner for every requested derivative. This is what makes evaluation as fast as
+scipy's compiled ``PPoly`` while keeping the library pure Python. Construction: the
+clamped cubic's system and Hermite coefficients, the online Hermite window
+(:mod:`splinetraj.online.hermite_window`) and its small SPD solve; and the
+validation gate's scans.
 
-Kernels are compiled on first use and cached on disk (``cache=True``).
+Kernels are compiled on first use and cached on disk (``cache=True``). Two of them
+are inlined by kernels of other files, and numba's disk cache is keyed per file:
+`_find` (the half-open segment rule, by ``trig._eval_kernels``) and `_nb_spd_solve`
+(by ``trig._kernels``' window). After editing either, delete the ``__pycache__``
+folders of ``splinetraj/trig`` (docs/architecture.md, "Compiled kernels").
 """
 
 from __future__ import annotations
@@ -14,6 +21,7 @@ import numpy as np
 from numba import njit
 
 __all__ = [
+    "hermite_window",
     "locate",
     "locate_one",
     "poly_eval_local",
@@ -235,3 +243,86 @@ def all_finite(x):  # pragma: no cover - compiled
         if not (x[k] - x[k] == 0.0):
             return False
     return True
+
+
+@njit(cache=True, nogil=True)
+def _nb_spd_solve(a, b):  # pragma: no cover - compiled
+    """Solve ``a x = b`` in place (x into `b`) for a small symmetric positive definite
+    `a` scaled to a unit diagonal: Gaussian elimination without pivoting, which is
+    stable for SPD matrices. Used on the real-time path instead of LAPACK (no BLAS
+    threads, no call overhead on a 1x1..3x3 system)."""
+    nu = a.shape[0]
+    nj = b.shape[1]
+    for c in range(nu):
+        piv = a[c, c]
+        for r in range(c + 1, nu):
+            f = a[r, c] / piv
+            if f != 0.0:
+                for k in range(c, nu):
+                    a[r, k] -= f * a[c, k]
+                for j in range(nj):
+                    b[r, j] -= f * b[c, j]
+    for r in range(nu - 1, -1, -1):
+        for j in range(nj):
+            acc = b[r, j]
+            for k in range(r + 1, nu):
+                acc -= a[r, k] * b[k, j]
+            b[r, j] = acc / a[r, r]
+
+
+@njit(cache=True, nogil=True)
+def hermite_window(table, expo, m, h1, h2, y, solve, coef):  # pragma: no cover - compiled
+    """Compiled core of the two-segment Hermite window (see
+    `online.hermite_window._WindowTensors`):
+    ``flat = table @ powers``; if `solve`, the knot derivatives
+    ``d = -H^-1 M z`` (Jacobi-scaled Gaussian elimination of the SPD system,
+    written into ``y[2m+1:]``); then both segments' coefficients ``A @ y``."""
+    ne = expo.shape[0]
+    pw = np.empty(2 * ne)
+    for k in range(ne):
+        pw[k] = h1 ** expo[k]
+        pw[ne + k] = h2 ** expo[k]
+    nrow = table.shape[0]
+    flat = np.zeros(nrow)
+    for i in range(nrow):
+        acc = 0.0
+        for k in range(2 * ne):
+            acc += table[i, k] * pw[k]
+        flat[i] = acc
+    nu = m - 1
+    size = 2 * m
+    nz = size + 1
+    nj = y.shape[1]
+    nh = nu * nu
+    nm = nu * nz
+    if solve:
+        a = np.empty((nu, nu))
+        sc = np.empty(nu)
+        for i in range(nu):
+            sc[i] = 1.0 / np.sqrt(flat[i * nu + i])
+        for i in range(nu):
+            for j in range(nu):
+                a[i, j] = flat[i * nu + j] * sc[i] * sc[j]
+        b = np.zeros((nu, nj))
+        for i in range(nu):
+            for k in range(nz):
+                w = flat[nh + i * nz + k] * sc[i]
+                if w != 0.0:
+                    for j in range(nj):
+                        b[i, j] -= w * y[k, j]
+        _nb_spd_solve(a, b)
+        for i in range(nu):
+            for j in range(nj):
+                y[nz + i, j] = b[i, j] * sc[i]
+    ny = 3 * m
+    base = nh + nm
+    for sgm in range(2):
+        for p in range(size):
+            row = base + (sgm * size + p) * ny
+            for j in range(nj):
+                coef[sgm, p, j] = 0.0
+            for k in range(ny):
+                w = flat[row + k]
+                if w != 0.0:
+                    for j in range(nj):
+                        coef[sgm, p, j] += w * y[k, j]

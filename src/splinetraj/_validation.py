@@ -158,3 +158,21 @@ def as_derivative_order(value: Any, name: str = "derivative") -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
         raise InputError(f"`{name}` must be a non-negative integer; got {value!r}")
     return int(value)
+
+
+def as_order(value: Any, name: str, lo: int, hi: int) -> int:
+    """Validate an order: an integer (not a bool) in ``lo..hi``."""
+    if (isinstance(value, bool) or not isinstance(value, (int, np.integer))
+            or not lo <= int(value) <= hi):
+        raise InputError(f"`{name}` must be an integer in {lo}..{hi}; got {value!r}")
+    return int(value)
+
+
+def as_time_scale(value: Any) -> float | None:
+    """Validate an optional time scale ``s`` (rad/s): None, or a finite scalar > 0."""
+    if value is None:
+        return None
+    arr = as_float_array(value, "time_scale")
+    if arr.ndim != 0 or not np.isfinite(arr) or float(arr) <= 0:
+        raise InputError(f"`time_scale` must be a finite scalar > 0 (rad/s); got {value!r}")
+    return float(arr)

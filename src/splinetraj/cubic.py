@@ -14,9 +14,10 @@ from scipy.linalg import lapack, solve_banded
 
 from . import _kernels
 from ._hermite import hermite_unit
-from ._segments import PolynomialBlock
 from ._validation import as_boundary, as_choice, as_knots, as_times
 from .exceptions import InputError
+from .limits.replan import register_replanner
+from .segments import PolynomialBlock
 from .trajectory import Trajectory
 
 __all__ = ["cubic_spline", "ACCELERATION_METHODS"]
@@ -402,3 +403,6 @@ def _extra_knots(
         },
         via=via,
     )
+
+
+register_replanner("cubic_spline", cubic_spline)

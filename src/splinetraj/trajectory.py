@@ -15,6 +15,7 @@ Arrays are time-major: evaluating at ``n_samples`` times gives
 
 from __future__ import annotations
 
+import bisect
 import json
 from collections.abc import Mapping, Sequence
 from types import MappingProxyType
@@ -24,9 +25,16 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _kernels
-from ._segments import BLOCK_TYPES, PolynomialBlock, SegmentBlock, readonly
 from ._validation import as_choice, as_derivative_order, as_finite_scalar, as_float_array, fmt
 from .exceptions import FileFormatError, InputError, TimeDomainError
+from .segments import (
+    BLOCK_TYPES,
+    MAX_BLOCKS,
+    PolynomialBlock,
+    SegmentBlock,
+    compact_blocks,
+    readonly,
+)
 
 __all__ = ["Trajectory", "Samples"]
 
@@ -328,6 +336,21 @@ class Trajectory:
     def segment_kinds(self) -> tuple[str, ...]:
         """Family of each segment: ``'polynomial'`` or ``'trigonometric'``."""
         return tuple(self._blocks[b].kind for b in self._seg_block)
+
+    @property
+    def blocks(self) -> tuple[SegmentBlock, ...]:
+        """The segment blocks (immutable), see :mod:`splinetraj.segments`."""
+        return self._blocks
+
+    @property
+    def segment_block(self) -> NDArray[np.intp]:
+        """Segment ``i`` lives in ``blocks[segment_block[i]]``, read-only."""
+        return self._seg_block
+
+    @property
+    def segment_index(self) -> NDArray[np.intp]:
+        """Segment ``i`` is row ``segment_index[i]`` of its block, read-only."""
+        return self._seg_index
 
     def __repr__(self) -> str:
         return (
@@ -756,9 +779,121 @@ class Trajectory:
         info["time_stretch"] = k * float(self._info.get("time_stretch", 1.0))
         return info
 
-    # ------------------------------------------------------- splice (private)
-    def _pieces(self, i0: int, i1: int) -> list[tuple[SegmentBlock, int]]:
-        return [(self._blocks[self._seg_block[i]], int(self._seg_index[i])) for i in range(i0, i1)]
+    # ------------------------------------------------------------ splice
+    def splice(
+        self,
+        block: SegmentBlock,
+        times: Sequence[float],
+        *,
+        method: str = "replanned",
+        info: Mapping[str, Any] | None = None,
+    ) -> Trajectory:
+        """This trajectory with the segments over ``[times[0], times[-1]]`` replaced by
+        the segments of `block`: the one way to replace a run of segments.
+
+        Parameters
+        ----------
+        block : SegmentBlock
+            The new segments, ``len(times) - 1`` of them, in local time of their own
+            starts ``times[i]``, with this trajectory's number of joints.
+        times : sequence of float
+            Strictly increasing breakpoints of the new segments, seconds. ``times[0]``
+            lies in ``[t_0, t_n)``: if it is not a breakpoint, the segment containing it
+            is kept up to it (cut short: it evaluates bit for bit as before) and it
+            becomes a breakpoint that is not a via point. ``times[-1]`` must be a
+            breakpoint. The interior times are via points.
+        method, info
+            Of the new trajectory.
+
+        Returns
+        -------
+        Trajectory
+            Shares the blocks of this one (no coefficient data copied) and appends
+            `block`; blocks no segment uses any more are dropped, and beyond
+            ``MAX_BLOCKS`` blocks those of one family and layout are merged holding only
+            the rows in use (:func:`~splinetraj.segments.compact_blocks`), so successive
+            splices stay O(1) amortised per block and evaluation stays cheap. Every kept
+            segment evaluates bit for bit as before.
+
+        Raises
+        ------
+        InputError
+            `times` not increasing, outside the domain, not ending at a breakpoint, or
+            not one more than the block's segments; a block with other joints.
+
+        Examples
+        --------
+        >>> from splinetraj import cubic_spline
+        >>> from splinetraj.segments import PolynomialBlock
+        >>> traj = cubic_spline([0.0, 1.0, 2.0], [0.0, 1.0, 0.0])
+        >>> hold = PolynomialBlock([[[0.5], [0.0]]])  # q = 0.5 on one segment
+        >>> new = traj.splice(hold, [0.5, 2.0])
+        >>> new.breakpoints.tolist(), new.via_mask.tolist()
+        ([0.0, 0.5, 2.0], [True, False, True])
+        >>> float(new.evaluate(1.5)), bool(new.evaluate(0.25) == traj.evaluate(0.25))
+        (0.5, True)
+        """
+        bl = self._breaks.tolist()
+        t_new = [float(x) for x in times]
+        n_new = block.n_segments
+        if len(t_new) != n_new + 1:
+            raise InputError(
+                f"`times` must hold block.n_segments + 1 = {n_new + 1} breakpoints; "
+                f"got {len(t_new)}"
+            )
+        if block.n_joints != self._n_joints:
+            raise InputError(
+                f"`block` has {block.n_joints} joints but the trajectory has {self._n_joints}"
+            )
+        for i in range(n_new):
+            if not t_new[i] < t_new[i + 1]:
+                raise InputError(
+                    f"`times` must be strictly increasing; times[{i + 1}]={fmt(t_new[i + 1])} "
+                    f"<= times[{i}]={fmt(t_new[i])}"
+                )
+        t0, t1 = t_new[0], t_new[-1]
+        if not bl[0] <= t0 < bl[-1]:
+            raise TimeDomainError(
+                f"`times[0]` must lie in [{fmt(bl[0])}, {fmt(bl[-1])}) s; got {fmt(t0)}"
+            )
+        c = bisect.bisect_left(bl, t1)
+        if c == len(bl) or bl[c] != t1:
+            raise InputError(f"`times[-1]`={fmt(t1)} s must be a breakpoint of the trajectory")
+        via = self._via.tolist()
+        keep = bisect.bisect_left(bl, t0)  # old segments 0..keep-1 stay (the last cut at t0)
+        if bl[keep] == t0:
+            head, head_via = bl[: keep + 1], via[: keep + 1]
+        else:
+            head, head_via = bl[:keep] + [t0], via[:keep] + [False]
+        blocks = list(self._blocks)
+        pos = len(blocks)
+        blocks.append(block)
+        sb = self._seg_block.tolist()
+        si = self._seg_index.tolist()
+        seg_block = sb[:keep] + [pos] * n_new + sb[c:]
+        seg_index = si[:keep] + list(range(n_new)) + si[c:]
+        present = set(seg_block)
+        if len(present) < len(blocks):  # drop blocks that no segment uses any more
+            remap: dict[int, int] = {}
+            kept: list[SegmentBlock] = []
+            for i, b in enumerate(blocks):
+                if i in present:
+                    remap[i] = len(kept)
+                    kept.append(b)
+            blocks = kept
+            seg_block = [remap[b] for b in seg_block]
+        if len(blocks) > MAX_BLOCKS:
+            blocks, seg_block, seg_index = compact_blocks(blocks, seg_block, seg_index)
+        return Trajectory._from_parts(
+            np.array(head + t_new[1:-1] + bl[c:]),
+            tuple(blocks),
+            np.array(seg_block, dtype=np.intp),
+            np.array(seg_index, dtype=np.intp),
+            via=np.array(head_via + [True] * (n_new - 1) + via[c:], dtype=bool),
+            method=method,
+            info=info or {},
+            scalar_joint=self._scalar_joint,
+        )
 
     @classmethod
     def _from_parts(
@@ -773,9 +908,9 @@ class Trajectory:
         info: Mapping[str, Any],
         scalar_joint: bool,
     ) -> Trajectory:
-        """Unchecked constructor for trusted producers on hot paths (online
-        replanning): the arrays must be new, consistent and not shared with the
-        caller; they are flagged read-only, not copied or validated."""
+        """Unchecked constructor of :meth:`splice` (a hot path of online replanning):
+        the arrays must be new, consistent and not shared with the caller; they are
+        flagged read-only, not copied or validated."""
         self = object.__new__(cls)
         self._set(
             readonly(np.asarray(breakpoints, dtype=np.float64)),
@@ -788,49 +923,6 @@ class Trajectory:
             scalar_joint,
         )
         return self
-
-    @staticmethod
-    def _assemble(
-        breakpoints: FloatArray,
-        pieces: Sequence[tuple[SegmentBlock, int]],
-        *,
-        via: ArrayLike,
-        method: str,
-        info: Mapping[str, Any] | None,
-        scalar_joint: bool,
-    ) -> Trajectory:
-        """Build from ``(block, index)`` pairs, sharing blocks (no data copied
-        unless a family is split across several source blocks)."""
-        families: dict[str, list[SegmentBlock]] = {}
-        for blk, _ in pieces:
-            lst = families.setdefault(blk.kind, [])
-            if not any(b is blk for b in lst):
-                lst.append(blk)
-        blocks: list[SegmentBlock] = []
-        where: dict[int, tuple[int, int]] = {}
-        for kind, lst in families.items():
-            if len(lst) == 1:
-                where[id(lst[0])] = (len(blocks), 0)
-                blocks.append(lst[0])
-            else:
-                merged = BLOCK_TYPES[kind].concatenate(lst)
-                off = 0
-                for b in lst:
-                    where[id(b)] = (len(blocks), off)
-                    off += b.n_segments
-                blocks.append(merged)
-        seg_block = np.array([where[id(b)][0] for b, _ in pieces], dtype=np.intp)
-        seg_index = np.array([where[id(b)][1] + i for b, i in pieces], dtype=np.intp)
-        return Trajectory(
-            breakpoints,
-            blocks,
-            seg_block,
-            seg_index,
-            via=via,
-            method=method,
-            info=info,
-            scalar_joint=scalar_joint,
-        )
 
     # ------------------------------------------------------------ save/load
     def to_dict(self) -> dict[str, Any]:

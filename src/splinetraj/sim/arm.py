@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .._segments import readonly
+from ..segments import readonly
 from ..exceptions import InputError
 
 __all__ = ["ArmModel", "load_model", "MODEL_NAMES"]

@@ -340,7 +340,7 @@ def test_successive_replacements_same_and_neighbouring_knots(first: str, second:
         a, b = new.info["window"]
         assert_same_outside(traj, new, a, b)
         assert new.knot_times.shape == tk.shape
-        assert len(new._blocks) <= 8
+        assert len(new.blocks) <= 8
         traj = new
         history.append(new)
     assert len(history) >= 6
@@ -358,8 +358,8 @@ def test_many_successive_replacements_stay_compact() -> None:
         check_continuity(new, ORDERS[(k // 2) % 2], window_junctions(new))
         a, b = new.info["window"]
         assert_same_outside(traj, new, a, b)
-        assert len(new._blocks) <= 8
-        assert sum(blk.n_segments for blk in new._blocks) <= 3 * new.n_segments + 8
+        assert len(new.blocks) <= 8
+        assert sum(blk.n_segments for blk in new.blocks) <= 3 * new.n_segments + 8
         traj = new
 
 
@@ -510,7 +510,7 @@ def test_replanned_trajectory_evaluates_the_same_sorted_or_shuffled() -> None:
     traj = cubic_spline(np.linspace(0.0, 7.0, 8), rng.normal(size=(8, 3)))
     traj = replace_via_point(traj, 3, rng.normal(size=3), now=1.0, method="trig", order=4)
     traj = replace_via_point(traj, 5, rng.normal(size=3), now=3.5, method="quintic", order=4)
-    assert len(traj._blocks) >= 2
+    assert len(traj.blocks) >= 2
     t = np.linspace(0.0, 7.0, 2001)
     perm = rng.permutation(t.size)
     for d in range(4):

@@ -4,16 +4,16 @@ A :class:`~splinetraj.Trajectory` is a sequence of segments over breakpoints
 ``t_0 < ... < t_n``. Segments of one family (polynomials of any degree, or
 trigonometric segments of any order) live together in one *block*, which
 evaluates all samples that fall in its segments with a few array operations.
-A trajectory holds a few blocks (one per producer call: replanning appends one and
-merges blocks of a family beyond eight, see online.py), so evaluation loops over
-blocks, never over segments or samples.
+A trajectory holds a few blocks (one per producer call: :meth:`Trajectory.splice`
+appends one and merges blocks of a family beyond `MAX_BLOCKS`), so evaluation loops
+over blocks, never over segments or samples.
 
 Every block works in *local time*: ``x = t - t_start`` of the segment, in
 seconds. A block never looks at the segment's end time, so a segment cut short
 (e.g. when a replanned trajectory takes over in its middle) evaluates exactly
 as before, bit for bit.
 
-This module is private. The protocol below is what a new family implements.
+The protocol below is what a new family implements (docs/architecture.md).
 """
 
 from __future__ import annotations
@@ -34,6 +34,8 @@ __all__ = [
     "BLOCK_TYPES",
     "register_block",
     "derivative_factors",
+    "compact_blocks",
+    "MAX_BLOCKS",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -267,3 +269,38 @@ class PolynomialBlock(SegmentBlock):
     def from_dict(cls, data: dict[str, Any]) -> PolynomialBlock:
         return cls(np.array(data["coefficients"], dtype=np.float64))
 
+
+
+#: A trajectory made by :meth:`~splinetraj.Trajectory.splice` holds at most this many
+#: blocks; beyond it the blocks of each family and layout are merged (at most 5
+#: remain: cubic, quintic, septic, trig order 3 and 4), so successive replacements
+#: stay O(1) amortised.
+MAX_BLOCKS = 8
+
+
+def compact_blocks(
+    blocks: Sequence[SegmentBlock], seg_block: list[int], seg_index: list[int]
+) -> tuple[list[SegmentBlock], list[int], list[int]]:
+    """One block per family and coefficient layout (degree, order), holding only
+    the rows in use: rows are copied unchanged, so every segment evaluates bit for
+    bit as before. Returns the new ``(blocks, segment_block, segment_index)``."""
+    kinds: dict[tuple[str, int], list[int]] = {}
+    for i, b in enumerate(blocks):
+        # Merge only blocks of one family *and* one coefficient layout: padding a
+        # lower degree/order changes the rounding of some evaluation paths.
+        width = int(getattr(b, "coefficients", np.empty((0, 0))).shape[1])
+        kinds.setdefault((b.kind, width), []).append(i)
+    new_blocks: list[SegmentBlock] = []
+    where: dict[tuple[int, int], tuple[int, int]] = {}
+    for (kind, _), members in kinds.items():
+        parts = []
+        n_rows = 0
+        for i in members:
+            rows = sorted({r for b, r in zip(seg_block, seg_index, strict=True) if b == i})
+            parts.append(blocks[i].take(rows))
+            for k, r in enumerate(rows):
+                where[(i, r)] = (len(new_blocks), n_rows + k)
+            n_rows += len(rows)
+        new_blocks.append(parts[0] if len(parts) == 1 else BLOCK_TYPES[kind].concatenate(parts))
+    pairs = [where[(b, r)] for b, r in zip(seg_block, seg_index, strict=True)]
+    return new_blocks, [p[0] for p in pairs], [p[1] for p in pairs]

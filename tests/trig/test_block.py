@@ -19,19 +19,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from splinetraj import cubic_spline, trig_segments, trig_spline
+from splinetraj._quadrature import gauss_legendre
 from splinetraj.exceptions import IllConditionedError, InputError
 from splinetraj.knots import min_jerk_derivatives
 from splinetraj.trajectory import Trajectory
-from splinetraj.trig import (
-    ACCURACY,
-    TrigonometricBlock,
-    _batch_hessians,
-    _gauss_legendre,
-    _nb_hessians,
-    _quadrature_size,
-    default_time_scale,
-    theta_limits,
-)
+from splinetraj.trig import ACCURACY, TrigonometricBlock, default_time_scale, theta_limits
+from splinetraj.trig._kernels import _nb_grams
+from splinetraj.trig.block import _quadrature_size, _segment_grams
 
 EXAMPLE_Q = np.array([120.0, 60.0, 80.0, 120.0, 0.0])  # degrees, the paper's Section 3
 
@@ -212,9 +206,9 @@ def test_take_concatenate_and_cut_are_bit_identical() -> None:
             for u, v, w in zip(one, two, three, strict=True):
                 assert np.array_equal(u, v) and np.array_equal(u, w)
     # a segment cut short (new breakpoint inside it) evaluates exactly as before
-    cut = Trajectory._assemble(
-        np.array([0.0, 1.0, 1.7]), a._pieces(0, 2), via=[True, True, False],
-        method="cut", info=None, scalar_joint=False,
+    cut = Trajectory(
+        [0.0, 1.0, 1.7], a.blocks, a.segment_block[:2], a.segment_index[:2],
+        via=[True, True, False], method="cut",
     )
     x = np.linspace(0.0, 1.7, 101)
     assert np.array_equal(cut.evaluate(x, 2), a.evaluate(x, 2))
@@ -251,9 +245,9 @@ def test_block_rejects_malformed_data() -> None:
 @pytest.mark.parametrize("theta", [0.1, 1.0, 3.0, 4.4])
 def test_gram_quadrature_is_exact_to_rounding(m: int, theta: float) -> None:
     ref = np.empty((1, 2 * m, 2 * m))
-    glx, glw = _gauss_legendre(3 * _quadrature_size(m, theta))
-    _nb_hessians(m, 3, np.array([theta]), glx, glw, ref)
-    got = _batch_hessians(m, 3, np.array([theta]))
+    glx, glw = gauss_legendre(3 * _quadrature_size(m, theta))
+    _nb_grams(m, 3, np.array([theta]), glx, glw, ref)
+    got = _segment_grams(m, 3, np.array([theta]))
     assert np.abs(got - ref).max() <= 1e-13 * np.abs(ref).max()
 
 
@@ -426,7 +420,7 @@ def test_half_angle_sine_cosine_kernel_is_correct_to_about_an_ulp() -> None:
     minimax polynomial and sqrt(1 - sin^2)) against 50-digit mpmath."""
     from numba import njit
 
-    from splinetraj.trig import _nb_sincos
+    from splinetraj.trig._kernels import _nb_sincos
 
     @njit
     def both(xs, s_out, c_out):

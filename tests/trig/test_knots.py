@@ -15,8 +15,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from splinetraj import knots, min_jerk_derivatives, trig, trig_segments
+from splinetraj import min_jerk_derivatives, trig_segments
 from splinetraj.exceptions import InputError
+from splinetraj.trig import knots
+from splinetraj.trig._knot_kernels import _toeplitz_solve
+from splinetraj.trig.block import _unit_gram
 
 Q = np.array([120.0, 60.0, 80.0, 120.0, 0.0])
 
@@ -207,14 +210,14 @@ def test_toeplitz_factor_freezes_and_still_solves_exactly() -> None:
     equations (dense check) on a long spline."""
     m, n = 4, 300
     theta = math.pi / m
-    qh = np.asarray(trig._unit_hessian(m, 3, theta))
+    qh = np.asarray(_unit_gram(m, 3, theta))
     rng = np.random.default_rng(5)
     pos = rng.uniform(-1, 1, (n + 1, 1))
     ends = np.zeros((2, m, 1))
     ends[0, 1:, 0] = rng.standard_normal(m - 1)
     out = np.empty((n + 1, m, 1))
     cost = np.empty(1)
-    frozen = knots._toeplitz_solve(qh, pos, ends, 1.0, out, cost)
+    frozen = _toeplitz_solve(qh, pos, ends, 1.0, out, cost)
     assert 5 <= frozen <= 60
     # gradient of sum_i x_i^T Q x_i with respect to every free entry vanishes
     grad = np.zeros((n + 1, m))
@@ -237,11 +240,11 @@ def test_toeplitz_factor_that_does_not_converge_falls_back_to_the_banded_path(
     knots to reach a steady factor: the kernel gives up at `_STEADY_CAP` and the
     banded path solves, with the same result as when it is forced."""
     m, n = 2, 600
-    qh = np.asarray(trig._unit_hessian(m, 3, 0.1))
+    qh = np.asarray(_unit_gram(m, 3, 0.1))
     pos = np.sin(np.arange(n + 1.0) / 20.0)[:, None]
     ends = np.zeros((2, m, 1))
     out = np.empty((n + 1, m, 1))
-    assert knots._toeplitz_solve(qh, pos, ends, 0.05, out, np.empty(1)) == -2
+    assert _toeplitz_solve(qh, pos, ends, 0.05, out, np.empty(1)) == -2
     times = np.arange(n + 1.0)
     (kd_f, c_f), (kd_g, c_g) = _both_paths(monkeypatch, times, pos, m, "min_jerk",
                                            ends[:, 1:], time_scale=0.1)

@@ -12,7 +12,6 @@ from hypothesis import strategies as st
 from scipy.interpolate import CubicSpline
 
 from splinetraj import Trajectory, cubic_spline
-from splinetraj._segments import PolynomialBlock, SegmentBlock
 from splinetraj.exceptions import InfeasibleLimitsError, InputError, LimitsError
 from splinetraj.limits import (
     Limits,
@@ -20,6 +19,7 @@ from splinetraj.limits import (
     register_replanner,
     scale_to_limits,
 )
+from splinetraj.segments import PolynomialBlock, SegmentBlock
 
 RTOL = 1e-9
 
@@ -216,8 +216,8 @@ def test_extremes_bound_dense_samples_and_are_attained(method: str) -> None:
                 tm = ext.max_time[s, j]
                 assert traj.breakpoints[s] <= tm <= traj.breakpoints[s + 1]
                 x = np.array([tm - traj.breakpoints[s]])
-                blk = traj._blocks[traj._seg_block[s]]
-                (val,) = blk.evaluate(np.array([traj._seg_index[s]]), x, (r,))
+                blk = traj.blocks[traj.segment_block[s]]
+                (val,) = blk.evaluate(np.array([traj.segment_index[s]]), x, (r,))
                 assert val[0, j] == pytest.approx(ext.max_value[s, j], rel=1e-12, abs=1e-12)
 
 
@@ -228,7 +228,7 @@ def test_quintic_roots_match_numpy_polyroots() -> None:
     q = rng.uniform(-1, 1, (3, 2))
     traj = cubic_spline(t, q, start_acceleration=1.0, end_acceleration=-1.0)
     rep = check_limits(traj, Limits(max_velocity=1.0, max_acceleration=1.0))
-    c = traj._blocks[0].coefficients
+    c = traj.blocks[0].coefficients
     h = np.diff(traj.breakpoints)
     for s in range(traj.n_segments):
         for j in range(2):
@@ -510,10 +510,10 @@ def test_register_replanner_for_a_new_producer() -> None:
     def planner(times: Any, positions: Any, **options: Any) -> Trajectory:
         calls.append(np.asarray(times).copy())
         tr = cubic_spline(times, positions, **options)
-        return Trajectory._assemble(tr.breakpoints, tr._pieces(0, tr.n_segments),
-                                    via=tr.via_mask, method="mine",
-                                    info={"producer": "test_mine", "options": options},
-                                    scalar_joint=tr.scalar_joint)
+        return Trajectory(tr.breakpoints, tr.blocks, tr.segment_block, tr.segment_index,
+                          via=tr.via_mask, method="mine",
+                          info={"producer": "test_mine", "options": options},
+                          scalar_joint=tr.scalar_joint)
 
     register_replanner("test_mine", planner)
     traj = planner([0.0, 1.0, 2.0], [0.0, 3.0, 0.0])
@@ -672,7 +672,7 @@ def _sets(n_points: int, seed: int) -> np.ndarray:
 
 
 def test_usage_points_reproduce_the_extremes_and_their_first_order_change() -> None:
-    from splinetraj.limits import _usage_at, _usage_points, _usage_vector
+    from splinetraj.limits.per_interval import _usage_at, _usage_points, _usage_vector
 
     q = _sets(6, 5)
     t = np.concatenate([[0.0], np.cumsum(np.random.default_rng(1).uniform(0.5, 1.5, 5))])

@@ -156,7 +156,7 @@ def test_tick_overtaking_the_planner_forces_a_replan(retries: int,
                                                     monkeypatch: pytest.MonkeyPatch) -> None:
     """If a tick at or after the window start is reserved while the planner computes,
     the plan is stale: it is not published; the planner retries from the new state."""
-    import splinetraj.stream as stream_mod
+    import splinetraj.online.stream as stream_mod
 
     traj = seven_joints(6)
     stream = SetpointStream(traj, period=0.01, max_retries=retries)
@@ -186,12 +186,12 @@ def test_published_trajectories_have_every_evaluation_table_built() -> None:
     published, and does not rebuild the shared old ones."""
     traj = cubic_spline(np.linspace(0.0, 7.0, 8), np.random.default_rng(3).normal(size=(8, 2)))
     stream = SetpointStream(traj, rate=100)
-    shared = stream.trajectory._blocks[0]
+    shared = stream.trajectory.blocks[0]
     res = stream.request_replace(3, np.array([0.5, -0.5]), method="trig", order=4)
-    assert res.accepted and shared in res.trajectory._blocks
-    trig_blocks = [b for b in res.trajectory._blocks if b.kind == "trigonometric"]
+    assert res.accepted and shared in res.trajectory.blocks
+    trig_blocks = [b for b in res.trajectory.blocks if b.kind == "trigonometric"]
     assert trig_blocks and all(b._stack_cache is not None for b in trig_blocks)
     res = stream.request_replace(5, np.array([0.1, 0.2]), method="trig", order=3)
     assert res.accepted
-    assert all(b._stack_cache is not None for b in res.trajectory._blocks
+    assert all(b._stack_cache is not None for b in res.trajectory.blocks
                if b.kind == "trigonometric")

@@ -1,0 +1,259 @@
+"""Exact limit checks: :func:`check_limits` and its report."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .._validation import as_choice, as_finite_scalar
+from ..exceptions import InfeasibleLimitsError, InputError, LimitsError
+from ..segments import readonly
+from ..trajectory import Trajectory
+from .extremes import Extremes, _extremes, _position_usage, _usage
+from .spec import QUANTITIES, Limits
+
+__all__ = ["Violation", "LimitsCheck", "check_limits"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Violation:
+    """One quantity of one joint beyond its limit on one segment (at its worst point).
+
+    Attributes
+    ----------
+    quantity : {'position', 'velocity', 'acceleration', 'jerk'}
+    joint, segment : int
+    time : float
+        Where the segment's extreme value occurs, seconds.
+    value, limit : float
+        The extreme value and the limit it crosses (the lower limit for a
+        negative excursion), position unit / s**r.
+    ratio : float
+        ``value / limit`` (> 1; for positions: the excursion from the centre of the
+        range over the half range). ``ratio - 1`` is the relative excess.
+    """
+
+    quantity: str
+    joint: int
+    segment: int
+    time: float
+    value: float
+    limit: float
+    ratio: float
+
+    def __str__(self) -> str:
+        return (
+            f"{self.quantity} of joint {self.joint} is {self.value:.6g} at t={self.time:.6g} s "
+            f"(segment {self.segment}); limit {self.limit:.6g}, ratio {self.ratio:.4f}"
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class LimitsCheck:
+    """Result of :func:`check_limits`.
+
+    Attributes
+    ----------
+    violations : tuple of Violation
+        Every (quantity, joint, segment) whose extreme crosses a limit, in time order.
+    extremes : mapping quantity -> Extremes
+        Exact extremes per segment and joint, for every limited quantity.
+    ratios : mapping quantity -> (n_segments, n_joints) array
+        Fraction of the limit used (1 = at the limit); the margin is ``1 - ratio``.
+    limits : Limits
+    rtol : float
+        A ratio above ``1 + rtol`` is a violation.
+    """
+
+    violations: tuple[Violation, ...]
+    extremes: Mapping[str, Extremes]
+    ratios: Mapping[str, FloatArray]
+    limits: Limits
+    rtol: float
+
+    @property
+    def ok(self) -> bool:
+        """True when no limit is violated."""
+        return not self.violations
+
+    def max_ratio(self, quantity: str | None = None) -> float:
+        """Largest ratio of one quantity, or of all (1 = exactly at a limit)."""
+        if quantity is not None:
+            quantity = as_choice(quantity, "quantity", tuple(self.ratios))
+            return float(self.ratios[quantity].max())
+        return max((float(r.max()) for r in self.ratios.values()), default=0.0)
+
+    def summary(self, max_lines: int = 20) -> str:
+        """A readable table: per quantity and joint the peak, the limit, the ratio;
+        then the violations (at most `max_lines`)."""
+        lines = []
+        status = "OK" if self.ok else f"{len(self.violations)} violation(s)"
+        lines.append(f"limits check: {status} (largest ratio {self.max_ratio():.4f})")
+        lines.append(f"{'quantity':<13}{'joint':>5}{'min':>13}{'max':>13}{'ratio':>9}")
+        for q, ext in self.extremes.items():
+            ratio = self.ratios[q].max(axis=0)
+            lo, hi = ext.min_value.min(axis=0), ext.max_value.max(axis=0)
+            for j in range(ratio.size):
+                flag = "  !" if ratio[j] > 1.0 + self.rtol else ""
+                lines.append(
+                    f"{q:<13}{j:>5}{lo[j]:>13.6g}{hi[j]:>13.6g}{ratio[j]:>9.4f}{flag}"
+                )
+        for v in self.violations[:max_lines]:
+            lines.append("  " + str(v))
+        if len(self.violations) > max_lines:
+            lines.append(f"  ... and {len(self.violations) - max_lines} more")
+        return "\n".join(lines)
+
+    def __str__(self) -> str:
+        return self.summary()
+
+
+def _as_limits(limits: Any) -> Limits:
+    if not isinstance(limits, Limits):
+        raise LimitsError(f"`limits` must be a splinetraj.Limits; got {type(limits).__name__}")
+    return limits
+
+
+def _as_trajectory(trajectory: Any) -> Trajectory:
+    if not isinstance(trajectory, Trajectory):
+        raise InputError(
+            f"`trajectory` must be a splinetraj.Trajectory; got {type(trajectory).__name__}"
+        )
+    return trajectory
+
+
+def check_limits(trajectory: Trajectory, limits: Limits, *, rtol: float = 1e-12) -> LimitsCheck:
+    """Exact extreme values per joint and segment, and every limit violation.
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+        Any trajectory of this library (cubic, trigonometric, mixed, scaled).
+    limits : Limits
+        Only the quantities with limits are checked.
+    rtol : float
+        Relative tolerance: a ratio above ``1 + rtol`` is a violation (the default
+        forgives rounding only).
+
+    Returns
+    -------
+    LimitsCheck
+        ``ok``, ``violations`` (joint, segment, time, value, limit, ratio), the
+        extremes and usage ratios per segment and joint, and ``summary()``.
+
+    Raises
+    ------
+    LimitsError
+        If `limits` is not a :class:`Limits` or has per-joint entries for another
+        number of joints.
+    InputError
+        If `trajectory` is not a :class:`Trajectory` or `rtol` is negative.
+
+    Notes
+    -----
+    Extremes of derivative ``r`` on a segment lie at its ends (one-sided values:
+    a jerk that jumps at a knot is checked on both sides) or at stationary
+    points, the roots of derivative ``r + 1``. For polynomial segments (the
+    cubics of eqs 1-3, quintic ends) these roots are computed exactly - closed
+    form up to degree 2, companion-matrix eigenvalues above - in unit local time,
+    vectorised over all segments and joints. For other families (the
+    trigonometric segments of eqs 4-7) each segment is sampled at 65 points,
+    every sign change of derivative ``r + 1`` is refined by safeguarded Newton
+    steps to machine precision, and ``Extremes.accuracy`` bounds what an
+    unbracketed extremum (two stationary points in one cell) could add: such a
+    cell has ``|derivative r + 2| <= M3 * delta`` and ``|derivative r + 1| <= M3 *
+    delta**2 / 2`` at both ends, and its values stay within ``2 * M3 * delta**3``
+    of the end values (``delta`` the cell width, ``M3`` a bound of
+    ``|derivative r + 3|`` from the segment's coefficients, so the accuracy is a
+    bound too, up to rounding); it is usually exactly 0. The value
+    of a trajectory at ``t_0`` and ``t_n`` is checked, not the jump from or to
+    rest outside the trajectory (a clamped cubic starts with a non-zero
+    acceleration unless its end accelerations are fixed).
+
+    Examples
+    --------
+    >>> from splinetraj import cubic_spline
+    >>> traj = cubic_spline([0.0, 1.0, 2.0], [0.0, 1.0, 0.0])
+    >>> report = check_limits(traj, Limits(max_velocity=1.0, max_acceleration=10.0))
+    >>> report.ok, round(report.max_ratio("velocity"), 6)
+    (False, 1.5)
+    >>> print(report.violations[0])
+    velocity of joint 0 is 1.5 at t=0.5 s (segment 0); limit 1, ratio 1.5000
+    """
+    traj = _as_trajectory(trajectory)
+    lim = _as_limits(limits)
+    rtol = as_finite_scalar(rtol, "rtol")
+    if rtol < 0:
+        raise InputError(f"`rtol` must be >= 0; got {rtol!r}")
+    n_j = traj.n_joints
+    lim._check_joints(n_j)
+    orders = ((0,) if lim.max_position is not None else ()) + lim.derivative_orders
+    ext = _extremes(traj, orders)
+    extremes: dict[str, Extremes] = {}
+    ratios: dict[str, FloatArray] = {}
+    found: list[Violation] = []
+    for r in orders:
+        q = QUANTITIES[r]
+        e = ext[r]
+        lo, hi = lim.lower(q, n_j), lim.upper(q, n_j)
+        if lo is None or hi is None:  # cannot happen: `orders` hold limited ones only
+            continue
+        usage = _position_usage(e, lo, hi) if r == 0 else _usage(e, lo, hi)
+        extremes[q] = e
+        ratios[q] = readonly(usage)
+        if r == 0:
+            slack = rtol * 0.5 * (hi - lo)
+            up = e.max_value > hi + slack
+            down = e.min_value < lo - slack
+        else:
+            up = e.max_value > hi * (1.0 + rtol)
+            down = e.min_value < lo * (1.0 + rtol)
+        for side_mask, val, tim, lim_arr in (
+            (up, e.max_value, e.max_time, hi),
+            (down, e.min_value, e.min_time, lo),
+        ):
+            for s, j in zip(*np.nonzero(side_mask), strict=True):
+                if r == 0:
+                    ratio = abs(val[s, j] - 0.5 * (hi[j] + lo[j])) / (0.5 * (hi[j] - lo[j]))
+                else:
+                    ratio = val[s, j] / lim_arr[j]
+                found.append(
+                    Violation(q, int(j), int(s), float(tim[s, j]), float(val[s, j]),
+                              float(lim_arr[j]), float(ratio))
+                )
+    found.sort(key=lambda v: (v.time, QUANTITIES.index(v.quantity), v.joint))
+    return LimitsCheck(
+        tuple(found), MappingProxyType(extremes), MappingProxyType(ratios), lim, rtol
+    )
+
+
+def _with_info(traj: Trajectory, extra: Mapping[str, Any]) -> Trajectory:
+    return Trajectory(
+        traj.breakpoints,
+        traj.blocks,
+        traj.segment_block,
+        traj.segment_index,
+        via=traj.via_mask,
+        method=traj.method,
+        info={**traj.info, **extra},
+        scalar_joint=traj.scalar_joint,
+    )
+
+
+def _raise_positions(traj: Trajectory, lim: Limits) -> None:
+    if lim.max_position is None:
+        return
+    pos = check_limits(traj, Limits(min_position=lim.min_position, max_position=lim.max_position))
+    if not pos.ok:
+        raise InfeasibleLimitsError(
+            "position limits are crossed by the path itself, which time scaling cannot "
+            f"change: {pos.violations[0]} ({len(pos.violations)} violation(s)); choose "
+            "other via points or intervals"
+        )

@@ -1,0 +1,529 @@
+"""Per-interval time scaling (``scale_to_limits(method='per_interval')``): stretch only
+the knot intervals that violate, re-planning with the producer's own method."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..exceptions import InfeasibleLimitsError, InputError
+from ..trajectory import Trajectory
+from .check import _raise_positions, _with_info
+from .extremes import (
+    _extremes,
+    _interval_factors,
+    _interval_of_segments,
+    _needed_factors,
+    _usage,
+)
+from .replan import replanner_of
+from .spec import QUANTITIES, Limits
+
+FloatArray = NDArray[np.float64]
+
+#: Per-interval scaling gives up when the duration has grown by this factor.
+_MAX_STRETCH = 1e6
+
+#: Per-interval scaling stops after this many re-plans without a shorter feasible timing.
+_PATIENCE = 10
+
+#: SLSQP iterations of the polish, and its trust region in log(h / h_start).
+_POLISH_ITERATIONS = 30
+_POLISH_FTOL = 1e-4
+_TRUST = float(np.log(2.0))
+
+
+def _scale_per_interval(
+    traj: Trajectory,
+    lim: Limits,
+    shrink: bool,
+    tol: float,
+    max_iterations: int,
+    polish: bool | None,
+) -> Trajectory:
+    replan, options = replanner_of(traj)
+    knots = np.asarray(traj.knot_times)
+    positions = np.asarray(traj.knot_positions)
+    h0 = np.diff(knots)
+    n_int = h0.size
+
+    refused: list[str] = []
+
+    def plan(h: FloatArray) -> Trajectory | None:
+        # Shift the original knot times by the accumulated stretch, so knots before
+        # the first changed interval keep their exact values. A timing the producer
+        # refuses (e.g. an ill-conditioned trigonometric segment) gives None.
+        shift = np.concatenate([[0.0], np.cumsum(h - h0)])
+        try:
+            return replan(knots + shift, positions, **options)
+        except InputError as exc:
+            refused.append(str(exc))
+            return None
+
+    first = replan(knots, positions, **options)
+    _check_reproduces(traj, first)
+    lower = h0.copy() if not shrink else np.full(n_int, 1e-9 * float(h0.sum()))
+    free = np.zeros(n_int, dtype=bool) if not shrink else np.ones(n_int, dtype=bool)
+    ever = np.zeros(n_int, dtype=bool)
+    segment_interval = _interval_of_segments(first)
+    h = h0.copy()
+    current = first
+    best: tuple[float, FloatArray, Trajectory] | None = None
+    if shrink:
+        # Every interval is free: start from the uniformly scaled timing (feasible
+        # and exact for producers whose boundary values are zero), so the result is
+        # never longer than uniform scaling.
+        k = float(_needed_factors(first, lim).max())
+        if k > 0.0 and k != 1.0:
+            start = plan(h0 * k)
+            if start is not None:
+                h, current = h0 * k, start
+    target = 1.0 - 0.5 * tol
+    converged = False
+    iterations = 0
+    alpha = 1.0  # fraction of the step taken; halved when a step makes things worse
+    accepted: tuple[FloatArray, float, FloatArray] | None = None  # (h, merit, log step)
+    uniform_steps = 0
+    # Broyden's estimate of d log f / d log h; -I is the exact law of one interval
+    # scaled alone, the off-diagonal terms learn how re-planning couples intervals.
+    jac = -np.eye(n_int)
+    last: tuple[FloatArray, FloatArray] | None = None  # (log h, log f) of the last iterate
+    log_lower = np.log(lower)
+    last_ok: tuple[FloatArray, FloatArray] | None = None  # last planned point and its step
+    best_at = 0
+    current_or_none: Trajectory | None = current
+    least_bad: tuple[float, FloatArray] | None = None  # (merit, h) of the mildest violation
+    for iterations in range(1, max_iterations + 1):  # noqa: B007 (reported below)
+        if current_or_none is None:
+            # The producer refused the timing: retry the last step shorter.
+            alpha *= 0.5
+            jac = -np.eye(n_int)
+            last = None
+            if last_ok is None or alpha < 1.0 / 16.0:
+                break
+            h = np.where(free, np.maximum(last_ok[0] * np.exp(alpha * last_ok[1]), lower),
+                         last_ok[0])
+            current_or_none = plan(h)
+            continue
+        current = current_or_none
+        if current.n_segments != segment_interval.size:
+            segment_interval = _interval_of_segments(current)
+        f = np.zeros(n_int)
+        np.maximum.at(f, segment_interval, _needed_factors(current, lim))
+        violating = f > 1.0
+        ever |= violating
+        free |= violating
+        merit = float(f.max())
+        if violating.any() and (least_bad is None or merit < least_bad[0]):
+            least_bad = (merit, h.copy())
+        x = np.log(h)
+        g = np.log(np.maximum(f, 1e-300))
+        if last is not None:
+            dx, dg = x - last[0], g - last[1]
+            nrm = float(dx @ dx)
+            if nrm > 0.0:
+                jac += np.outer(dg - jac @ dx, dx) / nrm
+        last = (x, g)
+        if best is not None and iterations - best_at > _PATIENCE:
+            break  # no shorter feasible timing for a while: keep the best one
+        if not violating.any():
+            total = float(h.sum())
+            if best is None or total < best[0]:
+                best = (total, h.copy(), current)
+                best_at = iterations
+            at_bound = h <= lower * (1.0 + 1e-12)
+            if not (free & ~at_bound & (f < 1.0 - tol)).any():
+                converged = True
+                break
+            accepted, alpha = None, 1.0
+        elif accepted is not None and merit > accepted[1] * (1.0 + 1e-9):
+            # The last step made the worst violation worse: retry it shorter; when that
+            # no longer helps, stretch every free interval alike (exact if all are free).
+            h_prev, merit_prev, step_prev = accepted
+            alpha *= 0.5
+            jac = -np.eye(n_int)
+            last = None
+            if alpha < 1.0 / 16.0:
+                uniform = np.where(free, np.log(merit_prev / target), 0.0)
+                h = np.where(free, h_prev * (merit_prev / target), h_prev)
+                accepted, alpha = None, 1.0
+                uniform_steps += 1
+                last_ok = (h_prev, uniform)
+            else:
+                h = np.where(free, np.maximum(h_prev * np.exp(alpha * step_prev), lower), h_prev)
+                last_ok = (h_prev, step_prev)
+            if float(h.sum()) > _MAX_STRETCH * float(h0.sum()):
+                break
+            current_or_none = plan(h)
+            continue
+        # Solve for the free intervals not held at their lower bound (a clamped
+        # interval whose limits are slack stays there).
+        active = free & ~((h <= lower * (1.0 + 1e-12)) & (f < target))
+        resid = g - np.log(target)
+        step = np.zeros(n_int)
+        if active.any():
+            sub = jac[np.ix_(active, active)]
+            try:
+                step[active] = -np.linalg.solve(sub, resid[active])
+            except np.linalg.LinAlgError:
+                step[active] = resid[active]
+            if not np.all(np.isfinite(step)) or np.any(step[active] * resid[active] < -1e-12 *
+                                                       np.abs(resid[active]).max()):
+                # A learnt coupling that asks a violating interval to shrink is not
+                # trusted: fall back to the exact single-interval law.
+                jac = -np.eye(n_int)
+                step[active] = resid[active]
+        np.clip(step, np.log(0.1), np.log(10.0), out=step)
+        if violating.any():
+            accepted = (h.copy(), merit, step)
+        last_ok = (h.copy(), step)
+        # An interval that is not free keeps its bits.
+        h = np.where(free, np.exp(np.maximum(x + alpha * step, log_lower)), h)
+        if float(h.sum()) > _MAX_STRETCH * float(h0.sum()):
+            break  # a million times slower and still violating: give up (raised below)
+        current_or_none = plan(h)
+    if best is None and least_bad is not None:
+        # No feasible iterate (e.g. the budget ran out a few per cent short): stretch
+        # the free intervals of the mildest violation until it is feasible (the needed
+        # factor first, exact for homogeneous producers; see `_stretch_to_feasible`).
+        repaired = _stretch_to_feasible(plan, least_bad[1], least_bad[0], free, lim)
+        if repaired is not None:
+            best = (float(repaired[0].sum()), repaired[0], repaired[1])
+            ever |= repaired[2] & ~free  # they violated in a visited timing
+            free |= repaired[2]
+    polished = False
+    fixed_point = best[0] if best is not None else None
+    if polish is None:
+        # auto: whenever two or more intervals are free (one free interval at its
+        # limit is already the shortest timing)
+        polish = int(free.sum()) >= 2
+    polish_plans = 0
+    tightened = False
+    if best is not None:
+        # Tighten before polishing too, so the polish competes with (and starts from)
+        # the timing polish=False would return.
+        tight = _tighten(plan, best[1], best[2], free, lower, lim)
+        if tight is not None and float(tight[0].sum()) < best[0]:
+            best = (float(tight[0].sum()), tight[0], tight[1])
+            tightened = True
+    polish_rounds = 0
+    if polish and free.any() and float(h.sum()) <= _MAX_STRETCH * float(h0.sum()):
+        polish_rounds = 1  # one round (the trust region is centred on the best timing)
+        h_round = best[1] if best is not None else h
+        cand = _polish(plan, h_round, free, lower, lim)
+        if cand is not None:
+            polish_plans += cand[2]
+            if best is None or float(cand[0].sum()) < best[0] * (1 - 1e-12):
+                best = (float(cand[0].sum()), cand[0], cand[1])
+                polished = True
+                converged = True
+    if best is not None and polished:
+        tight = _tighten(plan, best[1], best[2], free, lower, lim)
+        if tight is not None and float(tight[0].sum()) < best[0]:
+            best = (float(tight[0].sum()), tight[0], tight[1])
+            tightened = True
+    if best is None:
+        seg_f = _needed_factors(current, lim)
+        why = f"; the producer refused timings: {refused[-1]}" if refused else ""
+        raise InfeasibleLimitsError(
+            f"per-interval scaling found no timing within the limits after {iterations} "
+            f"re-plans (largest needed factor {float(seg_f.max()):.4g}); the producer's "
+            f"fixed boundary values may exceed a limit; try method='uniform'{why}"
+        )
+    _, h_best, result = best
+    _raise_positions(result, lim)
+    factors = h_best / h0
+    info = {
+        "limits_scaling": {
+            "method": "per_interval",
+            "interval_factors": factors.tolist(),
+            "stretched": (h_best > h0).tolist(),
+            "ever_violated": ever.tolist(),
+            "iterations": iterations,
+            "converged": converged,
+            "uniform_steps": uniform_steps,
+            "polished": polished,
+            "polish_replans": polish_plans,
+            "polish_rounds": polish_rounds,
+            "tightened": tightened,
+            "fixed_point_duration": fixed_point,
+            "tolerance": tol,
+            "shrink": shrink,
+        }
+    }
+    return _with_info(result, info)
+
+
+def _usage_vector(traj: Trajectory, lim: Limits) -> FloatArray:
+    """``ratio_r**(1/r)`` for every segment, joint and limited derivative, flattened
+    (homogeneous of degree -1 in a common time factor)."""
+    n_j = traj.n_joints
+    ext = _extremes(traj, lim.derivative_orders, times=False)
+    parts = []
+    for r in lim.derivative_orders:
+        q = QUANTITIES[r]
+        lo, hi = lim.lower(q, n_j), lim.upper(q, n_j)
+        if lo is None or hi is None:  # cannot happen: derivative_orders are limited
+            continue
+        parts.append(_usage(ext[r], lo, hi, inflate=True).reshape(-1) ** (1.0 / r))
+    return np.concatenate(parts)
+
+
+#: Where usage entries are attained: (r, segment, joint, unit local time, limit of that side).
+_UsagePoints = list[tuple[int, NDArray[np.intp], NDArray[np.intp], FloatArray, FloatArray]]
+
+
+def _usage_points(traj: Trajectory, lim: Limits) -> tuple[FloatArray, _UsagePoints]:
+    """The usage vector of :func:`_usage_vector` and, per limited derivative ``r``,
+    where each entry is attained: ``(r, segment, joint, unit local time s, limit of
+    the attaining side)``. Re-evaluating derivative ``r`` of a re-planned spline at
+    the same unit local times gives each entry to first order in the interval
+    changes (envelope theorem: at an interior extreme the derivative in ``s`` is
+    0; at an end, ``s`` is fixed), without searching for the extremes again."""
+    n_j = traj.n_joints
+    ext = _extremes(traj, lim.derivative_orders, times=True)
+    t0 = traj.breakpoints[:-1, None]
+    h = np.diff(traj.breakpoints)[:, None]
+    parts, points = [], []
+    for r in lim.derivative_orders:
+        q = QUANTITIES[r]
+        lo, hi = lim.lower(q, n_j), lim.upper(q, n_j)
+        if lo is None or hi is None:  # cannot happen: derivative_orders are limited
+            continue
+        e = ext[r]
+        up = np.maximum(e.max_value + e.accuracy, 0.0) / hi
+        down = np.minimum(e.min_value - e.accuracy, 0.0) / lo
+        use_up = up >= down
+        parts.append(np.maximum(up, down).reshape(-1) ** (1.0 / r))
+        s = np.where(use_up, e.max_time - t0, e.min_time - t0) / h
+        side = np.where(use_up, hi[None, :], lo[None, :])
+        seg, joint = np.indices(s.shape)
+        points.append((r, seg.reshape(-1), joint.reshape(-1), np.clip(s.reshape(-1), 0.0, 1.0),
+                       side.reshape(-1)))
+    return np.concatenate(parts), points
+
+
+def _usage_at(traj: Trajectory, points: _UsagePoints) -> FloatArray:
+    """The usage entries of `traj` at the fixed points of :func:`_usage_points`."""
+    h = np.diff(traj.breakpoints)
+    parts = []
+    for r, seg, joint, s, side in points:
+        vals = np.empty(seg.size)
+        for k, block in enumerate(traj.blocks):
+            sel = np.flatnonzero(traj.segment_block[seg] == k)
+            if sel.size == 0:
+                continue
+            sg = seg[sel]
+            (v,) = block.evaluate(traj.segment_index[sg], s[sel] * h[sg], (r,))
+            vals[sel] = v[np.arange(sel.size), joint[sel]]
+        parts.append(np.maximum(vals / side, 0.0) ** (1.0 / r))
+    return np.concatenate(parts)
+
+
+def _polish(
+    plan: Callable[[FloatArray], Trajectory | None],
+    h_start: FloatArray,
+    free: NDArray[np.bool_],
+    lower: FloatArray,
+    lim: Limits,
+) -> tuple[FloatArray, Trajectory, int] | None:
+    """Local minimum of the total duration over the free intervals subject to every
+    limit, from a feasible start, then made exactly feasible.
+
+    SLSQP in ``z = log(h / h_start)`` (free intervals only, a trust region of
+    ``|z| <= log 2``): minimise ``sum(h)`` subject to one smooth constraint per
+    segment, joint and limited derivative, ``usage <= 1`` (the max over segments
+    and joints is split into its parts, so each constraint is smooth where its
+    extreme stays at one stationary point or end). Constraint Jacobian by forward
+    differences of re-planned splines evaluated at the extremes' fixed unit local
+    times (:func:`_usage_points`; one re-plan and no extreme search per free
+    interval). The SLSQP point is then repaired: all free intervals stretched by
+    the largest needed factor (exact when the producer is homogeneous, e.g. rest
+    to rest), else the violating ones, until :func:`_needed_factors` (the exact
+    check) shows no violation. Returns ``(h, trajectory, re-plans)`` or None.
+    """
+    from scipy.optimize import minimize
+
+    idx = np.flatnonzero(free)
+    start = plan(h_start)
+    if start is None or idx.size == 0:
+        return None
+    u0, points = _usage_points(start, lim)
+    n_cons = u0.size
+    plans = [1]
+    total0 = float(h_start.sum())
+    # Entries far from their limit cannot become active inside the trust region.
+    keep = np.flatnonzero(u0 >= 0.25 * float(u0.max()))
+    cache: dict[bytes, tuple[FloatArray, Trajectory | None, _UsagePoints | None]] = {}
+
+    def full(z: FloatArray) -> FloatArray:
+        h = h_start.copy()
+        h[idx] = h_start[idx] * np.exp(z)
+        return h
+
+    def at(z: FloatArray) -> tuple[FloatArray, Trajectory | None, _UsagePoints | None]:
+        key = z.tobytes()
+        hit = cache.get(key)
+        if hit is None:
+            plans[0] += 1
+            traj = plan(full(z))
+            u, pts = _usage_points(traj, lim) if traj is not None else (None, None)
+            if u is None or u.size != n_cons:
+                u, traj, pts = np.full(n_cons, 2.0), None, None
+            hit = (u, traj, pts)
+            cache.clear()
+            cache[key] = hit
+        return hit
+
+    def cons(z: FloatArray) -> FloatArray:
+        return 1.0 - at(z)[0][keep]
+
+    def cons_jac(z: FloatArray) -> FloatArray:
+        _, traj, pts = at(z)
+        if traj is None or pts is None:
+            return np.zeros((keep.size, idx.size))
+        base = _usage_at(traj, pts)[keep]
+        jac = np.zeros((keep.size, idx.size))
+        step = 1e-6
+        for c in range(idx.size):
+            zc = z.copy()
+            zc[c] += step
+            plans[0] += 1
+            other = plan(full(zc))
+            if other is None or other.n_segments != traj.n_segments:
+                continue
+            jac[:, c] = -(_usage_at(other, pts)[keep] - base) / step
+        return jac
+
+    lo = np.maximum(np.log(np.maximum(lower[idx], 1e-300) / h_start[idx]), -_TRUST)
+    lo = np.minimum(lo, 0.0)
+    try:
+        with np.errstate(all="ignore"):
+            res = minimize(
+                lambda z: float(full(z).sum()) / total0,
+                np.zeros(idx.size),
+                jac=lambda z: full(z)[idx] / total0,
+                method="SLSQP",
+                bounds=[(float(a), _TRUST) for a in lo],
+                constraints=[{"type": "ineq", "fun": cons, "jac": cons_jac}],
+                options={"maxiter": _POLISH_ITERATIONS, "ftol": _POLISH_FTOL},
+            )
+    except (ValueError, np.linalg.LinAlgError, InputError):
+        return None
+    if not np.all(np.isfinite(res.x)):
+        return None
+    h = full(res.x)
+    # SLSQP meets the constraints to its own tolerance; repair with exact checks.
+    for attempt in range(20):
+        plans[0] += 1
+        traj = plan(h)
+        if traj is None:
+            return None
+        f = _interval_factors(traj, lim, h.size)
+        if not np.any(f > 1.0):
+            return h, traj, plans[0]
+        if attempt < 2:
+            # One factor for every free interval: exact if the producer is homogeneous.
+            h = np.where(free, h * float(f.max()) * (1.0 + 1e-12 * attempt), h)
+        else:  # otherwise stretch the violating ones
+            h = np.where(free & (f > 1.0), h * f * (1.0 + 1e-12), h)
+    return None
+
+
+#: Stretch rounds `_stretch_to_feasible` may take.
+_REPAIR_ROUNDS = 24
+
+
+def _stretch_to_feasible(
+    plan: Callable[[FloatArray], Trajectory | None],
+    h: FloatArray,
+    factor: float,
+    free: NDArray[np.bool_],
+    lim: Limits,
+) -> tuple[FloatArray, Trajectory, NDArray[np.bool_]] | None:
+    """Stretch the free intervals of a violating timing by a common factor until it
+    meets the limits; the feasible ``(h, trajectory, free)`` or None.
+
+    The first factor is the needed `factor` (> 1, exact for homogeneous producers),
+    with a little padding for rounding. Re-planning couples the intervals (fixed
+    boundary values, quintic ends), so the stretched timing may still violate: the
+    next factor comes from a secant step on ``log(largest needed factor)`` against
+    ``log(stretch)``, and intervals that start violating join the free ones (as in
+    the fixed point; the secant restarts then).
+    """
+    free = free.copy()
+    stretch = factor
+    history: list[tuple[float, float]] = []  # (log stretch, log largest needed factor)
+    for _ in range(_REPAIR_ROUNDS):
+        f = None
+        for pad in (1e-12, 1e-9, 1e-6, 1e-3):
+            cand = np.where(free, h * (stretch * (1.0 + pad)), h)
+            out = plan(cand)
+            if out is None:
+                continue
+            f = _interval_factors(out, lim, h.size)
+            if not np.any(f > 1.0):
+                return cand, out, free
+        if f is None:
+            return None
+        f_max = float(f.max())
+        if np.any((f > 1.0) & ~free):
+            free |= f > 1.0
+            history = []
+        history.append((math.log(stretch), math.log(f_max)))
+        step = math.log(f_max)  # the homogeneous law: slope -1
+        if len(history) >= 2:
+            (x0, y0), (x1, y1) = history[-2], history[-1]
+            if x1 != x0 and (y1 - y0) / (x1 - x0) < 0.0:
+                step = -y1 / ((y1 - y0) / (x1 - x0))
+        stretch *= math.exp(min(max(step, math.log(f_max)), 20.0 * math.log(f_max)))
+    return None
+
+
+def _tighten(
+    plan: Callable[[FloatArray], Trajectory | None],
+    h: FloatArray,
+    traj: Trajectory,
+    free: NDArray[np.bool_],
+    lower: FloatArray,
+    lim: Limits,
+) -> tuple[FloatArray, Trajectory] | None:
+    """Shrink the free intervals of a feasible timing by its largest needed factor
+    ``g < 1`` (not below `lower`); exact for homogeneous producers (all intervals
+    free, rest to rest), verified in every case. Returns the shorter feasible
+    ``(h, trajectory)`` or None."""
+    g = float(_needed_factors(traj, lim).max())
+    if not 0.0 < g < 1.0:
+        return None
+    for pad in (1e-14, 1e-12):  # rounding may leave the limiting entry a few ulp above 1
+        cand = np.where(free, np.maximum(h * (g * (1.0 + pad)), lower), h)
+        if float(cand.sum()) >= float(h.sum()):
+            return None
+        out = plan(cand)
+        if out is not None and not np.any(_needed_factors(out, lim) > 1.0):
+            return cand, out
+    return None
+
+
+def _check_reproduces(traj: Trajectory, replanned: Trajectory) -> None:
+    """Raise if re-planning at the trajectory's own knot times does not give it back."""
+    if replanned.n_segments != traj.n_segments or replanned.n_joints != traj.n_joints:
+        ok = False
+    else:
+        mids = 0.5 * (traj.breakpoints[:-1] + traj.breakpoints[1:])
+        pts = np.concatenate([traj.breakpoints, mids])
+        dur = traj.duration
+        # Derivative d times duration**d: one scale (position units) for all orders.
+        a = [np.asarray(traj.evaluate(pts, d)) * dur**d for d in (0, 1, 2)]
+        b = [np.asarray(replanned.evaluate(pts, d)) * dur**d for d in (0, 1, 2)]
+        scale = max(max(float(np.abs(x).max()) for x in a), 1e-300)
+        ok = all(float(np.abs(x - y).max()) <= 1e-9 * scale for x, y in zip(a, b, strict=True))
+    if not ok:
+        raise InputError(
+            "`trajectory` is not reproduced by re-planning with its own info['options'] at "
+            "its knot times (was it modified after planning, e.g. time_scaled with non-zero "
+            "boundary velocities?); use method='uniform'"
+        )

@@ -1,0 +1,228 @@
+"""Compiled evaluation of trigonometric blocks (numba): the coefficient stacks of
+every derivative, and Horner's rule on the (E, O) form at located samples, at sorted
+times (locate and evaluate in one pass) and at one time (the control loop).
+
+The kernels inline `_nb_zs` of ``trig._kernels`` and `_find` of ``splinetraj._kernels``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .._kernels import _find
+from ._kernels import _nb_zs
+
+
+@njit(cache=True, nogil=True)
+def _nb_derivative_sets(c, par, max_r, out):  # pragma: no cover - compiled
+    """``out[i, r]`` (2M+1, nj) = ``[E_0..E_M, O_0..O_{M-1}]`` of real-time derivative r.
+
+    ``D`` is applied as in `_nb_apply_d` (same operations), on two rows of one
+    scratch array (no array references swapped in the loop).
+    """
+    n = c.shape[0]
+    big_m = c.shape[1] // 2
+    nj = c.shape[2]
+    width = 2 * big_m + 1
+    v = np.zeros((2, width))
+    for i in range(n):
+        ai = par[4, i]
+        bi = par[5, i]
+        c2 = 2.0 * par[6, i]
+        ri = par[3, i]
+        for j in range(nj):
+            v[0, big_m] = 0.0
+            for k in range(big_m):
+                v[0, k] = c[i, k, j]
+                v[0, big_m + 1 + k] = c[i, big_m + k, j]
+            f = 1.0
+            cur = 0
+            for r in range(max_r + 1):
+                for k in range(width):
+                    out[i, r, k, j] = v[cur, k] * f
+                if r < max_r:
+                    nxt = 1 - cur
+                    for k in range(big_m):  # odd part: A (k+1) E_{k+1}
+                        v[nxt, big_m + 1 + k] = (ai * (k + 1.0)) * v[cur, k + 1]
+                    prev = 0.0
+                    for k in range(big_m + 1):  # even part: B[(2k+1) O_k - 2c k O_{k-1}]
+                        qk = v[cur, big_m + 1 + k] if k < big_m else 0.0
+                        v[nxt, k] = bi * ((2.0 * k + 1.0) * qk - c2 * k * prev)
+                        prev = qk
+                    cur = nxt
+                    f *= ri
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _nb_horner4(stack, i, r, top, big_m, z, sv, out, d, k, j0):  # pragma: no cover
+    """`_nb_point`'s Horner chains for joints ``j0 .. j0+3``, in registers (the same
+    operations as the one-joint loop, so every joint gets the same bits)."""
+    e0 = stack[i, r, top, j0]
+    e1 = stack[i, r, top, j0 + 1]
+    e2 = stack[i, r, top, j0 + 2]
+    e3 = stack[i, r, top, j0 + 3]
+    o0 = stack[i, r, 2 * big_m, j0]
+    o1 = stack[i, r, 2 * big_m, j0 + 1]
+    o2 = stack[i, r, 2 * big_m, j0 + 2]
+    o3 = stack[i, r, 2 * big_m, j0 + 3]
+    for kk in range(top - 1, big_m - 2, -1):  # E's top terms (O has degree M-1)
+        e0 = e0 * z + stack[i, r, kk, j0]
+        e1 = e1 * z + stack[i, r, kk, j0 + 1]
+        e2 = e2 * z + stack[i, r, kk, j0 + 2]
+        e3 = e3 * z + stack[i, r, kk, j0 + 3]
+    for kk in range(big_m - 2, -1, -1):  # both chains: a constant trip count
+        e0 = e0 * z + stack[i, r, kk, j0]
+        e1 = e1 * z + stack[i, r, kk, j0 + 1]
+        e2 = e2 * z + stack[i, r, kk, j0 + 2]
+        e3 = e3 * z + stack[i, r, kk, j0 + 3]
+        ko = big_m + 1 + kk
+        o0 = o0 * z + stack[i, r, ko, j0]
+        o1 = o1 * z + stack[i, r, ko, j0 + 1]
+        o2 = o2 * z + stack[i, r, ko, j0 + 2]
+        o3 = o3 * z + stack[i, r, ko, j0 + 3]
+    out[d, k, j0] = e0 + sv * o0
+    out[d, k, j0 + 1] = e1 + sv * o1
+    out[d, k, j0 + 2] = e2 + sv * o2
+    out[d, k, j0 + 3] = e3 + sv * o3
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _nb_horner1(stack, i, r, top, big_m, z, sv, out, d, k, j):  # pragma: no cover
+    """`_nb_horner4` for one joint (the same operations)."""
+    e0 = stack[i, r, top, j]
+    o0 = stack[i, r, 2 * big_m, j]
+    for kk in range(top - 1, big_m - 2, -1):
+        e0 = e0 * z + stack[i, r, kk, j]
+    for kk in range(big_m - 2, -1, -1):
+        e0 = e0 * z + stack[i, r, kk, j]
+        o0 = o0 * z + stack[i, r, big_m + 1 + kk, j]
+    out[d, k, j] = e0 + sv * o0
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _nb_point(stack, s, par, back, i, x, derivs, out, k, big_m):  # pragma: no cover
+    """``out[d, k, :]`` = derivative ``derivs[d]`` of segment i at local time x.
+
+    ``y^(r) = E_r(z) + S O_r(z)`` by Horner's rule, E from degree M-1 for the
+    position (its E_M is zero) and from M otherwise. The joints' chains are
+    independent and interleaved: four at a time in registers (`_nb_horner4`; the
+    last group overlaps the previous one when ``nj % 4 != 0``, recomputing the same
+    values), fewer than four joints one at a time (`_nb_horner1`, also in registers).
+    ``big_m`` is ``(stack.shape[2] - 1) // 2``, passed so that callers can make it a
+    constant.
+    """
+    nj = stack.shape[3]
+    z, sv = _nb_zs(s[i] * x - par[0, i], back[i], par[1, i], par[2, i])
+    for d in range(derivs.shape[0]):
+        r = derivs[d]
+        top = big_m - 1 if r == 0 else big_m
+        if nj >= 4:
+            for j0 in range(0, nj - 3, 4):
+                _nb_horner4(stack, i, r, top, big_m, z, sv, out, d, k, j0)
+            if nj % 4:
+                _nb_horner4(stack, i, r, top, big_m, z, sv, out, d, k, nj - 4)
+            continue
+        for j in range(nj):
+            _nb_horner1(stack, i, r, top, big_m, z, sv, out, d, k, j)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _evaluate_impl(stack, s, par, back, seg, x, derivs, out, big_m):  # pragma: no cover
+    for k in range(x.shape[0]):
+        _nb_point(stack, s, par, back, seg[k], x[k], derivs, out, k, big_m)
+
+
+@njit(cache=True, nogil=True)
+def _nb_evaluate(stack, s, par, back, seg, x, derivs, out):  # pragma: no cover - compiled
+    """``out[d, k, j]`` = derivative ``derivs[d]`` of segment ``seg[k]`` at local time x[k]."""
+    _evaluate_impl(stack, s, par, back, seg, x, derivs, out, (stack.shape[2] - 1) // 2)
+
+
+@njit(cache=True, nogil=True)
+def _nb_evaluate_m4(stack, s, par, back, seg, x, derivs, out):  # pragma: no cover
+    _evaluate_impl(stack, s, par, back, seg, x, derivs, out, 4)
+
+
+@njit(cache=True, nogil=True)
+def _nb_evaluate_m3(stack, s, par, back, seg, x, derivs, out):  # pragma: no cover
+    _evaluate_impl(stack, s, par, back, seg, x, derivs, out, 3)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _evaluate_times_impl(breaks, stack, s, par, back, t, derivs, out, big_m):  # pragma: no cover
+    n_seg = breaks.shape[0] - 1
+    t0 = breaks[0]
+    tn = breaks[n_seg]
+    nj = stack.shape[3]
+    i = 0
+    if derivs.shape[0] == 1 and nj < 4:
+        # One derivative of a few joints (e.g. a single joint's position): the same
+        # operations as `_nb_point`, with the derivative's degree hoisted out of the loop.
+        r = derivs[0]
+        top = big_m - 1 if r == 0 else big_m
+        for k in range(t.shape[0]):
+            tk = t[k]
+            if not (tk >= t0 and tk <= tn):
+                return k
+            i = _find(breaks, n_seg, tk, i)
+            z, sv = _nb_zs(s[i] * (tk - breaks[i]) - par[0, i], back[i], par[1, i], par[2, i])
+            for j in range(nj):
+                _nb_horner1(stack, i, r, top, big_m, z, sv, out, 0, k, j)
+        return -1
+    for k in range(t.shape[0]):
+        tk = t[k]
+        if not (tk >= t0 and tk <= tn):
+            return k
+        i = _find(breaks, n_seg, tk, i)
+        _nb_point(stack, s, par, back, i, tk - breaks[i], derivs, out, k, big_m)
+    return -1
+
+
+@njit(cache=True, nogil=True)
+def _nb_evaluate_times(breaks, stack, s, par, back, t, derivs, out):  # pragma: no cover
+    """Locate and evaluate in one pass (block holds the whole trajectory, in order).
+
+    Returns the index of the first time outside the domain (or NaN), else -1.
+    """
+    big_m = (stack.shape[2] - 1) // 2
+    return _evaluate_times_impl(breaks, stack, s, par, back, t, derivs, out, big_m)
+
+
+@njit(cache=True, nogil=True)
+def _nb_evaluate_times_m4(breaks, stack, s, par, back, t, derivs, out):  # pragma: no cover
+    return _evaluate_times_impl(breaks, stack, s, par, back, t, derivs, out, 4)
+
+
+@njit(cache=True, nogil=True)
+def _nb_evaluate_times_m3(breaks, stack, s, par, back, t, derivs, out):  # pragma: no cover
+    return _evaluate_times_impl(breaks, stack, s, par, back, t, derivs, out, 3)
+
+
+#: Evaluation kernels with ``M`` (blocks' highest order) a compile-time constant for
+#: M = 4 and 3 (the Horner loops unroll; the same operations, so the same bits),
+#: compiled only when used: (evaluate, evaluate_times) per M.
+_EVALUATE_BY_ORDER = {
+    4: (_nb_evaluate_m4, _nb_evaluate_times_m4),
+    3: (_nb_evaluate_m3, _nb_evaluate_times_m3),
+}
+
+
+@njit(cache=True, nogil=True)
+def _nb_state(stack, s, par, back, i, x, max_r):  # pragma: no cover - compiled
+    """Derivatives 0..max_r of segment i at local time x: (max_r + 1, nj), C-contiguous."""
+    nj = stack.shape[3]
+    out = np.empty((max_r + 1, 1, nj))
+    big_m = (stack.shape[2] - 1) // 2
+    _nb_point(stack, s, par, back, i, x, np.arange(max_r + 1), out, 0, big_m)
+    return out.reshape((max_r + 1, nj))
+
+
+@njit(cache=True, nogil=True)
+def _nb_state_at(breaks, stack, s, par, back, tk, max_r):  # pragma: no cover - compiled
+    """`_nb_state` at trajectory time tk; (0, nj) when tk is outside the domain."""
+    n_seg = breaks.shape[0] - 1
+    if not (tk >= breaks[0] and tk <= breaks[n_seg]):
+        return np.empty((0, stack.shape[3]))
+    i = _find(breaks, n_seg, tk, 0)
+    return _nb_state(stack, s, par, back, i, tk - breaks[i], max_r)

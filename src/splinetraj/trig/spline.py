@@ -1,0 +1,311 @@
+"""Trigonometric splines through via points: the producers of the trigonometric family.
+
+:func:`trig_segments` builds segments from given end data; :func:`trig_spline` chooses
+the knot derivatives in closed form (:mod:`splinetraj.trig.knots`) or takes them
+given. Both return a :class:`~splinetraj.Trajectory` of one
+:class:`~splinetraj.trig.TrigonometricBlock`.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .._validation import (
+    as_choice,
+    as_float_array,
+    as_knots,
+    as_order,
+    as_time_scale,
+    as_times,
+    check_finite,
+)
+from ..exceptions import InputError
+from ..limits.replan import register_replanner
+from ..trajectory import Trajectory
+from ._kernels import MAX_ORDER, MIN_ORDER
+from .block import TrigonometricBlock, build_block, default_scale
+from .knots import OBJECTIVES, OPTIMIZE_WITH, solve_knot_derivatives, spline_block
+
+__all__ = ["trig_segments", "trig_spline", "default_time_scale", "DEFAULT_OPTIMIZE_WITH"]
+
+FloatArray = NDArray[np.float64]
+
+
+def default_time_scale(times: ArrayLike, order: int = 4) -> float:
+    """Eq (7): ``s = n pi / (m T_tot)`` rad/s, so that equal intervals get ``theta = pi/m``.
+
+    Examples
+    --------
+    >>> round(default_time_scale([0, 2, 4, 6, 8], 4), 6)  # Example I: pi/8 rad/s
+    0.392699
+    """
+    t = as_times(times, "times")
+    m = as_order(order, "order", MIN_ORDER, MAX_ORDER)
+    return default_scale(t, m)
+
+
+def _trajectory(
+    t: FloatArray, block: TrigonometricBlock, m: int, scalar: bool, info: dict[str, Any]
+) -> Trajectory:
+    return Trajectory._trusted(
+        t,  # validated by as_times, which returns a fresh array
+        block,
+        method=f"trig{m}",
+        info=info,
+        scalar_joint=scalar,
+    )
+
+
+def trig_segments(
+    times: ArrayLike,
+    knot_derivatives: ArrayLike,
+    order: int = 4,
+    *,
+    time_scale: float | None = None,
+) -> Trajectory:
+    """Trigonometric segments of order `order` through given Hermite data (Definition 1).
+
+    Parameters
+    ----------
+    times : (n_knots,) array_like
+        Strictly increasing knot times, seconds.
+    knot_derivatives : (n_knots, order, n_joints) or (n_knots, order) array_like
+        Derivative ``r = 0 .. order-1`` at each knot in real-time units
+        (position / s**r): position, velocity, acceleration, jerk, ... The 2-D
+        form is one joint (results drop the joint axis).
+    order : int
+        ``m`` in 2..6; the result is C^(m-1).
+    time_scale : float, optional
+        ``s`` in rad/s (``theta_i = s h_i``). Default eq (7): ``n pi / (m T_tot)``.
+
+    Returns
+    -------
+    Trajectory
+        ``method`` ``f"trig{order}"``; ``info`` holds ``'producer'``
+        (``'trig_segments'``), ``'knot_derivatives'`` (n_knots, order, n_joints) and
+        ``'time_scale'`` (rad/s).
+
+    Raises
+    ------
+    InputError
+        Bad times, shapes, non-finite values, an order outside 2..6, a
+        non-positive `time_scale`, or a segment with ``theta_i >= 2 pi``.
+    IllConditionedError
+        A segment longer than :func:`theta_limits` allows (too close to ``2 pi``
+        to reproduce its constraints to 1e-9), naming the segment and theta.
+
+    Notes
+    -----
+    Each segment is eq (5) on ``[0, theta_i]`` with ``gamma_i = theta_i/2`` (eq 6),
+    fixed by its ``2m`` end constraints (decoupled per segment). With equal
+    intervals all segments share one constant ``2m x 2m`` matrix, computed once.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> kd = np.zeros((3, 4)); kd[:, 0] = [0.0, 1.0, 0.0]  # rest at every knot
+    >>> traj = trig_segments([0.0, 1.0, 2.0], kd, order=4)
+    >>> traj
+    Trajectory(method='trig4', n_joints=1, n_segments=2, t=[0, 2] s)
+    >>> [round(float(v), 12) for v in traj.evaluate([0.0, 1.0, 2.0])]
+    [0.0, 1.0, 0.0]
+    >>> round(float(traj.evaluate(1.0, derivative=1)), 12)
+    0.0
+    """
+    t = as_times(times, "times")
+    m = as_order(order, "order", MIN_ORDER, MAX_ORDER)
+    kd = as_float_array(knot_derivatives, "knot_derivatives")
+    scalar = kd.ndim == 2
+    if scalar:
+        kd = kd[:, :, None]
+    if kd.ndim != 3 or kd.shape[0] != t.size or kd.shape[1] != m or kd.shape[2] < 1:
+        raise InputError(
+            f"`knot_derivatives` must have shape ({t.size}, {m}, n_joints) or ({t.size}, {m}) "
+            f"(knots, derivatives 0..{m - 1}[, joints]); got shape {np.shape(knot_derivatives)}"
+        )
+    check_finite(kd, "knot_derivatives")
+    s = as_time_scale(time_scale)
+    if s is None:
+        s = default_scale(t, m)
+    block = build_block(np.diff(t), kd, m, s)
+    info = {"producer": "trig_segments", "knot_derivatives": kd.copy(), "time_scale": s}
+    return _trajectory(t, block, m, scalar, info)
+
+
+#: Default of ``trig_spline(optimize_with=...)`` (measured choice: docs/trig.md).
+DEFAULT_OPTIMIZE_WITH = "equal"
+
+
+def trig_spline(
+    times: ArrayLike,
+    positions: ArrayLike,
+    order: int = 4,
+    derivatives: str | ArrayLike = "min_jerk",
+    *,
+    optimize_with: str = DEFAULT_OPTIMIZE_WITH,
+    start_derivatives: ArrayLike | None = None,
+    end_derivatives: ArrayLike | None = None,
+    optimize_order: int | None = None,
+    time_scale: float | None = None,
+) -> Trajectory:
+    """Trigonometric spline of order `order` through via points (paper Section 2.3).
+
+    Position and derivatives ``1 .. order-1`` are continuous (order 4: jerk
+    too). The knot derivatives are either given or chosen to minimise an
+    objective in closed form (:func:`~splinetraj.knots.min_jerk_derivatives`).
+
+    Parameters
+    ----------
+    times : (n_knots,) array_like
+        Strictly increasing knot times, seconds.
+    positions : (n_knots,) or (n_knots, n_joints) array_like
+        Knot positions (radians or degrees; results in the same unit).
+    order : int
+        ``m`` in 2..6 (3 and 4 are the paper's).
+    derivatives : {'min_jerk', 'min_acceleration'} or array_like
+        An objective (minimum integral of squared jerk / acceleration), or the
+        values of derivatives ``1 .. order-1`` at every knot, shape
+        (n_knots, order-1, n_joints) (or (n_knots, order-1) for 1-D positions),
+        real-time units (position / s**r).
+    optimize_with : {'equal', 'actual'}
+        Intervals used in the optimisation: ``'equal'`` treats every interval as
+        ``T_tot / n`` (the paper's recommendation, Examples II and IV) and builds
+        on the real intervals with those real-time derivative values;
+        ``'actual'`` optimises the real spline (Example III). Default
+        ``'equal'``: on the paper's examples it gives the smaller overshoot
+        (docs/trig.md has the measurements), while ``'actual'`` gives the smaller
+        jerk integral.
+    start_derivatives, end_derivatives : (order-1,) or (order-1, n_joints) array_like, optional
+        Derivatives ``1 .. order-1`` at ``t_0`` and ``t_n`` (per joint if 2-D).
+        Default zeros (rest to rest). Only with an objective.
+    optimize_order : int, optional
+        Order of the spline whose optimum supplies the knot derivatives
+        (``>= order``; default `order`). ``order=3, optimize_order=4`` is the
+        paper's procedure (Section 3): velocities and accelerations of the
+        order-4 minimum-jerk spline used on order-3 segments; the extra end
+        derivatives of the order-4 problem are zero.
+    time_scale : float, optional
+        ``s`` in rad/s; default eq (7) ``n pi / (m T_tot)`` for each order used.
+
+    Returns
+    -------
+    Trajectory
+        ``method`` ``f"trig{order}"``. ``info``: ``'producer'`` (``'trig_spline'``),
+        ``'options'`` (JSON-able keyword arguments to re-plan with new times),
+        ``'knot_derivatives'`` (n_knots, order, n_joints), ``'cost'`` (n_joints,):
+        the exact objective of the returned trajectory (squared jerk when the
+        derivatives were given), ``'objective'`` and ``'time_scale'`` (rad/s).
+
+    Raises
+    ------
+    InputError
+        Bad times, positions, derivative arrays, options; end derivatives
+        together with given derivatives; ``optimize_order < order``; a segment with
+        ``theta >= 2 pi``.
+    IllConditionedError
+        A segment too close to ``2 pi`` for its order (names the segment and theta).
+
+    Notes
+    -----
+    Definition 1, eqs (4)-(7) of the paper: each segment is fixed by the
+    derivatives ``0 .. m-1`` at its two knots, so segments are independent once
+    the knot values are known; eq (7) normalises the intervals.
+
+    Examples
+    --------
+    >>> traj = trig_spline([0, 2, 4, 6, 8], [120, 60, 80, 120, 0])  # Example I, degrees
+    >>> traj
+    Trajectory(method='trig4', n_joints=1, n_segments=4, t=[0, 8] s)
+    >>> [round(float(v), 9) for v in traj.evaluate([0.0, 2.0, 8.0])]
+    [120.0, 60.0, 0.0]
+    >>> [round(float(v), 9) for v in traj.state(8.0)]  # rest at the end
+    [0.0, 0.0, 0.0, 0.0]
+    """
+    t = as_times(times, "times")
+    q, scalar = as_knots(positions, t.size, "positions")
+    nj = q.shape[1]
+    m = as_order(order, "order", MIN_ORDER, MAX_ORDER)
+    mode = as_choice(optimize_with, "optimize_with", OPTIMIZE_WITH)
+    s_given = as_time_scale(time_scale)
+    s = default_scale(t, m) if s_given is None else s_given
+    options: dict[str, Any] = {"order": m, "optimize_with": mode, "time_scale": s_given}
+    if isinstance(derivatives, str):
+        objective = as_choice(derivatives, "derivatives", tuple(OBJECTIVES))
+        mo = m if optimize_order is None else as_order(
+            optimize_order, "optimize_order", MIN_ORDER, MAX_ORDER
+        )
+        if mo < m:
+            raise InputError(f"`optimize_order` must be >= `order`={m}; got {optimize_order!r}")
+        ends = []
+        for name, val in (("start_derivatives", start_derivatives),
+                          ("end_derivatives", end_derivatives)):
+            ends.append(_as_end_derivatives(val, name, m, mo, nj))
+        end_values = np.zeros((2, mo, nj))  # ends pinned, interior free
+        end_values[0, 1:], end_values[1, 1:] = ends
+        p = OBJECTIVES[objective]
+        kd_opt, cost, exact = solve_knot_derivatives(
+            t, q, mo, p, mode, None, end_values, s_given, m
+        )
+        kd = kd_opt if mo == m else np.array(kd_opt[:, :m])  # kd_opt is fresh
+        options.update(
+            derivatives=objective, optimize_order=mo,
+            start_derivatives=ends[0][: m - 1].tolist(), end_derivatives=ends[1][: m - 1].tolist(),
+        )
+    else:
+        objective = "min_jerk"
+        for name, val in (("start_derivatives", start_derivatives),
+                          ("end_derivatives", end_derivatives),
+                          ("optimize_order", optimize_order)):
+            if val is not None:
+                raise InputError(
+                    f"`{name}` applies only to an objective; the given `derivatives` array "
+                    "already holds every knot's values"
+                )
+        given = as_float_array(derivatives, "derivatives")
+        if given.ndim == 2 and scalar:
+            given = given[:, :, None]
+        if given.shape != (t.size, m - 1, nj):
+            want = f"({t.size}, {m - 1}, {nj})" + (f" or ({t.size}, {m - 1})" if scalar else "")
+            raise InputError(
+                f"`derivatives` must be 'min_jerk', 'min_acceleration' or an array of shape "
+                f"{want} (knots, derivatives 1..{m - 1}, joints); got shape {given.shape}"
+            )
+        check_finite(given, "derivatives")
+        kd = np.concatenate([q[:, None, :], given], axis=1)
+        cost, exact = np.empty(0), False
+        options.update(derivatives=given.tolist(), optimize_order=None,
+                       start_derivatives=None, end_derivatives=None)
+    block, cost = spline_block(t, kd, m, OBJECTIVES[objective], s, cost, exact)
+    info = {
+        "producer": "trig_spline",
+        "options": options,
+        "knot_derivatives": kd,
+        "cost": cost,
+        "objective": objective,
+        "time_scale": s,
+    }
+    return _trajectory(t, block, m, scalar, info)
+
+
+def _as_end_derivatives(value: Any, name: str, m: int, mo: int, nj: int) -> FloatArray:
+    """Validate end derivatives ``1..m-1`` -> (mo - 1, nj), zeros above order m - 1."""
+    out = np.zeros((mo - 1, nj))
+    if value is None:
+        return out
+    v = as_float_array(value, name)
+    if v.ndim == 1:
+        v = np.repeat(v[:, None], nj, axis=1)
+    if v.shape != (m - 1, nj):
+        raise InputError(
+            f"`{name}` must have shape ({m - 1},) or ({m - 1}, {nj}) (derivatives 1..{m - 1}"
+            f"[, joints]); got shape {np.shape(value)}"
+        )
+    check_finite(v, name)
+    out[: m - 1] = v
+    return out
+
+
+register_replanner("trig_spline", trig_spline)
