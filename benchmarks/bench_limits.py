@@ -119,12 +119,12 @@ def variants() -> dict[str, tuple[Callable[[np.ndarray, np.ndarray], Any], Limit
             LIM_VAJ,
         )
         out["trig4 min-acc actual v,a,j"] = (
-            lambda t, q: trig_spline(t, q, order=4, derivatives="min_acceleration",
+            lambda t, q: trig_spline(t, q, order=4, objective="min_acceleration",
                                      optimize_with="actual"),
             LIM_VAJ,
         )
         out["trig3 min-acc v,a,j"] = (
-            lambda t, q: trig_spline(t, q, order=3, derivatives="min_acceleration"),
+            lambda t, q: trig_spline(t, q, order=3, objective="min_acceleration"),
             LIM_VAJ,
         )
     except ImportError:

@@ -154,17 +154,17 @@ def banded_solver() -> None:
     rng = np.random.default_rng(2)
     rows = 30000
     print(f"\nBanded SPD solve, {rows} rows, one right-hand side: best ns per row")
-    print(f"{'kd':>4} {'spd_band_solve':>15} {'dpbsv':>8} {'ratio':>7}")
-    for kd in (1, 3, 5, 9):
-        ab = np.zeros((rows, kd + 1))
-        ab[:, 0] = 2.0 * kd + 2.0  # diagonally dominant: SPD
-        ab[:, 1:] = rng.uniform(-1.0, 1.0, (rows, kd))
+    print(f"{'bw':>4} {'spd_band_solve':>15} {'dpbsv':>8} {'ratio':>7}")
+    for bw in (1, 3, 5, 9):  # half-bandwidth
+        ab = np.zeros((rows, bw + 1))
+        ab[:, 0] = 2.0 * bw + 2.0  # diagonally dominant: SPD
+        ab[:, 1:] = rng.uniform(-1.0, 1.0, (rows, bw))
         rhs = rng.standard_normal((rows, 1))
         spd_band_solve(ab.copy(), rhs.copy())
         ours = min(_median_time(lambda: spd_band_solve(ab.copy(), rhs.copy()), 30)[1:])
         ref = min(_median_time(lambda: dpbsv(ab.T.copy(), rhs.copy(), lower=1,
                                              overwrite_ab=1, overwrite_b=1), 30)[1:])
-        print(f"{kd:>4} {ours / rows * 1e9:>15.1f} {ref / rows * 1e9:>8.1f} {ours / ref:>7.2f}")
+        print(f"{bw:>4} {ours / rows * 1e9:>15.1f} {ref / rows * 1e9:>8.1f} {ours / ref:>7.2f}")
 
 
 def evaluation() -> None:

@@ -16,44 +16,44 @@ from scipy.linalg import solveh_banded
 from splinetraj._banded import spd_band_solve
 
 
-def _random_spd_band(rng, size, kd, spread=1.0):
-    """Lower band ``ab`` (size, kd+1) of a random SPD matrix: B B^T + diag, banded.
+def _random_spd_band(rng, size, bw, spread=1.0):
+    """Lower band ``ab`` (size, bw+1) of a random SPD matrix: B B^T + diag, banded.
 
     ``spread`` scales rows and columns by 10**U(-spread, spread) (a badly scaled but
     well-defined SPD matrix)."""
     dense = np.zeros((size, size))
-    half = (kd + 1) // 2
-    for i in range(size):  # B lower-banded with half-bandwidth `half`, so B B^T has <= kd
+    half = (bw + 1) // 2
+    for i in range(size):  # B lower-banded with half-bandwidth `half`, so B B^T has <= bw
         for j in range(max(0, i - half), i + 1):
             dense[i, j] = rng.standard_normal()
     a = dense @ dense.T + 0.1 * np.eye(size)
     for i in range(size):
         for j in range(size):
-            if abs(i - j) > kd:
+            if abs(i - j) > bw:
                 a[i, j] = 0.0
     a = a + np.eye(size) * max(0.0, -np.linalg.eigvalsh(a).min() + 0.1)
     d = 10.0 ** rng.uniform(-spread, spread, size)
     a = d[:, None] * a * d[None, :]
-    ab = np.zeros((size, kd + 1))
+    ab = np.zeros((size, bw + 1))
     for j in range(size):
-        for k in range(kd + 1):
+        for k in range(bw + 1):
             if j + k < size:
                 ab[j, k] = a[j + k, j]
     return ab, a
 
 
-@pytest.mark.parametrize("kd", [1, 2, 3, 4, 5, 7, 9, 11])
+@pytest.mark.parametrize("bw", [1, 2, 3, 4, 5, 7, 9, 11])
 @pytest.mark.parametrize("size", [1, 2, 3, 6, 10, 40])
 @pytest.mark.parametrize("n_rhs", [1, 3])
-def test_matches_lapack_and_dense(kd, size, n_rhs):
-    rng = np.random.default_rng(1000 * kd + 10 * size + n_rhs)
-    ab, dense = _random_spd_band(rng, size, kd)
+def test_matches_lapack_and_dense(bw, size, n_rhs):
+    rng = np.random.default_rng(1000 * bw + 10 * size + n_rhs)
+    ab, dense = _random_spd_band(rng, size, bw)
     b = rng.standard_normal((size, n_rhs))
     x = b.copy()
     assert spd_band_solve(ab.copy(), x) == 0
     ref = np.linalg.solve(dense, b)
     scale = np.abs(ref).max()
-    if size > kd:  # scipy's wrapper wants the band no wider than the matrix
+    if size > bw:  # scipy's wrapper wants the band no wider than the matrix
         lapack = solveh_banded(ab.T.copy(), b, lower=True)
         np.testing.assert_allclose(x, lapack, rtol=0,
                                    atol=1e-13 * scale * np.linalg.cond(dense))
@@ -66,13 +66,13 @@ def test_matches_lapack_and_dense(kd, size, n_rhs):
 def test_factor_is_ldlt():
     """``ab`` holds D on column 0 and L below the diagonal: L D L^T rebuilds A."""
     rng = np.random.default_rng(7)
-    size, kd = 12, 3
-    ab, dense = _random_spd_band(rng, size, kd)
+    size, bw = 12, 3
+    ab, dense = _random_spd_band(rng, size, bw)
     fac = ab.copy()
     assert spd_band_solve(fac, np.zeros((size, 1))) == 0
     low = np.eye(size)
     for j in range(size):
-        for k in range(1, kd + 1):
+        for k in range(1, bw + 1):
             if j + k < size:
                 low[j + k, j] = fac[j, k]
     rebuilt = low @ np.diag(fac[:, 0]) @ low.T
@@ -94,8 +94,8 @@ def test_badly_scaled_rows():
 @pytest.mark.parametrize("bad_row", [0, 4, 9])
 def test_not_positive_definite_reports_the_row(bad_row):
     """A matrix with a negative eigen-direction fails at the first non-positive pivot."""
-    size, kd = 10, 2
-    ab = np.zeros((size, kd + 1))
+    size, bw = 10, 2
+    ab = np.zeros((size, bw + 1))
     ab[:, 0] = 4.0
     ab[:-1, 1] = 1.0
     ab[bad_row, 0] = -1.0  # a diagonal entry below zero: that pivot is negative
@@ -122,12 +122,12 @@ def test_singular_matrix_is_reported():
 @given(
     seed=st.integers(0, 2**32 - 1),
     size=st.integers(1, 60),
-    kd=st.integers(1, 9),
+    bw=st.integers(1, 9),
     n_rhs=st.integers(1, 4),
 )
-def test_property_solves_random_spd_bands(seed, size, kd, n_rhs):
+def test_property_solves_random_spd_bands(seed, size, bw, n_rhs):
     rng = np.random.default_rng(seed)
-    ab, dense = _random_spd_band(rng, size, kd, spread=1.0)
+    ab, dense = _random_spd_band(rng, size, bw, spread=1.0)
     b = rng.standard_normal((size, n_rhs))
     x = b.copy()
     assert spd_band_solve(ab.copy(), x) == 0

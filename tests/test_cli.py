@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -27,17 +26,6 @@ def run(capsys: pytest.CaptureFixture[str], *args: object) -> tuple[int, str, st
     out, err = capsys.readouterr()
     assert "Traceback" not in err and "Traceback" not in out
     return rc, out, err
-
-
-def _has_trig() -> bool:
-    try:
-        from splinetraj.trig import trig_spline  # noqa: F401
-    except ImportError:
-        return False
-    return True
-
-
-needs_trig = pytest.mark.skipif(not _has_trig(), reason="splinetraj.trig not built")
 
 
 @pytest.fixture()
@@ -196,7 +184,6 @@ def test_malformed_input_exit_1_and_old_output_kept(
     assert out.read_text() == "previous result"
 
 
-@needs_trig
 @pytest.mark.parametrize("method", ["trig3", "trig4"])
 def test_plan_trig(capsys: pytest.CaptureFixture[str], tmp_path: Path, method: str) -> None:
     from splinetraj.trig import trig_spline
@@ -210,7 +197,6 @@ def test_plan_trig(capsys: pytest.CaptureFixture[str], tmp_path: Path, method: s
     np.testing.assert_array_equal(got.sample(rate=50.0).position, ref.sample(rate=50.0).position)
 
 
-@needs_trig
 def test_plan_trig_with_given_knot_derivatives(
     capsys: pytest.CaptureFixture[str], tmp_path: Path
 ) -> None:
@@ -225,13 +211,6 @@ def test_plan_trig_with_given_knot_derivatives(
     np.testing.assert_allclose(traj.evaluate(1.0, 2), [-5.0], atol=1e-9)
     rc, _, err = run(capsys, "plan", p, "--method", "trig4", "--out", out)
     assert rc == 1 and "missing field `jerks`" in err
-
-
-def test_plan_trig_unavailable(capsys: pytest.CaptureFixture[str], tmp_path: Path,
-                               monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setitem(sys.modules, "splinetraj.trig", None)  # import now fails
-    rc, _, err = run(capsys, "plan", EX1, "--method", "trig4", "--out", tmp_path / "t.json")
-    assert rc == 1 and "needs splinetraj.trig" in err
 
 
 def test_output_directory_missing_exit_1(capsys: pytest.CaptureFixture[str],
@@ -370,9 +349,6 @@ def test_check(capsys: pytest.CaptureFixture[str], tmp_path: Path, two_file: Pat
 
 # ==================================================================== replan
 def test_replan(capsys: pytest.CaptureFixture[str], tmp_path: Path, traj_file: Path) -> None:
-    pytest.importorskip("splinetraj.online")
-    if not _has_trig():
-        pytest.skip("replan's trigonometric window needs splinetraj.trig")
     out = tmp_path / "r.json"
     rc, text, _ = run(capsys, "replan", traj_file, "--index", 2, "--position", 100,
                       "--now", 1.0, "--order", 3, "--out", out)
@@ -391,14 +367,6 @@ def test_replan(capsys: pytest.CaptureFixture[str], tmp_path: Path, traj_file: P
     assert rc == 1 and err.startswith("Error: ")
 
 
-def test_replan_unavailable(capsys: pytest.CaptureFixture[str], tmp_path: Path,
-                            traj_file: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setitem(sys.modules, "splinetraj.online", None)
-    rc, _, err = run(capsys, "replan", traj_file, "--index", 2, "--position", 100,
-                     "--now", 1.0, "--out", tmp_path / "r.json")
-    assert rc == 1 and "needs splinetraj.online" in err
-
-
 # ========================================================= demo / reproduce
 def test_demo(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     rc, out, _ = run(capsys, "demo", "--out", tmp_path / "demo")
@@ -411,7 +379,8 @@ def test_demo(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
 
 def test_reproduce_wiring(capsys: pytest.CaptureFixture[str], tmp_path: Path,
                           monkeypatch: pytest.MonkeyPatch) -> None:
-    reproduce = pytest.importorskip("splinetraj.reproduce")
+    import splinetraj.reproduce as reproduce
+
     calls = []
 
     def fake(out_dir: Path, *, progress: bool = True) -> dict:
@@ -422,13 +391,6 @@ def test_reproduce_wiring(capsys: pytest.CaptureFixture[str], tmp_path: Path,
     rc, out, _ = run(capsys, "--no-progress", "reproduce", "--out", tmp_path / "r")
     assert rc == 0 and calls == [(tmp_path / "r", False)]
     assert "wrote 2 files" in out and "Example V skipped" in out
-
-
-def test_reproduce_unavailable(capsys: pytest.CaptureFixture[str], tmp_path: Path,
-                               monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setitem(sys.modules, "splinetraj.reproduce", None)
-    rc, _, err = run(capsys, "reproduce", "--out", tmp_path / "r")
-    assert rc == 1 and "needs splinetraj.reproduce" in err
 
 
 def test_reproduce_out_is_a_file(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:

@@ -426,6 +426,10 @@ def test_limits_file(tmp_path: Path) -> None:
     lim = read_limits(p, 2, None)
     np.testing.assert_array_equal(lim["max_velocity"], [np.inf, 2.0])
     np.testing.assert_array_equal(lim["max_jerk"], [np.inf, np.inf])
+    # asymmetric minimums (docs/limits.md), -.inf for none
+    p = _write(tmp_path, "l4.yaml", "max_velocity: 2\nmin_velocity: [-1, -.inf]\n")
+    lim = read_limits(p, 2, None)
+    np.testing.assert_array_equal(lim["min_velocity"], [-1.0, -np.inf])
     for text in ("max_position: [.inf, 1]\nmin_position: [0, 0]\n", "max_velocity: -.inf\n",
                  "max_velocity: [.nan, 1]\n"):
         with pytest.raises(FileFormatError, match="non-finite"):
@@ -435,11 +439,14 @@ def test_limits_file(tmp_path: Path) -> None:
 LIMITS_BAD = {
     "unit-mismatch": ("unit: rad\nmax_velocity: 1\n", r"limits are in 'rad' but the trajectory"),
     "unknown-field": ("max_speed: 1\n", r"unknown field `max_speed`"),
-    "non-positive": ("max_jerk: [1, 0]\n", r"field `max_jerk\[1\]`: must be > 0"),
+    "non-positive": ("max_jerk: [1, 0]\n", r"`max_jerk` must be > 0.*max_jerk\[1\]=0.0"),
+    "positive-minimum": ("max_jerk: 1\nmin_jerk: [-1, 2]\n", r"`min_jerk` must be < 0.*min_jerk\[1\]=2.0"),
+    "minimum-alone": ("max_jerk: 1\nmin_velocity: -1\n", r"`min_velocity` needs `max_velocity`"),
+    "one-bound": ("min_position: 0\n", r"give both position bounds"),
     "wrong-joints": ("max_velocity: [1, 2, 3]\n", r"max_velocity`: expected 2 values.*joints"),
     "non-numeric": ("max_velocity: fast\n", r"max_velocity`: non-numeric"),
     "empty": ("unit: deg\n", r"no limits given"),
-    "bounds-order": ("min_position: 1\nmax_position: 0\n", r"must be < max_position"),
+    "bounds-order": ("min_position: 1\nmax_position: 0\n", r"`max_position` must be > `min_position`; joint 0"),
 }
 
 

@@ -279,3 +279,53 @@ def test_from_polynomials_leaves_the_callers_arrays_alone() -> None:
     assert coeffs.flags.writeable and breaks.flags.writeable
     coeffs[:] = 0.0  # the trajectory holds its own copy
     assert float(traj.evaluate(1.5)) == 1.5 + 2.0 * 0.5 - 0.5 * 0.25
+
+
+# ------------------------------------------------------------------ splice
+def test_splice_keeps_every_other_segment_bit_for_bit() -> None:
+    rng = np.random.default_rng(4)
+    tr = cubic_spline(T, rng.standard_normal((5, 2)))
+    hold = PolynomialBlock(np.stack([rng.standard_normal((2, 2)), np.zeros((2, 2))], axis=1))
+    # at breakpoints: the window [2, 5] becomes two segments with a new via point at 4
+    new = tr.splice(hold, [2.0, 4.0, 5.0], method="mine", info={"k": 1})
+    assert new.breakpoints.tolist() == [0.0, 2.0, 4.0, 5.0, 8.0]
+    assert new.via_mask.tolist() == [True, True, True, True, True]
+    assert new.method == "mine" and new.info["k"] == 1
+    outside = np.array([0.0, 0.7, 1.99, 5.0, 6.5, 8.0])
+    assert np.array_equal(new.evaluate(outside, 3), tr.evaluate(outside, 3))
+    assert np.array_equal(new.evaluate([2.5, 4.5]), hold.coefficients[:, 0, :])
+    # inside a segment: the segment is kept up to the cut, which is not a via point
+    cut = tr.splice(hold.take([0]), [2.6, 5.0])
+    assert cut.breakpoints.tolist() == [0.0, 2.0, 2.6, 5.0, 8.0]
+    assert cut.via_mask.tolist() == [True, True, False, True, True]
+    before = np.linspace(0.0, 2.6, 53)[:-1]
+    assert np.array_equal(cut.evaluate(before, 2), tr.evaluate(before, 2))
+    assert np.array_equal(cut.one_sided(2.6, 1, side="left"), tr.evaluate(2.6, 1))
+    assert len(cut.blocks) == 2 and cut.segment_kinds == ("polynomial",) * 4
+
+
+def test_splice_rejects_bad_windows() -> None:
+    tr = cubic_spline(T, np.arange(5.0))
+    one = PolynomialBlock(np.zeros((1, 2, 1)))
+    two = PolynomialBlock(np.zeros((1, 2, 2)))
+    for times, err, match in (
+        ([2.0, 4.0], InputError, r"`times\[-1\]`=4.0 s must be a breakpoint"),
+        ([2.0, 3.0, 5.0], InputError, r"must hold block.n_segments \+ 1 = 2 breakpoints; got 3"),
+        ([5.0, 5.0], InputError, r"strictly increasing; times\[1\]=5.0 <= times\[0\]=5.0"),
+        ([-1.0, 2.0], TimeDomainError, r"`times\[0\]` must lie in \[0.0, 8.0\) s; got -1.0"),
+    ):
+        with pytest.raises(err, match=match):
+            tr.splice(one, times)
+    with pytest.raises(InputError, match="`block` has 2 joints but the trajectory has 1"):
+        tr.splice(two, [2.0, 3.0])
+
+
+def test_successive_splices_stay_compact() -> None:
+    tr = cubic_spline(np.arange(12.0), np.sin(np.arange(12.0)))
+    ref = tr
+    for k in range(30):
+        t0 = 1.0 + (k % 9)
+        blk = PolynomialBlock(np.full((1, 2 + k % 3, 1), 0.01 * k))
+        tr = tr.splice(blk, [t0 + 0.25, t0 + 1.0])
+        assert len(tr.blocks) <= 8
+    assert np.array_equal(tr.evaluate([0.0, 0.5, 11.0]), ref.evaluate([0.0, 0.5, 11.0]))

@@ -17,7 +17,7 @@ pivot that is not positive and finite means the matrix is not (numerically)
 positive definite; the kernel stops there and reports the row, like LAPACK's
 ``info``.
 
-Storage. ``ab[j, d] = A[j + d, j]`` for ``d = 0..kd`` (LAPACK's lower band
+Storage. ``ab[j, d] = A[j + d, j]`` for ``d = 0..bw`` (LAPACK's lower band
 storage, transposed so that each column's band is one contiguous row of ``ab``);
 entries past the end of the matrix are ignored.
 """
@@ -46,17 +46,17 @@ def _eliminate(ab, rhs, j, lim):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _solve_kd(ab, rhs, kd):  # pragma: no cover - compiled
-    """The whole solve for half-bandwidth `kd` (a constant after inlining, so that the
+def _solve_band(ab, rhs, bw):  # pragma: no cover - compiled
+    """The whole solve for half-bandwidth `bw` (a constant after inlining, so that the
     loops of `_eliminate` unroll). Returns 0, or the 1-based row of a bad pivot."""
     size = ab.shape[0]
     nj = rhs.shape[1]
-    body = max(size - kd, 0)
+    body = max(size - bw, 0)
     for j in range(body):
         d = ab[j, 0]
         if not (d > 0.0 and d < np.inf):
             return j + 1
-        _eliminate(ab, rhs, j, kd)
+        _eliminate(ab, rhs, j, bw)
     for j in range(body, size):
         d = ab[j, 0]
         if not (d > 0.0 and d < np.inf):
@@ -64,7 +64,7 @@ def _solve_kd(ab, rhs, kd):  # pragma: no cover - compiled
         _eliminate(ab, rhs, j, size - 1 - j)
     for j in range(size - 1, -1, -1):  # x = L^-T (D^-1 z)
         inv = 1.0 / ab[j, 0]
-        lim = min(kd, size - 1 - j)
+        lim = min(bw, size - 1 - j)
         for k in range(nj):
             acc = rhs[j, k] * inv
             for a in range(1, lim + 1):
@@ -74,24 +74,24 @@ def _solve_kd(ab, rhs, kd):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True)
-def _solve_kd5(ab, rhs):  # pragma: no cover - compiled
-    return _solve_kd(ab, rhs, 5)
+def _solve_bw5(ab, rhs):  # pragma: no cover - compiled
+    return _solve_band(ab, rhs, 5)
 
 
 @njit(cache=True, nogil=True)
-def _solve_kd3(ab, rhs):  # pragma: no cover - compiled
-    return _solve_kd(ab, rhs, 3)
+def _solve_bw3(ab, rhs):  # pragma: no cover - compiled
+    return _solve_band(ab, rhs, 3)
 
 
 @njit(cache=True, nogil=True)
 def _solve_any(ab, rhs):  # pragma: no cover - compiled
-    return _solve_kd(ab, rhs, ab.shape[1] - 1)
+    return _solve_band(ab, rhs, ab.shape[1] - 1)
 
 
 #: Copies with the half-bandwidth a compile-time constant (their loops unroll: 2-3x
-#: faster) for the bands of orders 4 and 3 (kd = 2m - 3); separate functions, so that
+#: faster) for the bands of orders 4 and 3 (bw = 2m - 3); separate functions, so that
 #: only the copy a program uses is compiled.
-_BY_BANDWIDTH = {5: _solve_kd5, 3: _solve_kd3}
+_BY_BANDWIDTH = {5: _solve_bw5, 3: _solve_bw3}
 
 
 def spd_band_solve(ab: np.ndarray, rhs: np.ndarray) -> int:
@@ -99,7 +99,7 @@ def spd_band_solve(ab: np.ndarray, rhs: np.ndarray) -> int:
 
     Parameters
     ----------
-    ab : (size, kd + 1) float64, C-contiguous
+    ab : (size, bw + 1) float64, C-contiguous
         ``ab[j, d] = A[j + d, j]``; overwritten by the factor (``ab[j, 0]`` the pivot
         ``D[j]``, ``ab[j, d]`` = ``L[j + d, j]``).
     rhs : (size, n_rhs) float64, C-contiguous

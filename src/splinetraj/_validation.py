@@ -7,6 +7,7 @@ downstream ever sees a NaN, a repeated time or a mismatched shape.
 
 from __future__ import annotations
 
+import bisect
 from collections.abc import Iterable
 from typing import Any
 
@@ -14,7 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _kernels
-from .exceptions import InputError
+from .exceptions import InputError, TimeDomainError
 
 __all__ = [
     "as_times",
@@ -29,12 +30,25 @@ def _first_bad(mask: NDArray[np.bool_]) -> tuple[int, ...]:
     return tuple(int(i) for i in np.argwhere(mask)[0])
 
 
-def fmt(value: Any) -> str:
-    """A number as a user reads it: ``1.0``, ``nan``, ``-inf`` (not ``np.float64(1.0)``)."""
+def fmt(value: Any, digits: int | None = None) -> str:
+    """A number as a user reads it, the one number formatter of messages and reports.
+
+    ``digits=None``: exactly (``1.0``, ``nan``, ``-inf``; not ``np.float64(1.0)``), for
+    error messages; ``digits=k``: ``k`` significant digits (``%.kg``), for summaries.
+    A list, tuple or array gives ``[a, b, ...]`` (flattened).
+
+    Examples
+    --------
+    >>> fmt(np.float64(0.1)), fmt(float("nan")), fmt([1.0, 2.5e-7], 3)
+    ('0.1', 'nan', '[1, 2.5e-07]')
+    """
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return "[" + ", ".join(fmt(v, digits) for v in np.ravel(np.asarray(value))) + "]"
     try:
-        return repr(float(value))
+        x = float(value)
     except (TypeError, ValueError):
         return repr(value)
+    return repr(x) if digits is None else f"{x:.{digits}g}"
 
 
 def _index_str(index: tuple[int, ...]) -> str:
@@ -176,3 +190,128 @@ def as_time_scale(value: Any) -> float | None:
     if arr.ndim != 0 or not np.isfinite(arr) or float(arr) <= 0:
         raise InputError(f"`time_scale` must be a finite scalar > 0 (rad/s); got {value!r}")
     return float(arr)
+
+
+def as_segment_tables(
+    breakpoints: ArrayLike,
+    blocks: Any,
+    segment_block: ArrayLike,
+    segment_index: ArrayLike,
+    via: ArrayLike | None,
+) -> tuple[NDArray[np.float64], tuple[Any, ...], NDArray[np.intp], NDArray[np.intp],
+           NDArray[np.bool_]]:
+    """Validate a trajectory's tables (the :class:`~splinetraj.Trajectory` constructor):
+    returns read-only copies ``(breaks, blocks, segment_block, segment_index, via)``."""
+    breaks = np.asarray(breakpoints, dtype=np.float64)
+    n_seg = breaks.shape[0] - 1
+    if breaks.ndim != 1 or n_seg < 1:
+        raise InputError(f"`breakpoints` must be 1-D with >= 2 entries; got {breaks.shape}")
+    if not np.all(np.isfinite(breaks)) or np.any(np.diff(breaks) <= 0):
+        raise InputError("`breakpoints` must be finite and strictly increasing")
+    seg_block = np.asarray(segment_block, dtype=np.intp)
+    seg_index = np.asarray(segment_index, dtype=np.intp)
+    if seg_block.shape != (n_seg,) or seg_index.shape != (n_seg,):
+        raise InputError("`segment_block` and `segment_index` need one entry per segment")
+    blocks = tuple(blocks)
+    if not blocks or len({b.n_joints for b in blocks}) != 1:
+        raise InputError("`blocks` must be non-empty and agree on the number of joints")
+    for k, b in enumerate(blocks):
+        sel = seg_index[seg_block == k]
+        if sel.size and (sel.min() < 0 or sel.max() >= b.n_segments):
+            raise InputError(f"`segment_index` out of range for block {k}")
+    if via is None:
+        via_arr = np.ones(n_seg + 1, dtype=bool)
+    else:
+        via_arr = np.asarray(via, dtype=bool)
+        if via_arr.shape != (n_seg + 1,):
+            raise InputError("`via` needs one entry per breakpoint")
+    out = [breaks.copy(), seg_block.copy(), seg_index.copy(), via_arr.copy()]
+    for arr in out:
+        arr.setflags(write=False)
+    return out[0], blocks, out[1], out[2], out[3]
+
+
+def as_sample_times(
+    t: ArrayLike, t0: float, tn: float, outside: str
+) -> tuple[NDArray[np.float64], bool]:
+    """Validate evaluation times against the domain ``[t0, tn]``: returns the flat
+    float array (clipped with ``outside='hold'``) and whether `t` was a scalar."""
+    arr = np.asarray(t, dtype=np.float64)
+    scalar = arr.ndim == 0
+    if arr.ndim > 1:
+        raise InputError(f"`t` must be a scalar or 1-D; got shape {arr.shape}")
+    arr = arr.reshape(-1)
+    if arr.size == 0:
+        return arr, scalar
+    lo, hi = arr.min(), arr.max()
+    if np.isnan(lo) or np.isnan(hi):
+        i = int(np.argmax(np.isnan(arr)))
+        raise InputError(f"`t` must not contain NaN; t[{i}]=nan")
+    if lo < t0 or hi > tn:
+        if outside == "hold":
+            return np.clip(arr, t0, tn), scalar
+        i = int(np.argmax((arr < t0) | (arr > tn)))
+        where = f"t[{i}]={fmt(arr[i])}" if not scalar else f"t={fmt(arr[i])}"
+        raise TimeDomainError(
+            f"`t` must lie in the trajectory's domain [{fmt(t0)}, {fmt(tn)}] s; {where} "
+            "(use outside='hold' to hold the end states)"
+        )
+    return arr, scalar
+
+
+def as_segment_times(
+    segment: ArrayLike, local_time: ArrayLike, breaks: NDArray[np.float64]
+) -> tuple[NDArray[np.intp], NDArray[np.float64], bool]:
+    """Validate segment indices and local times in ``[0, h_i]`` against `breaks`
+    (``Trajectory.evaluate_segment``): returns ``(segment, local_time, scalar)``, 1-D,
+    broadcast against each other, the times C-contiguous."""
+    seg = np.asarray(segment)
+    x = np.asarray(local_time, dtype=np.float64)
+    scalar = seg.ndim == 0 and x.ndim == 0
+    seg, x = np.atleast_1d(seg), np.atleast_1d(x)
+    if seg.shape != x.shape:
+        seg, x = np.broadcast_arrays(seg, x)
+    if seg.ndim != 1 or seg.dtype.kind not in "iu":
+        raise InputError(f"`segment` must be integer indices; got {segment!r}")
+    n = breaks.shape[0] - 1
+    bad_seg = (seg < 0) | (seg >= n)
+    if bad_seg.any():
+        i = int(np.argmax(bad_seg))
+        raise InputError(f"`segment` must be in 0..{n - 1}; segment[{i}]={int(seg[i])}")
+    seg = seg.astype(np.intp, copy=False)
+    h = breaks[seg + 1] - breaks[seg]
+    bad = ~((x >= 0.0) & (x <= h))
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise TimeDomainError(
+            f"`local_time` must lie in [0, h] of its segment; local_time[{i}]="
+            f"{fmt(x[i])} for segment {int(seg[i])} with h={fmt(h[i])}"
+        )
+    return seg, np.ascontiguousarray(x), scalar
+
+
+def as_splice_times(times: Any, n_new: int, breaks: list[float]) -> tuple[list[float], int]:
+    """Validate the breakpoints of ``Trajectory.splice``: `n_new` + 1 strictly increasing
+    times, the first in ``[breaks[0], breaks[-1])``, the last a breakpoint. Returns them
+    as floats and the index of the last one in `breaks`."""
+    t_new = [float(x) for x in times]
+    if len(t_new) != n_new + 1:
+        raise InputError(
+            f"`times` must hold block.n_segments + 1 = {n_new + 1} breakpoints; "
+            f"got {len(t_new)}"
+        )
+    for i in range(n_new):
+        if not t_new[i] < t_new[i + 1]:
+            raise InputError(
+                f"`times` must be strictly increasing; times[{i + 1}]={fmt(t_new[i + 1])} "
+                f"<= times[{i}]={fmt(t_new[i])}"
+            )
+    t0, t1 = t_new[0], t_new[-1]
+    if not breaks[0] <= t0 < breaks[-1]:
+        raise TimeDomainError(
+            f"`times[0]` must lie in [{fmt(breaks[0])}, {fmt(breaks[-1])}) s; got {fmt(t0)}"
+        )
+    c = bisect.bisect_left(breaks, t1)
+    if c == len(breaks) or breaks[c] != t1:
+        raise InputError(f"`times[-1]`={fmt(t1)} s must be a breakpoint of the trajectory")
+    return t_new, c

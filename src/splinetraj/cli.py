@@ -12,7 +12,6 @@ worked example.
 
 from __future__ import annotations
 
-import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -22,6 +21,18 @@ import click
 import numpy as np
 
 from . import __version__
+from ._cli_params import (
+    FLOATS,
+    NAMES,
+    OUT_PATH,
+    POSITIVE,
+    TRAJ_PATH,
+    _check_suffix,
+    _names,
+    _per_joint,
+    _unit,
+)
+from ._validation import fmt
 from .exceptions import SplinetrajError
 from .io import (
     SavedTrajectory,
@@ -32,6 +43,7 @@ from .io import (
     save_trajectory,
     write_samples,
 )
+from .plotting import trajectory_figure
 from .trajectory import Trajectory
 
 __all__ = ["main", "cli"]
@@ -47,103 +59,6 @@ class _Unavailable(SplinetrajError):
     """An optional part of splinetraj that this command needs is not installed/built."""
 
 
-# ------------------------------------------------------------- param types
-class FloatList(click.ParamType):
-    """``1.5`` or ``0,1.5,-2`` -> tuple of finite floats (one value or one per joint)."""
-
-    name = "FLOAT[,FLOAT...]"
-
-    def convert(self, value: Any, param: Any, ctx: Any) -> tuple[float, ...]:
-        if isinstance(value, tuple):
-            return value
-        out = []
-        for part in str(value).split(","):
-            try:
-                x = float(part)
-            except ValueError:
-                self.fail(f"{part.strip()!r} is not a number (in {value!r})", param, ctx)
-            if not math.isfinite(x):
-                self.fail(f"{part.strip()!r} is not finite", param, ctx)
-            out.append(x)
-        return tuple(out)
-
-
-class NameList(click.ParamType):
-    """``shoulder,elbow`` -> tuple of distinct non-empty names."""
-
-    name = "NAME[,NAME...]"
-
-    def convert(self, value: Any, param: Any, ctx: Any) -> tuple[str, ...]:
-        if isinstance(value, tuple):
-            return value
-        names = tuple(s.strip() for s in str(value).split(","))
-        if any(not n for n in names):
-            self.fail(f"empty joint name in {value!r}", param, ctx)
-        if len(set(names)) != len(names):
-            self.fail(f"a joint name appears twice in {value!r}", param, ctx)
-        return names
-
-
-FLOATS = FloatList()
-NAMES = NameList()
-POSITIVE = click.FloatRange(min=0.0, min_open=True)
-TRAJ_PATH = click.Path(exists=True, dir_okay=False, path_type=Path)
-OUT_PATH = click.Path(dir_okay=False, path_type=Path)
-
-
-def _per_joint(values: tuple[float, ...] | None, n: int, option: str) -> np.ndarray | None:
-    if values is None:
-        return None
-    if len(values) == 1:
-        return np.full(n, values[0])
-    if len(values) != n:
-        expected = "1 value" if n == 1 else f"1 value (all joints) or {n} (one per joint)"
-        raise click.BadParameter(
-            f"expected {expected}; got {len(values)} (wrong number of joints)",
-            param_hint=option,
-        )
-    return np.array(values)
-
-
-def _check_suffix(path: Path, allowed: Sequence[str], option: str = "--out") -> str:
-    ext = path.suffix.lower()
-    if ext not in allowed:
-        raise click.BadParameter(
-            f"{str(path)!r} must end in {' or '.join(allowed)}", param_hint=option
-        )
-    return ext
-
-
-def _names(saved: SavedTrajectory, override: tuple[str, ...] | None) -> list[str]:
-    n = saved.trajectory.n_joints
-    if override is not None:
-        if len(override) != n:
-            raise click.BadParameter(
-                f"{len(override)} names for a trajectory with {n} joints "
-                "(wrong number of joints)",
-                param_hint="--joint-names",
-            )
-        return list(override)
-    if saved.joint_names is not None:
-        return list(saved.joint_names)
-    return [f"joint{k + 1}" for k in range(n)]
-
-
-def _unit(saved: SavedTrajectory, override: str | None) -> str:
-    if override is not None and saved.unit is not None and override != saved.unit:
-        raise click.BadParameter(
-            f"the trajectory file records unit {saved.unit!r}; nothing is converted, so "
-            f"--unit {override} contradicts it",
-            param_hint="--unit",
-        )
-    unit = override or saved.unit
-    if unit is None:
-        raise click.UsageError(
-            f"{saved.source} does not record its position unit; pass --unit rad|deg"
-        )
-    return unit
-
-
 def _progress_enabled() -> bool:
     ctx = click.get_current_context()
     return bool(ctx.find_root().params.get("progress", True))
@@ -151,10 +66,6 @@ def _progress_enabled() -> bool:
 
 def _say(text: str) -> None:
     click.echo(text)
-
-
-def _fmt(values: np.ndarray) -> str:
-    return "[" + ", ".join(f"{v:.6g}" for v in np.ravel(values)) + "]"
 
 
 # ---------------------------------------------------------------- planning
@@ -190,17 +101,12 @@ def _plan(vp: ViaPoints, method: str, opts: dict[str, Any]) -> Trajectory:
             end_acceleration=an,
             acceleration_method=opts.get("acceleration_method") or "quintic_ends",
         )
-    try:
-        from .trig import trig_spline
-    except ImportError:
-        raise _Unavailable(
-            f"--method {method} needs splinetraj.trig (trigonometric splines), which is "
-            "not part of this build yet"
-        ) from None
+    from .trig import trig_spline
+
     order = 3 if method == "trig3" else 4
     start = _end_derivatives(v0, a0, order, nj)
     end = _end_derivatives(vn, an, order, nj)
-    derivatives: Any = "min_jerk"
+    derivatives: Any = None
     if vp.derivatives:
         derivatives = _knot_derivatives(vp, order)
     if opts.get("acceleration_method") is not None:
@@ -530,25 +436,17 @@ def replan(
     become trigonometric; everything outside them is kept bit for bit.
     """
     _check_suffix(out, (".json", ".csv"))
-    try:
-        from .online import replace_via_point
-    except ImportError:
-        raise _Unavailable(
-            "replan needs splinetraj.online (replacing a via point), which is not part of "
-            "this build yet"
-        ) from None
+    from .online import replace_via_point
+
     saved = load_trajectory(traj_file)
     traj = saved.trajectory
     pos = cast(np.ndarray, _per_joint(position, traj.n_joints, "--position"))
-    try:
-        new = replace_via_point(
-            traj, index, pos if not traj.scalar_joint else float(pos[0]), now=now, order=order,
-            equalize=equalize, method=method,
-        )
-    except ImportError as exc:  # a part online.py relies on (e.g. trig) is missing
-        raise _Unavailable(f"replan needs a part of splinetraj that is missing: {exc}") from None
+    new = replace_via_point(
+        traj, index, pos if not traj.scalar_joint else float(pos[0]), now=now, order=order,
+        equalize=equalize, method=method,
+    )
     _say(
-        f"replaced via point {index} by {_fmt(pos)} at now = {now:g} s (order {order}, "
+        f"replaced via point {index} by {fmt(pos, 6)} at now = {now:g} s (order {order}, "
         f"{'equalized' if equalize else 'times kept'}): {new.n_segments} segments"
     )
     _write_trajectory_output(out, new, _names(saved, None), saved.unit, rate)
@@ -602,7 +500,7 @@ def plot(traj_files: tuple[Path, ...], out: Path, limits_file: Path | None, unit
     limits = _load_limits(limits_file, first, u) if limits_file is not None else None
     labels = [f.stem for f in traj_files] if len(traj_files) > 1 else [first.trajectory.method]
     curves = [(lab, sv.trajectory) for lab, sv in zip(labels, saved, strict=True)]
-    fig = _figure(
+    fig = trajectory_figure(
         curves, _names(first, None), u or "unit", limits,
         title or ", ".join(f.name for f in traj_files),
     )
@@ -629,12 +527,8 @@ def _unit_for_plot(saved: SavedTrajectory, unit: str | None) -> str | None:
               help="Limits file (YAML/JSON), in TRAJ's unit.")
 def check(traj_file: Path, limits_file: Path) -> int:
     """Check TRAJ against actuator limits; exit 1 if any is exceeded."""
-    try:
-        from .limits import Limits, check_limits
-    except ImportError:
-        raise _Unavailable(
-            "check needs splinetraj.limits (limit checking), which is not part of this build yet"
-        ) from None
+    from .limits import Limits, check_limits
+
     saved = load_trajectory(traj_file)
     fields = _load_limits(limits_file, saved, saved.unit)
     report = check_limits(saved.trajectory, Limits(**fields))
@@ -653,7 +547,7 @@ def info(traj_file: Path) -> int:
     traj = saved.trajectory
     _say(repr(traj))
     _say(f"joints: {', '.join(_names(saved, None))}; unit: {saved.unit or 'not recorded'}")
-    _say(f"knot times [s]: {_fmt(traj.knot_times)}")
+    _say(f"knot times [s]: {fmt(traj.knot_times, 6)}")
     kinds = sorted(set(traj.segment_kinds))
     _say(f"segments: {traj.n_segments} ({', '.join(kinds)})")
     return 0
@@ -675,21 +569,18 @@ def demo(out_dir: Path) -> int:
     t = np.array(EXAMPLE_I_TIMES)
     q = np.array(EXAMPLE_I_POSITIONS)[:, None]
     curves: list[tuple[str, Trajectory]] = [("cubic", cubic_spline(t, q))]
-    try:
-        from .trig import trig_spline
-    except ImportError:
-        _say("splinetraj.trig not available: plotting the cubic spline only")
-    else:
-        # The paper's Section 3: trig4 with minimum-jerk knot derivatives; trig3 with
-        # the same velocities and accelerations (optimum of the order-4 problem).
-        curves.append(("trig3", trig_spline(t, q, order=3, optimize_order=4)))
-        curves.append(("trig4", trig_spline(t, q, order=4)))
+    from .trig import trig_spline
+
+    # The paper's Section 3: trig4 with minimum-jerk knot derivatives; trig3 with
+    # the same velocities and accelerations (optimum of the order-4 problem).
+    curves.append(("trig3", trig_spline(t, q, order=3, optimize_order=4)))
+    curves.append(("trig4", trig_spline(t, q, order=4)))
     for label, traj in curves:
         path = out_dir / f"example1_{label}.json"
         save_trajectory(path, traj, joint_names=["joint1"], unit="deg")
         _say(f"wrote {path}")
-    fig = _figure(curves, ["joint1"], "deg", None, "Example I: q = [120, 60, 80, 120, 0] deg, "
-                  "h = 2 s")
+    fig = trajectory_figure(curves, ["joint1"], "deg", None,
+                            "Example I: q = [120, 60, 80, 120, 0] deg, h = 2 s")
     path = out_dir / "example1.png"
     _save_figure(fig, path, ".png")
     _say(f"wrote {path}")
@@ -701,13 +592,8 @@ def demo(out_dir: Path) -> int:
               required=True, help="Directory for the reproduced figures and tables.")
 def reproduce(out_dir: Path) -> int:
     """Reproduce the paper's Examples I-VIII (figures and tables) into --out."""
-    try:
-        from .reproduce import run_reproduce
-    except ImportError:
-        raise _Unavailable(
-            "reproduce needs splinetraj.reproduce (the paper reproduction, issue 4), which is "
-            "not part of this build yet"
-        ) from None
+    from .reproduce import run_reproduce
+
     result = run_reproduce(out_dir, progress=_progress_enabled())
     for reason in result.get("unavailable", {}).items():
         _say(f"Example {reason[0]} skipped: {reason[1]}")
@@ -756,62 +642,6 @@ def simulate_cmd(out_dir: Path, models: tuple[str, ...], examples: tuple[str, ..
         _say(line)
     _say(f"wrote {len(rep.files)} files to {out_dir} ({rep.runs} runs, {rep.elapsed:.0f} s)")
     return 0
-
-
-# ------------------------------------------------------------------ figures
-def _figure(
-    curves: Sequence[tuple[str, Trajectory]],
-    names: Sequence[str],
-    unit: str,
-    limits: Any,
-    title: str | None,
-) -> Any:
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    from .plotting import plot_derivative
-
-    nj = len(names)
-    fig = Figure(figsize=(5.2 * nj + 0.8, 10.0))
-    FigureCanvasAgg(fig)
-    axes = fig.subplots(4, nj, squeeze=False, sharex=True)
-    for j in range(nj):
-        for d in range(4):
-            ax = axes[d][j]
-            plot_derivative(
-                curves, d, ax=ax, joint=j, unit=unit, title=names[j] if d == 0 else None
-            )
-            if d < 3:
-                ax.set_xlabel("")
-            if limits is not None:
-                _draw_limits(ax, limits, d, j)
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
-    return fig
-
-
-def _draw_limits(ax: Any, limits: Any, d: int, j: int) -> None:
-    style = {"color": "tab:red", "linestyle": "--", "linewidth": 1.0}
-    if d == 0:
-        for key in ("min_position", "max_position"):
-            val = _limit_value(limits, key, j)
-            if val is not None:
-                ax.axhline(val, **style)
-        return
-    key = ("max_velocity", "max_acceleration", "max_jerk")[d - 1]
-    val = _limit_value(limits, key, j)
-    if val is not None and math.isfinite(val):
-        ax.axhline(val, **style)
-        ax.axhline(-val, **style)
-
-
-def _limit_value(limits: Any, key: str, j: int) -> float | None:
-    val = limits.get(key) if isinstance(limits, dict) else getattr(limits, key, None)
-    if val is None:
-        return None
-    arr = np.asarray(val, dtype=float)
-    return float(arr) if arr.ndim == 0 else float(arr[j])
 
 
 def _save_figure(fig: Any, path: Path, ext: str) -> None:

@@ -28,12 +28,12 @@ Accuracy
 from __future__ import annotations
 
 from collections.abc import Callable
-from functools import cache
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import minimize_scalar
 
+from ._quadrature import gauss_legendre
 from ._validation import as_finite_scalar
 from .exceptions import InputError, TimeDomainError
 from .trajectory import Trajectory
@@ -147,19 +147,11 @@ def _max_on(f: SegmentFn, d: int, xa: float, xb: float, sign: float) -> FloatArr
     return best
 
 
-@cache
-def _gauss(n: int) -> tuple[FloatArray, FloatArray]:
-    x, w = np.polynomial.legendre.leggauss(n)
-    x.setflags(write=False)
-    w.setflags(write=False)
-    return x, w
-
-
 def _square_integral_on(f: SegmentFn, d: int, xa: float, xb: float) -> FloatArray:
     mid, half = 0.5 * (xa + xb), 0.5 * (xb - xa)
 
     def rule(n: int) -> FloatArray:
-        x, w = _gauss(n)
+        x, w = gauss_legendre(n)
         v = f(mid + half * x, d)
         return half * (w @ (v * v))
 

@@ -11,6 +11,7 @@ they made, as in python-control.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -21,7 +22,14 @@ from ._validation import as_choice, as_derivative_order
 from .exceptions import InputError
 from .trajectory import Trajectory
 
-__all__ = ["DERIVATIVE_NAMES", "axis_label", "plot_derivative", "derivative_figure"]
+__all__ = [
+    "DERIVATIVE_NAMES",
+    "axis_label",
+    "plot_derivative",
+    "derivative_figure",
+    "trajectory_figure",
+    "tracking_figure",
+]
 
 #: Name of derivative r, for labels.
 DERIVATIVE_NAMES = ("position", "velocity", "acceleration", "jerk", "snap")
@@ -199,6 +207,120 @@ def derivative_figure(
     out = Path(path)
     fig.savefig(out, dpi=dpi, format=fmt)
     return out
+
+
+def trajectory_figure(
+    curves: Sequence[tuple[str, Trajectory]],
+    names: Sequence[str],
+    unit: str,
+    limits: Any = None,
+    title: str | None = None,
+) -> Any:
+    """Position to jerk (rows) of every joint (columns) of labelled trajectories.
+
+    Parameters
+    ----------
+    curves : sequence of (label, Trajectory)
+        Drawn together (same joints and unit), via points marked.
+    names : sequence of str
+        Joint names, one column each (the column titles).
+    unit : str
+        Position unit, for the axis labels.
+    limits : mapping or Limits, optional
+        ``max_velocity``, ``max_acceleration``, ``max_jerk`` (drawn at +-limit) and
+        ``min_position``/``max_position``, scalars or one per joint, drawn dashed.
+    title : str, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        On the Agg canvas (save it with ``fig.savefig``; nothing is shown).
+
+    Examples
+    --------
+    >>> from splinetraj import cubic_spline
+    >>> fig = trajectory_figure([("cubic", cubic_spline([0, 1, 2], [0, 1, 0]))], ["j1"], "rad",
+    ...                         {"max_velocity": 2.0})
+    >>> len(fig.axes)
+    4
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    nj = len(names)
+    fig = Figure(figsize=(5.2 * nj + 0.8, 10.0))
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(4, nj, squeeze=False, sharex=True)
+    for j in range(nj):
+        for d in range(4):
+            ax = axes[d][j]
+            plot_derivative(
+                curves, d, ax=ax, joint=j, unit=unit, title=names[j] if d == 0 else None
+            )
+            if d < 3:
+                ax.set_xlabel("")
+            if limits is not None:
+                _draw_limits(ax, limits, d, j)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
+def _draw_limits(ax: Any, limits: Any, d: int, j: int) -> None:
+    style = {"color": "tab:red", "linestyle": "--", "linewidth": 1.0}
+    if d == 0:
+        for key in ("min_position", "max_position"):
+            val = _limit_value(limits, key, j)
+            if val is not None:
+                ax.axhline(val, **style)
+        return
+    key = ("max_velocity", "max_acceleration", "max_jerk")[d - 1]
+    val = _limit_value(limits, key, j)
+    if val is not None and math.isfinite(val):
+        ax.axhline(val, **style)
+        ax.axhline(-val, **style)
+
+
+def _limit_value(limits: Any, key: str, j: int) -> float | None:
+    val = limits.get(key) if isinstance(limits, dict) else getattr(limits, key, None)
+    if val is None:
+        return None
+    arr = np.asarray(val, dtype=float)
+    return float(arr) if arr.ndim == 0 else float(arr[j])
+
+
+def tracking_figure(
+    path: str | Path,
+    title: str,
+    runs: Mapping[str, tuple[Any, Any, Any]],
+    *,
+    error_scale: float = 1e3,
+    error_label: str = "tracking error [mrad]",
+    torque_label: str = "torque [Nm]",
+) -> None:
+    """Write a two-row figure (tracking error over torque) of simulated runs to `path`.
+
+    `runs` maps a label to ``(time (n,), tracking error (n,), torque (n,))``; the
+    error is multiplied by `error_scale` (rad -> mrad by default).
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(8.0, 5.5), layout="constrained")
+    FigureCanvasAgg(fig)
+    ax_e, ax_t = fig.subplots(2, 1, sharex=True)
+    for label, (time, error, torque) in runs.items():
+        ax_e.plot(time, error_scale * np.asarray(error), lw=0.9, label=label)
+        ax_t.plot(time, torque, lw=0.9, label=label)
+    ax_e.set_ylabel(error_label)
+    ax_t.set_ylabel(torque_label)
+    ax_t.set_xlabel("time [s]")
+    ax_e.legend(loc="best", fontsize="small")
+    ax_e.set_title(title)
+    for ax in (ax_e, ax_t):
+        ax.grid(True, lw=0.3)
+    fig.savefig(path, dpi=90)
 
 
 def _new_axes(size: tuple[float, float] = (7.0, 4.2)) -> Any:

@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from . import __version__
+from ._validation import fmt
 from .exceptions import InputError
 from .paper import (
     EXAMPLE_NAMES,
@@ -177,14 +178,6 @@ def _claim_dict(c: ClaimResult) -> dict[str, Any]:
     }
 
 
-def _fmt(v: float) -> str:
-    if v == 0.0:
-        return "0"
-    if abs(v) >= 1e5 or abs(v) < 1e-3:
-        return f"{v:.4e}"
-    return f"{v:.4f}"
-
-
 _FOM_HEAD = (
     ("overshoot", "overshoot [deg]"),
     ("peak_velocity", "peak vel. [deg/s]"),
@@ -200,7 +193,7 @@ def _markdown_table(rows: dict[str, dict[str, float]]) -> str:
     sep = "|---|" + "---:|" * len(_FOM_HEAD)
     lines = [head, sep]
     for method, vals in rows.items():
-        lines.append(f"| {method} | " + " | ".join(_fmt(vals[k]) for k, _ in _FOM_HEAD) + " |")
+        lines.append(f"| {method} | " + " | ".join(fmt(vals[k], 5) for k, _ in _FOM_HEAD) + " |")
     return "\n".join(lines)
 
 

@@ -16,58 +16,40 @@ Arrays are time-major: evaluating at ``n_samples`` times gives
 from __future__ import annotations
 
 import bisect
-import json
 from collections.abc import Mapping, Sequence
 from types import MappingProxyType
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _kernels
-from ._validation import as_choice, as_derivative_order, as_finite_scalar, as_float_array, fmt
-from .exceptions import FileFormatError, InputError, TimeDomainError
+from ._outputs import Samples, TrajectoryOutputs
+from ._validation import (
+    as_choice,
+    as_derivative_order,
+    as_finite_scalar,
+    as_float_array,
+    as_sample_times,
+    as_segment_tables,
+    as_segment_times,
+    as_splice_times,
+    fmt,
+)
+from .exceptions import InputError, TimeDomainError
 from .segments import (
-    BLOCK_TYPES,
-    MAX_BLOCKS,
     PolynomialBlock,
     SegmentBlock,
-    compact_blocks,
+    evaluate_blocks,
     readonly,
+    splice_tables,
 )
 
 __all__ = ["Trajectory", "Samples"]
 
 FloatArray = NDArray[np.float64]
 
-_FORMAT_NAME = "splinetraj.trajectory"
-_FORMAT_VERSION = 1
-
-
-class Samples(NamedTuple):
-    """Time-major samples of a trajectory.
-
-    Attributes
-    ----------
-    time : (n_samples,) array, seconds.
-    position, velocity, acceleration, jerk : (n_samples, n_joints) arrays
-        (``(n_samples,)`` for a one-joint trajectory built from 1-D knots), in the
-        user's position unit per s**k.
-    """
-
-    time: FloatArray
-    position: FloatArray
-    velocity: FloatArray
-    acceleration: FloatArray
-    jerk: FloatArray
-
-
-#: Largest number of block changes along the samples for which a multi-block
-#: trajectory evaluates runs of samples as slices (else one gather per block).
-_MAX_RUNS = 64
-
-
-class Trajectory:
+class Trajectory(TrajectoryOutputs):
     """A piecewise trajectory: position and all its derivatives at any time.
 
     Producers (:func:`~splinetraj.cubic_spline`, :func:`~splinetraj.trig_spline`,
@@ -80,8 +62,8 @@ class Trajectory:
     breakpoints : (n_segments + 1,) array
         Strictly increasing segment boundaries, seconds.
     blocks : sequence of SegmentBlock
-        The segment blocks (private API, see ``_segments``); segments of one family
-        may be spread over several blocks (replanning appends one per request).
+        The segment blocks (:mod:`splinetraj.segments`); segments of one family may be
+        spread over several blocks (replanning appends one per request).
     segment_block, segment_index : (n_segments,) int arrays
         Segment ``i`` is segment ``segment_index[i]`` of ``blocks[segment_block[i]]``.
     via : (n_segments + 1,) bool array, optional
@@ -139,35 +121,8 @@ class Trajectory:
         info: Mapping[str, Any] | None = None,
         scalar_joint: bool = False,
     ) -> None:
-        breaks = np.asarray(breakpoints, dtype=np.float64)
-        n_seg = breaks.shape[0] - 1
-        if breaks.ndim != 1 or n_seg < 1:
-            raise InputError(f"`breakpoints` must be 1-D with >= 2 entries; got {breaks.shape}")
-        if not np.all(np.isfinite(breaks)) or np.any(np.diff(breaks) <= 0):
-            raise InputError("`breakpoints` must be finite and strictly increasing")
-        seg_block = np.asarray(segment_block, dtype=np.intp)
-        seg_index = np.asarray(segment_index, dtype=np.intp)
-        if seg_block.shape != (n_seg,) or seg_index.shape != (n_seg,):
-            raise InputError("`segment_block` and `segment_index` need one entry per segment")
-        blocks = tuple(blocks)
-        if not blocks or len({b.n_joints for b in blocks}) != 1:
-            raise InputError("`blocks` must be non-empty and agree on the number of joints")
-        for k, b in enumerate(blocks):
-            sel = seg_index[seg_block == k]
-            if sel.size and (sel.min() < 0 or sel.max() >= b.n_segments):
-                raise InputError(f"`segment_index` out of range for block {k}")
-        if via is None:
-            via_arr = np.ones(n_seg + 1, dtype=bool)
-        else:
-            via_arr = np.asarray(via, dtype=bool)
-            if via_arr.shape != (n_seg + 1,):
-                raise InputError("`via` needs one entry per breakpoint")
         self._set(
-            readonly(breaks.copy()),
-            blocks,
-            readonly(seg_block.copy()),
-            readonly(seg_index.copy()),
-            readonly(via_arr.copy()),
+            *as_segment_tables(breakpoints, blocks, segment_block, segment_index, via),
             method,
             info,
             scalar_joint,
@@ -360,28 +315,7 @@ class Trajectory:
 
     # ------------------------------------------------------------ evaluation
     def _times(self, t: ArrayLike, outside: str) -> tuple[FloatArray, bool]:
-        arr = np.asarray(t, dtype=np.float64)
-        scalar = arr.ndim == 0
-        if arr.ndim > 1:
-            raise InputError(f"`t` must be a scalar or 1-D; got shape {arr.shape}")
-        arr = arr.reshape(-1)
-        if arr.size == 0:
-            return arr, scalar
-        lo, hi = arr.min(), arr.max()
-        if np.isnan(lo) or np.isnan(hi):
-            i = int(np.argmax(np.isnan(arr)))
-            raise InputError(f"`t` must not contain NaN; t[{i}]=nan")
-        t0, tn = self._breaks[0], self._breaks[-1]
-        if lo < t0 or hi > tn:
-            if outside == "hold":
-                return np.clip(arr, t0, tn), scalar
-            i = int(np.argmax((arr < t0) | (arr > tn)))
-            where = f"t[{i}]={fmt(arr[i])}" if not scalar else f"t={fmt(arr[i])}"
-            raise TimeDomainError(
-                f"`t` must lie in the trajectory's domain [{fmt(t0)}, {fmt(tn)}] s; {where} "
-                "(use outside='hold' to hold the end states)"
-            )
-        return arr, scalar
+        return as_sample_times(t, self._breaks[0], self._breaks[-1], outside)
 
     def _locate(self, t: FloatArray) -> NDArray[np.intp]:
         """Segment index of each time: half-open ``[t_i, t_{i+1})``, last closed."""
@@ -398,31 +332,10 @@ class Trajectory:
         x = t - self._breaks[idx]
         if self._single:
             return self._blocks[0].evaluate(idx, x, derivatives)
-        out = [np.empty((t.shape[0], self._n_joints)) for _ in derivatives]
-        if t.shape[0] == 0:
-            return out
-        blk = self._seg_block[idx]
-        local = self._seg_index[idx]
-        cuts = np.flatnonzero(blk[1:] != blk[:-1]) + 1
-        if cuts.size < _MAX_RUNS:
-            # Few runs of consecutive samples in one block (sorted times: a replanned
-            # trajectory has a handful): evaluate each run as a slice, no gathering.
-            starts = np.concatenate(([0], cuts))
-            ends = np.concatenate((cuts, [t.shape[0]]))
-            for a, b in zip(starts.tolist(), ends.tolist(), strict=True):
-                block = self._blocks[int(blk[a])]
-                vals = block.evaluate(local[a:b], x[a:b], derivatives)
-                for o, v in zip(out, vals, strict=True):
-                    o[a:b] = v
-            return out
-        for k, block in enumerate(self._blocks):
-            mask = blk == k
-            if not mask.any():
-                continue
-            vals = block.evaluate(local[mask], x[mask], derivatives)
-            for o, v in zip(out, vals, strict=True):
-                o[mask] = v
-        return out
+        return evaluate_blocks(
+            self._blocks, self._seg_block[idx], self._seg_index[idx], x, derivatives,
+            self._n_joints,
+        )
 
     def _shape(self, arr: FloatArray, scalar_t: bool) -> FloatArray:
         if self._scalar_joint:
@@ -604,37 +517,14 @@ class Trajectory:
         [-12.0, 12.0]
         """
         d = as_derivative_order(derivative)
-        seg = np.asarray(segment)
-        x = np.asarray(local_time, dtype=np.float64)
-        scalar = seg.ndim == 0 and x.ndim == 0
-        seg, x = np.atleast_1d(seg), np.atleast_1d(x)
-        if seg.shape != x.shape:
-            seg, x = np.broadcast_arrays(seg, x)
-        if seg.ndim != 1 or seg.dtype.kind not in "iu":
-            raise InputError(f"`segment` must be integer indices; got {segment!r}")
-        n = self.n_segments
-        bad_seg = (seg < 0) | (seg >= n)
-        if bad_seg.any():
-            i = int(np.argmax(bad_seg))
-            raise InputError(f"`segment` must be in 0..{n - 1}; segment[{i}]={int(seg[i])}")
-        seg = seg.astype(np.intp, copy=False)
-        h = self._breaks[seg + 1] - self._breaks[seg]
-        bad = ~((x >= 0.0) & (x <= h))
-        if bad.any():
-            i = int(np.argmax(bad))
-            raise TimeDomainError(
-                f"`local_time` must lie in [0, h] of its segment; local_time[{i}]="
-                f"{fmt(x[i])} for segment {int(seg[i])} with h={fmt(h[i])}"
-            )
-        x = np.ascontiguousarray(x)
+        seg, x, scalar = as_segment_times(segment, local_time, self._breaks)
         if self._single:
             (out,) = self._blocks[0].evaluate(seg, x, (d,))
         else:
-            out = np.empty((seg.shape[0], self._n_joints))
-            for k, block in enumerate(self._blocks):
-                sel = np.flatnonzero(self._seg_block[seg] == k)
-                if sel.size:
-                    (out[sel],) = block.evaluate(self._seg_index[seg[sel]], x[sel], (d,))
+            (out,) = evaluate_blocks(
+                self._blocks, self._seg_block[seg], self._seg_index[seg], x, (d,),
+                self._n_joints,
+            )
         return out[0] if scalar else out
 
     def knot_state(self, index: int, side: str, max_derivative: int = 3) -> FloatArray:
@@ -657,86 +547,7 @@ class Trajectory:
             int(self._seg_index[seg]), x, max_derivative
         )
 
-    def sample(
-        self,
-        rate: float | None = None,
-        *,
-        period: float | None = None,
-        include_end: bool = True,
-    ) -> Samples:
-        """Sample position, velocity, acceleration and jerk at a fixed period.
-
-        Parameters
-        ----------
-        rate : float, optional
-            Control rate in Hz (e.g. 1000). Give `rate` or `period`.
-        period : float, optional
-            Sampling period in seconds.
-        include_end : bool
-            Append ``t_n`` when the duration is not a whole number of periods.
-
-        Returns
-        -------
-        Samples
-            ``time`` is ``t_0 + k * period`` (computed by multiplication, not
-            accumulation, so there is no drift).
-
-        Examples
-        --------
-        >>> from splinetraj import cubic_spline
-        >>> s = cubic_spline([0, 1, 2], [0, 1, 0]).sample(rate=10)
-        >>> s.time.shape, s.position.shape, float(s.time[-1])
-        ((21,), (21,), 2.0)
-        """
-        if (rate is None) == (period is None):
-            raise InputError("give exactly one of `rate` (Hz) and `period` (s)")
-        if rate is not None:
-            dt = 1.0 / as_finite_scalar(rate, "rate", positive=True)
-        else:
-            dt = as_finite_scalar(period, "period", positive=True)
-        times = self._sample_grid(dt, include_end)
-        q, qd, qdd, qddd = self.evaluate_all(times, 3)
-        return Samples(times, q, qd, qdd, qddd)
-
-    def _sample_grid(self, dt: float, include_end: bool) -> FloatArray:
-        """``t_0 + k dt`` up to ``t_n`` (by multiplication: no drift), plus ``t_n``
-        itself when `include_end` and the grid misses it (the times of :meth:`sample`)."""
-        t0, tn = self._breaks[0], self._breaks[-1]
-        n = int(np.floor((tn - t0) / dt * (1.0 + 1e-12))) + 1
-        times = t0 + dt * np.arange(n)
-        times[-1] = min(times[-1], tn)
-        if include_end and tn - times[-1] > 1e-9 * dt:
-            times = np.append(times, tn)
-        return times
-
     # ------------------------------------------------------------ conversion
-    def to_ppoly(self) -> Any:
-        """This trajectory as a :class:`scipy.interpolate.PPoly` (polynomial segments only).
-
-        The PPoly's values have shape ``(n_joints,)`` (or scalars for 1-D knots).
-
-        Raises
-        ------
-        InputError
-            If any segment is not a polynomial.
-        """
-        from scipy.interpolate import PPoly
-
-        if any(not isinstance(b, PolynomialBlock) for b in self._blocks):
-            raise InputError(
-                f"to_ppoly() needs polynomial segments only; this trajectory has "
-                f"{sorted(set(self.segment_kinds))}"
-            )
-        blocks = [b for b in self._blocks if isinstance(b, PolynomialBlock)]
-        merged = PolynomialBlock.concatenate(blocks)
-        offsets = np.cumsum([0] + [b.n_segments for b in blocks[:-1]])
-        rows = offsets[self._seg_block] + self._seg_index
-        c = merged.coefficients[rows]  # (n, deg+1, nj) ascending
-        c = np.moveaxis(c[:, ::-1, :], 1, 0)  # (deg+1, n, nj) descending
-        if self._scalar_joint:
-            c = c[:, :, 0]
-        return PPoly(np.ascontiguousarray(c), self._breaks.copy(), extrapolate=False)
-
     def time_scaled(self, factor: float) -> Trajectory:
         """The same path traversed `factor` times slower (``factor > 1``: slower).
 
@@ -808,12 +619,10 @@ class Trajectory:
         Returns
         -------
         Trajectory
-            Shares the blocks of this one (no coefficient data copied) and appends
-            `block`; blocks no segment uses any more are dropped, and beyond
-            ``MAX_BLOCKS`` blocks those of one family and layout are merged holding only
-            the rows in use (:func:`~splinetraj.segments.compact_blocks`), so successive
-            splices stay O(1) amortised per block and evaluation stays cheap. Every kept
-            segment evaluates bit for bit as before.
+            Shares this one's blocks and appends `block`; unused blocks are dropped and
+            beyond ``MAX_BLOCKS`` blocks one per family and layout is kept
+            (:func:`~splinetraj.segments.splice_tables`). Every kept segment evaluates
+            bit for bit as before.
 
         Raises
         ------
@@ -833,60 +642,26 @@ class Trajectory:
         >>> float(new.evaluate(1.5)), bool(new.evaluate(0.25) == traj.evaluate(0.25))
         (0.5, True)
         """
-        bl = self._breaks.tolist()
-        t_new = [float(x) for x in times]
-        n_new = block.n_segments
-        if len(t_new) != n_new + 1:
-            raise InputError(
-                f"`times` must hold block.n_segments + 1 = {n_new + 1} breakpoints; "
-                f"got {len(t_new)}"
-            )
         if block.n_joints != self._n_joints:
             raise InputError(
                 f"`block` has {block.n_joints} joints but the trajectory has {self._n_joints}"
             )
-        for i in range(n_new):
-            if not t_new[i] < t_new[i + 1]:
-                raise InputError(
-                    f"`times` must be strictly increasing; times[{i + 1}]={fmt(t_new[i + 1])} "
-                    f"<= times[{i}]={fmt(t_new[i])}"
-                )
-        t0, t1 = t_new[0], t_new[-1]
-        if not bl[0] <= t0 < bl[-1]:
-            raise TimeDomainError(
-                f"`times[0]` must lie in [{fmt(bl[0])}, {fmt(bl[-1])}) s; got {fmt(t0)}"
-            )
-        c = bisect.bisect_left(bl, t1)
-        if c == len(bl) or bl[c] != t1:
-            raise InputError(f"`times[-1]`={fmt(t1)} s must be a breakpoint of the trajectory")
+        bl = self._breaks.tolist()
+        t_new, c = as_splice_times(times, block.n_segments, bl)
+        t0 = t_new[0]
+        n_new = block.n_segments
         via = self._via.tolist()
         keep = bisect.bisect_left(bl, t0)  # old segments 0..keep-1 stay (the last cut at t0)
         if bl[keep] == t0:
             head, head_via = bl[: keep + 1], via[: keep + 1]
         else:
             head, head_via = bl[:keep] + [t0], via[:keep] + [False]
-        blocks = list(self._blocks)
-        pos = len(blocks)
-        blocks.append(block)
-        sb = self._seg_block.tolist()
-        si = self._seg_index.tolist()
-        seg_block = sb[:keep] + [pos] * n_new + sb[c:]
-        seg_index = si[:keep] + list(range(n_new)) + si[c:]
-        present = set(seg_block)
-        if len(present) < len(blocks):  # drop blocks that no segment uses any more
-            remap: dict[int, int] = {}
-            kept: list[SegmentBlock] = []
-            for i, b in enumerate(blocks):
-                if i in present:
-                    remap[i] = len(kept)
-                    kept.append(b)
-            blocks = kept
-            seg_block = [remap[b] for b in seg_block]
-        if len(blocks) > MAX_BLOCKS:
-            blocks, seg_block, seg_index = compact_blocks(blocks, seg_block, seg_index)
+        blocks, seg_block, seg_index = splice_tables(
+            self._blocks, self._seg_block.tolist(), self._seg_index.tolist(), keep, c, block
+        )
         return Trajectory._from_parts(
             np.array(head + t_new[1:-1] + bl[c:]),
-            tuple(blocks),
+            blocks,
             np.array(seg_block, dtype=np.intp),
             np.array(seg_index, dtype=np.intp),
             via=np.array(head_via + [True] * (n_new - 1) + via[c:], dtype=bool),
@@ -923,86 +698,3 @@ class Trajectory:
             scalar_joint,
         )
         return self
-
-    # ------------------------------------------------------------ save/load
-    def to_dict(self) -> dict[str, Any]:
-        """Plain data (JSON-ready) from which :meth:`from_dict` rebuilds this
-        trajectory exactly: evaluation of the rebuilt one is bit-for-bit identical."""
-        return {
-            "format": _FORMAT_NAME,
-            "version": _FORMAT_VERSION,
-            "method": self._method,
-            "scalar_joint": self._scalar_joint,
-            "breakpoints": self._breaks.tolist(),
-            "via": self._via.tolist(),
-            "segment_block": self._seg_block.tolist(),
-            "segment_index": self._seg_index.tolist(),
-            "blocks": [b.to_dict() for b in self._blocks],
-            "info": _jsonable(dict(self._info)),
-        }
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> Trajectory:
-        """Rebuild a trajectory saved by :meth:`to_dict`.
-
-        Raises
-        ------
-        FileFormatError
-            If the data is not a saved splinetraj trajectory (naming the field).
-        """
-        if not isinstance(data, Mapping) or data.get("format") != _FORMAT_NAME:
-            raise FileFormatError(f"field `format` must be {_FORMAT_NAME!r}")
-        if data.get("version") != _FORMAT_VERSION:
-            raise FileFormatError(
-                f"field `version` must be {_FORMAT_VERSION}; got {data.get('version')!r}"
-            )
-        for key in ("breakpoints", "via", "segment_block", "segment_index", "blocks"):
-            if key not in data:
-                raise FileFormatError(f"field `{key}` is missing")
-        blocks = []
-        for k, bd in enumerate(data["blocks"]):
-            kind = bd.get("kind") if isinstance(bd, Mapping) else None
-            if kind not in BLOCK_TYPES:
-                raise FileFormatError(f"field `blocks[{k}].kind` is unknown: {kind!r}")
-            try:
-                blocks.append(BLOCK_TYPES[kind].from_dict(dict(bd)))
-            except (KeyError, TypeError, ValueError) as exc:
-                raise FileFormatError(f"field `blocks[{k}]` is malformed: {exc}") from None
-        try:
-            return cls(
-                np.array(data["breakpoints"], dtype=np.float64),
-                blocks,
-                data["segment_block"],
-                data["segment_index"],
-                via=data["via"],
-                method=str(data.get("method", "custom")),
-                info=data.get("info") or {},
-                scalar_joint=bool(data.get("scalar_joint", False)),
-            )
-        except (TypeError, ValueError) as exc:
-            raise FileFormatError(f"saved trajectory is inconsistent: {exc}") from None
-
-    def to_json(self) -> str:
-        """:meth:`to_dict` as a JSON string (floats round-trip exactly)."""
-        return json.dumps(self.to_dict())
-
-    @classmethod
-    def from_json(cls, text: str) -> Trajectory:
-        """Inverse of :meth:`to_json`."""
-        try:
-            data = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise FileFormatError(f"not valid JSON: {exc}") from None
-        return cls.from_dict(data)
-
-
-def _jsonable(value: Any) -> Any:
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, (np.floating, np.integer, np.bool_)):
-        return value.item()
-    if isinstance(value, Mapping):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    return value

@@ -256,7 +256,7 @@ def test_cost_exact_against_dense_quadrature() -> None:
     times = np.cumsum(np.r_[0.0, rng.uniform(0.3, 3.0, 5)])
     q = rng.standard_normal((6, 2)) * 30
     for objective, p in (("min_jerk", 3), ("min_acceleration", 2)):
-        traj = trig_spline(times, q, derivatives=objective)
+        traj = trig_spline(times, q, objective=objective)
         x, w = np.polynomial.legendre.leggauss(80)
         dense = np.zeros(2)
         for a, b in zip(times[:-1], times[1:], strict=True):
@@ -375,7 +375,7 @@ def test_property_passes_knots_continuous_rest_to_rest(m, h, seed, mode) -> None
     [
         (dict(order=7), InputError, r"`order` must be an integer in 2\.\.6; got 7"),
         (dict(order=True), InputError, r"`order` must be an integer"),
-        (dict(derivatives="fast"), InputError, r"`derivatives` must be one of"),
+        (dict(objective="fast"), InputError, r"`objective` must be one of"),
         (dict(derivatives=np.zeros((5, 2))), InputError, r"`derivatives` must be .*shape"),
         (dict(optimize_with="mean"), InputError, r"`optimize_with` must be one of"),
         (dict(optimize_order=3), InputError, r"`optimize_order` must be >= `order`=4"),

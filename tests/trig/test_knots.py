@@ -152,10 +152,30 @@ def test_two_segment_window_with_pinned_ends() -> None:
     assert np.allclose(traj.state(6.0), kd[2], atol=1e-9)
 
 
-def test_build_order_cost_is_that_of_the_lower_order_spline() -> None:
+def test_optimize_order_cost_is_that_of_the_lower_order_spline() -> None:
     times = np.array([0.0, 2.0, 3.0, 5.0, 8.0])
-    kd, cost = min_jerk_derivatives(times, Q, 4, build_order=3)
+    kd, cost = min_jerk_derivatives(times, Q, 3, optimize_order=4)
+    assert kd.shape == (5, 4, 1)
     assert np.allclose(cost, _dense_cost(times, kd[:, :3, 0], 3, 3), rtol=1e-10)
+
+
+@pytest.mark.parametrize("objective", ["min_jerk", "min_acceleration"])
+@pytest.mark.parametrize("optimize_with", ["equal", "actual"])
+def test_build_order_is_a_deprecated_alias_of_optimize_order(objective, optimize_with) -> None:
+    """The old spelling (order = the optimised order, build_order = the built one) warns
+    and gives the same bits as the spelling shared with trig_spline."""
+    times = np.array([0.0, 2.0, 3.0, 5.0, 8.0])
+    new = min_jerk_derivatives(times, Q, 3, objective=objective, optimize_with=optimize_with,
+                               optimize_order=4)
+    with pytest.warns(DeprecationWarning, match="build_order"):
+        old = min_jerk_derivatives(times, Q, 4, objective=objective,
+                                   optimize_with=optimize_with, build_order=3)
+    for a, b in zip(new, old, strict=True):
+        assert np.array_equal(a, b)
+    with pytest.warns(DeprecationWarning), pytest.raises(InputError, match="not both"):
+        min_jerk_derivatives(times, Q, 4, build_order=3, optimize_order=4)
+    with pytest.warns(DeprecationWarning), pytest.raises(InputError, match="`build_order` must be <= `order`=4"):
+        min_jerk_derivatives(times, Q, 4, build_order=5)
 
 
 def test_large_n_solves() -> None:
@@ -303,7 +323,8 @@ def test_property_optimum_is_stationary(m, h, seed) -> None:
     [
         (dict(objective="min_snap"), r"`objective` must be one of"),
         (dict(optimize_with="median"), r"`optimize_with` must be one of"),
-        (dict(build_order=5), r"`build_order` must be <= `order`=4"),
+        (dict(optimize_order=3), r"`optimize_order` must be >= `order`=4; got 3"),
+        (dict(optimize_order=7), r"`optimize_order` must be an integer in 2\.\.6; got 7"),
         (dict(fixed=np.zeros((5, 4))), r"`fixed` must be a pair \(mask, values\)"),
         (dict(fixed=(np.zeros((5, 4)), np.zeros((5, 4)))), r"`fixed\[0\]` \(mask\) must be a boolean"),
         (dict(fixed=(np.ones((5, 3), bool), np.zeros((5, 3)))), r"`fixed\[0\]` must have shape"),

@@ -47,9 +47,9 @@ def trig_window(
 
     Uses the trigonometric module's jerk Gram matrix ``Q(theta)`` (cached there per
     theta) in scaled data ``(h/2)**r y^(r)``, with which the squared jerk of a
-    segment is ``(2/h)**5 x^T Q x``: the same structure as the Hermite case, so the
+    segment is ``(2/h)**5 x^T Q x``: the same structure as the polynomial (Hermite) window, so the
     min-jerk knot derivatives are the same small closed-form solve. The knot
-    derivatives, the segments (the trigonometric module's Hermite kernel) and their
+    derivatives, the segments (the trigonometric family's coefficient kernel) and their
     evaluation constants are computed in one compiled call; the block is built
     without re-validation.
     """

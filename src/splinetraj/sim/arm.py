@@ -25,8 +25,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..segments import readonly
 from ..exceptions import InputError
+from ..segments import readonly
 
 __all__ = ["ArmModel", "load_model", "MODEL_NAMES"]
 

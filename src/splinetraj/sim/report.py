@@ -29,6 +29,7 @@ import numpy as np
 
 from ..cubic import cubic_spline
 from ..exceptions import InputError
+from ..plotting import tracking_figure
 from .arm import MODEL_NAMES, ArmModel, load_model
 from .simulate import (
     PDController,
@@ -132,10 +133,7 @@ def _comparison_methods() -> dict[str, Callable[[np.ndarray, np.ndarray, str], A
     def trig3(t: np.ndarray, q: np.ndarray, opt: str) -> Any:
         # the paper's trig3: order 3 with the velocities/accelerations of the
         # order-4 minimum-jerk optimum (as splinetraj.paper builds it)
-        try:
-            return trig_spline(t, q, order=3, optimize_with=opt, optimize_order=4)
-        except TypeError:  # a trig_spline without `optimize_order`
-            return trig_spline(t, q, order=3, optimize_with=opt)
+        return trig_spline(t, q, order=3, optimize_with=opt, optimize_order=4)
 
     return {
         "cubic": lambda t, q, opt: cubic_spline(t, q),
@@ -406,23 +404,10 @@ def _markdown_table(rows: Sequence[ReportRow]) -> str:
 
 
 def _figure(path: Path, title: str, runs: Mapping[str, SimulationResult], axis: int) -> None:
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(8.0, 5.5), layout="constrained")
-    FigureCanvasAgg(fig)
-    ax_e, ax_t = fig.subplots(2, 1, sharex=True)
-    for method, res in runs.items():
-        ax_e.plot(res.time, 1e3 * res.tracking_error[:, axis], lw=0.9, label=method)
-        ax_t.plot(res.time, res.torque[:, axis], lw=0.9, label=method)
-    ax_e.set_ylabel("tracking error [mrad]")
-    ax_t.set_ylabel("torque [Nm]")
-    ax_t.set_xlabel("time [s]")
-    ax_e.legend(loc="best", fontsize="small")
-    ax_e.set_title(title)
-    for ax in (ax_e, ax_t):
-        ax.grid(True, lw=0.3)
-    fig.savefig(path, dpi=90)
+    tracking_figure(path, title, {
+        method: (res.time, res.tracking_error[:, axis], res.torque[:, axis])
+        for method, res in runs.items()
+    })
 
 
 def run_report(

@@ -33,9 +33,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..segments import readonly
 from .._validation import as_finite_scalar, as_float_array, check_finite
 from ..exceptions import InputError
+from ..segments import readonly
 from .arm import ArmModel, load_model
 
 if TYPE_CHECKING:

@@ -107,7 +107,7 @@ def _nb_workspace(m):  # pragma: no cover - compiled
 
 
 def _end_tables(max_order: int) -> np.ndarray:
-    """Integer coefficients of the Hermite matrices, ``(max_order + 1, 2, M, M, J)``.
+    """Integer coefficients of the end-constraint matrices, ``(max_order + 1, 2, M, M, J)``.
 
     ``ME[r, k] = D^r z^k`` and ``MO[r, k] = D^r (S z^k)`` at the right knot
     (``z = 1, S = 1``). ``D`` maps even to odd multiplying by ``A`` and odd to even
@@ -156,7 +156,7 @@ _END_TABLE = _end_tables(MAX_ORDER)
 
 @njit(cache=True, nogil=True)
 def _nb_factor(m, eff, ws):  # pragma: no cover - compiled
-    """Hermite matrices of length `eff`, LU-factorised in ``ws``.
+    """End-constraint matrices of length `eff`, LU-factorised in ``ws``.
 
     ``ME[r, k]`` = ``D^r z^k`` and ``MO[r, k]`` = ``D^r (S z^k)`` at ``u = +eff/2``
     (``z = 1, S = 1``), from the integer tables of `_end_tables`: per entry a
@@ -183,7 +183,7 @@ def _nb_factor(m, eff, ws):  # pragma: no cover - compiled
 
 @njit(cache=True, nogil=True, inline="always")
 def _nb_inverse_column(m, col, me, mo, piv_e, piv_o, xe, xo):  # pragma: no cover
-    """Column `col` of the inverses of the factorised even and odd Hermite matrices
+    """Column `col` of the inverses of the factorised even and odd end-constraint matrices
     (`_nb_factor`, the workspace's arrays), left in ``xe``, ``xo``. The arrays are
     passed, not the workspace tuple (`_nb_phi`, once per distinct length; the
     per-segment path of `_coefficients_impl` writes it out, see there)."""
@@ -196,7 +196,7 @@ def _nb_inverse_column(m, col, me, mo, piv_e, piv_o, xe, xo):  # pragma: no cove
 
 @njit(cache=True, nogil=True)
 def _nb_phi(m, eff, phi, ws):  # pragma: no cover - compiled
-    """Fill ``phi`` (2m, 2m): scaled Hermite data -> (E, O) coefficients, for length `eff`.
+    """Fill ``phi`` (2m, 2m): scaled end data -> (E, O) coefficients, for length `eff`.
 
     Data order ``[D^0..D^{m-1} at u=-eff/2, D^0..D^{m-1} at u=+eff/2]``; output
     ``[E_0..E_{m-1}, O_0..O_{m-1}]``. The even/odd split makes two m x m systems.
@@ -213,7 +213,7 @@ def _nb_phi(m, eff, phi, ws):  # pragma: no cover - compiled
             phi[m + i, m + col] = 0.5 * xo[i]
 
 
-#: Distinct segment lengths whose Hermite factorisations a kernel call keeps
+#: Distinct segment lengths whose end-constraint factorisations a kernel call keeps
 #: (equal intervals that differ in the last bits, e.g. ``np.arange(n) * 0.1``,
 #: have a handful of distinct values; random intervals miss every time).
 _FACTOR_SLOTS = 64
@@ -225,7 +225,7 @@ def _coefficients_impl(m, big_m, theta, s, kd, out):  # pragma: no cover - compi
 
     ``kd`` (n+1, m, nj): real-time derivatives 0..m-1 at the knots. Segments
     with ``theta > pi`` use the form centred on the complementary arc, which
-    sees the right end at ``psi = -phi/2``. The two ``m x m`` Hermite matrices
+    sees the right end at ``psi = -phi/2``. The two ``m x m`` end-constraint matrices
     (even and odd data) are LU-factorised and inverted once per distinct length
     (exact float; the last ``_FACTOR_SLOTS`` distinct lengths are kept) and applied
     to every segment of that length as two small matrix products (equal intervals:
@@ -586,7 +586,7 @@ def _nb_trig_window(
 ):  # pragma: no cover - compiled
     """The whole trig window in one call.
 
-    Fills the Hermite data ``kd`` (n+1, m, nj) from `left`, `q` and `right` (the
+    Fills the end data ``kd`` (n+1, m, nj) from `left`, `q` and `right` (the
     final knot: `d` holds its end derivatives, `right` is unused). The knot
     derivatives: given in `d` (``mode`` 0), or minimising the squared jerk
     (`_nb_pair`, written into ``kd[1, 1:]``) with the Gram matrices `gram` of the

@@ -5,8 +5,8 @@ A segment of order ``m`` on the normalised interval ``tau in [0, theta]`` is
 ``y(tau) = a_0 + sum_{k=1}^{m-1} (a_k cos k tau + b_k sin k tau) + a_m sin m (tau - gamma)``
 
 with ``gamma = theta / 2`` (eq 6 for ``m`` constraints at each end); its ``2m``
-coefficients are fixed by the derivatives ``0 .. m-1`` at both ends (Hermite
-data). Normalised and real time are linked by one time scale ``s`` (rad/s):
+coefficients are fixed by the derivatives ``0 .. m-1`` at both ends (its
+end data). Normalised and real time are linked by one time scale ``s`` (rad/s):
 ``tau = s (t - t_i)``, so ``theta_i = s h_i`` and a real-time derivative of order
 ``r`` is ``s**r`` times the normalised one. The default ``s = n pi / (m T_tot)`` is
 eq (7).
@@ -14,7 +14,7 @@ eq (7).
 Representation
 --------------
 Raw coefficients in the basis of eq (5) are hopelessly ill-conditioned for short
-normalised segments (the Hermite matrix has condition ~1e11 at ``theta = 0.1``
+normalised segments (the end-constraint matrix has condition ~1e11 at ``theta = 0.1``
 for ``m = 4``). We centre the segment, ``u = tau - theta/2 in [-theta/2, theta/2]``,
 and split the space into its even part ``{cos k u, k < m}`` and its odd part
 ``{sin k u, 1 <= k <= m}``. With
@@ -35,7 +35,7 @@ odd degree <= m - 1)::
 
 so the coefficients of every derivative are precomputed once per block and
 evaluation costs one sine/cosine pair of ``u/2`` and Horner's rule, for any
-derivative. At the knots ``z = 1, S = +-1``, so the ``2m x 2m`` Hermite system
+derivative. At the knots ``z = 1, S = +-1``, so the ``2m x 2m`` end-constraint system
 splits into two ``m x m`` systems (even and odd data).
 
 Segments longer than ``pi`` use the same form centred on the complementary arc
@@ -90,7 +90,7 @@ def _effective(theta: FloatArray) -> tuple[FloatArray, NDArray[np.bool_]]:
     For ``theta <= pi`` the (E, O) form is centred on the segment's midpoint; for
     ``theta > pi`` on the midpoint of the complementary arc ``u = pi`` (length
     ``phi = 2 pi - theta``), where the two knots are close together on the circle:
-    there the Hermite problem is the well-conditioned short one of length ``phi``
+    there the end-value problem is the well-conditioned short one of length ``phi``
     and the segment's interior is an extrapolation (intrinsically large values
     when ``phi`` is small). With ``psi = u - pi``: ``z = cos^2(u/2) / cos^2(theta/4)``,
     ``S = -sin(u) / sin(theta/2)``.
@@ -102,7 +102,7 @@ def _effective(theta: FloatArray) -> tuple[FloatArray, NDArray[np.bool_]]:
 def _segment_coefficients(
     m: int, theta: FloatArray, scale: FloatArray, kd: FloatArray
 ) -> FloatArray:
-    """(E, O) coefficients (n, 2m, nj) of segments with Hermite data ``kd`` (n+1, m, nj)."""
+    """(E, O) coefficients (n, 2m, nj) of segments with end data ``kd`` (n+1, m, nj)."""
     out = np.empty((theta.shape[0], 2 * m, kd.shape[2]))  # the kernel writes every entry
     kd = np.ascontiguousarray(kd)
     fast = _COEFFICIENTS_BY_ORDER.get(m)
@@ -427,18 +427,23 @@ class TrigonometricBlock(SegmentBlock):
             np.array(data["coefficients"], dtype=np.float64),
         )
 
-    def cost(self, p: int) -> FloatArray:
-        """Exact ``int (y^(p)(t))^2 dt`` over every segment, (n_segments, n_joints).
+    def cost(
+        self, derivative: int, rows: IntArray | None = None, lengths: FloatArray | None = None
+    ) -> FloatArray:
+        """Exact ``int (y^(r)(t))^2 dt`` over the segments `rows` (all when None),
+        ``(len(rows), n_joints)``; `lengths` is not needed (a segment's length is
+        ``theta / time_scale``).
 
         Gauss-Legendre quadrature exact to rounding for these integrands
         (trigonometric polynomials of degree <= 2m on each segment).
         """
+        p = derivative
         stack = self._stack(p)
         out = np.empty((self.n_segments, self.n_joints))
         if self.n_segments:
             glx, glw = gauss_legendre(_quadrature_size(self._big_m, float(self._theta.max())))
             _nb_cost(stack, p, self._theta, self._s, glx, glw, out)
-        return out
+        return out if rows is None else out[np.asarray(rows, dtype=np.intp)]
 
 
 def default_scale(t: FloatArray, m: int) -> float:
@@ -470,7 +475,7 @@ def check_theta(theta: FloatArray, m: int, s: float) -> None:
 
 
 def build_block(h: FloatArray, kd: FloatArray, m: int, s: float) -> TrigonometricBlock:
-    """Segments of order m from Hermite data ``kd`` (n+1, m, nj) on intervals ``h``."""
+    """Segments of order m from end data ``kd`` (n+1, m, nj) on intervals ``h``."""
     theta = s * h
     check_theta(theta, m, s)
     n = h.size

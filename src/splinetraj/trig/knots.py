@@ -1,7 +1,7 @@
 """Choosing the knot derivatives of a trigonometric spline in closed form.
 
 The objective (integral of squared jerk or squared acceleration over the whole
-motion) is a quadratic form in the Hermite data of the segments, and each
+motion) is a quadratic form in the end data of the segments, and each
 segment couples only its two knots, so the optimum is one symmetric positive
 definite block-tridiagonal solve: a banded LDLᵀ (`splinetraj._banded.spd_band_solve`,
 checked against LAPACK's ``dpbsv``, which it replaces for speed) in O(n) time and
@@ -11,6 +11,7 @@ memory for all joints at once.
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -66,9 +67,10 @@ def min_jerk_derivatives(
     optimize_with: str = "equal",
     fixed: tuple[ArrayLike, ArrayLike] | None = None,
     time_scale: float | None = None,
+    optimize_order: int | None = None,
     build_order: int | None = None,
 ) -> tuple[FloatArray, FloatArray]:
-    """Knot derivatives of the order-`order` trigonometric spline minimising the objective.
+    """Knot derivatives of a trigonometric spline minimising the objective.
 
     Parameters
     ----------
@@ -77,7 +79,8 @@ def min_jerk_derivatives(
     positions : (n_knots,) or (n_knots, n_joints) array_like
         Knot positions (always pinned).
     order : int
-        Order ``m`` (2..6) of the spline being optimised.
+        Order ``m`` (2..6) of the spline these derivatives are for (as in
+        :func:`~splinetraj.trig_spline`); the reported `cost` is that spline's.
     objective : {'min_jerk', 'min_acceleration'}
         Minimise ``int q'''(t)^2 dt`` or ``int q''(t)^2 dt`` over ``[t_0, t_n]``.
     optimize_with : {'equal', 'actual'}
@@ -87,28 +90,32 @@ def min_jerk_derivatives(
         resulting real-time derivative values are meant for segments on the real
         intervals.
     fixed : (mask, values), optional
-        Two arrays shaped like the result, (n_knots, order, n_joints) (or
-        (n_knots, order) for all joints alike): where `mask` is true the derivative
-        is pinned to `values` (real-time units). Column 0 (positions) is always
-        pinned to `positions`. Default: rest-to-rest, i.e. derivatives
-        ``1 .. order-1`` zero at both ends, interior free.
+        Two arrays shaped like the result, (n_knots, optimize_order, n_joints) (or
+        (n_knots, optimize_order) for all joints alike): where `mask` is true the
+        derivative is pinned to `values` (real-time units). Column 0 (positions) is
+        always pinned to `positions`. Default: rest-to-rest, i.e. derivatives
+        ``1 .. optimize_order-1`` zero at both ends, interior free.
     time_scale : float, optional
         ``s`` in rad/s for the optimisation's segments and for the reported cost.
         Default eq (7) for each order.
+    optimize_order : int, optional
+        Order of the spline that is optimised (``>= order``; default `order`), as in
+        :func:`~splinetraj.trig_spline`: ``order=3, optimize_order=4`` gives the
+        order-4 optimum's derivatives for order-3 segments (the paper's Section 3).
     build_order : int, optional
-        Order of the spline these derivatives are for (``<= order``; default
-        `order`); only the reported `cost` depends on it.
+        Deprecated spelling (DeprecationWarning): ``order=m, build_order=b`` is
+        ``order=b, optimize_order=m``.
 
     Returns
     -------
-    knot_derivatives : (n_knots, order, n_joints) ndarray
-        Derivatives ``0 .. order-1`` at each knot, real-time units.
+    knot_derivatives : (n_knots, optimize_order, n_joints) ndarray
+        Derivatives ``0 .. optimize_order-1`` at each knot, real-time units.
     cost : (n_joints,) ndarray
         The objective, exact to rounding (position**2 / s**(2p-1) with p = 3
-        for jerk, 2 for acceleration), of the order-`build_order` spline built
-        on the real `times` from these derivatives (what
-        :func:`~splinetraj.trig_spline` returns). With ``optimize_with='actual'``
-        and ``build_order == order`` it is the minimum itself.
+        for jerk, 2 for acceleration), of the order-`order` spline built on the
+        real `times` from these derivatives (what :func:`~splinetraj.trig_spline`
+        returns). With ``optimize_with='actual'`` and ``optimize_order == order`` it
+        is the minimum itself.
 
     Raises
     ------
@@ -121,7 +128,7 @@ def min_jerk_derivatives(
     Notes
     -----
     Per segment the objective is ``rate**(2p-1) x_i^T Q(theta_i) x_i`` where
-    ``x_i`` holds the scaled Hermite data of its two knots and ``Q`` is the
+    ``x_i`` holds the scaled end data of its two knots and ``Q`` is the
     exact Gram matrix of ``D^p`` of the segment's cardinal functions (Gauss-Legendre
     quadrature exact to rounding for these trigonometric polynomials; one
     cached matrix for equal intervals). Summing over segments gives a block
@@ -142,13 +149,29 @@ def min_jerk_derivatives(
     """
     t = as_times(times, "times")
     q, _ = as_knots(positions, t.size, "positions")
-    m = as_order(order, "order", MIN_ORDER, MAX_ORDER)
+    mb = as_order(order, "order", MIN_ORDER, MAX_ORDER)
     p = OBJECTIVES[as_choice(objective, "objective", tuple(OBJECTIVES))]
     mode = as_choice(optimize_with, "optimize_with", OPTIMIZE_WITH)
     s_given = as_time_scale(time_scale)
-    mb = m if build_order is None else as_order(build_order, "build_order", MIN_ORDER, MAX_ORDER)
-    if mb > m:
-        raise InputError(f"`build_order` must be <= `order`={m}; got {build_order!r}")
+    if build_order is not None:  # the deprecated spelling: `order` was the optimised one
+        warnings.warn(
+            "min_jerk_derivatives(order=m, build_order=b) is deprecated; write "
+            "order=b, optimize_order=m (the spelling of trig_spline)",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        if optimize_order is not None:
+            raise InputError("give `optimize_order` or the deprecated `build_order`, not both")
+        m = mb
+        mb = as_order(build_order, "build_order", MIN_ORDER, MAX_ORDER)
+        if mb > m:
+            raise InputError(f"`build_order` must be <= `order`={m}; got {build_order!r}")
+    else:
+        m = mb if optimize_order is None else as_order(
+            optimize_order, "optimize_order", MIN_ORDER, MAX_ORDER
+        )
+        if m < mb:
+            raise InputError(f"`optimize_order` must be >= `order`={mb}; got {optimize_order!r}")
     mask, values = _as_fixed(fixed, t.size, m, q.shape[1])
     kd, cost, exact = solve_knot_derivatives(t, q, m, p, mode, mask, values, s_given, mb)
     if not exact:

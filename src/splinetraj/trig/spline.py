@@ -8,6 +8,7 @@ given. Both return a :class:`~splinetraj.Trajectory` of one
 
 from __future__ import annotations
 
+import warnings
 from typing import Any
 
 import numpy as np
@@ -66,7 +67,7 @@ def trig_segments(
     *,
     time_scale: float | None = None,
 ) -> Trajectory:
-    """Trigonometric segments of order `order` through given Hermite data (Definition 1).
+    """Trigonometric segments of order `order` through given knot derivatives (Definition 1).
 
     Parameters
     ----------
@@ -143,8 +144,9 @@ def trig_spline(
     times: ArrayLike,
     positions: ArrayLike,
     order: int = 4,
-    derivatives: str | ArrayLike = "min_jerk",
+    derivatives: ArrayLike | None = None,
     *,
+    objective: str | None = None,
     optimize_with: str = DEFAULT_OPTIMIZE_WITH,
     start_derivatives: ArrayLike | None = None,
     end_derivatives: ArrayLike | None = None,
@@ -155,7 +157,7 @@ def trig_spline(
 
     Position and derivatives ``1 .. order-1`` are continuous (order 4: jerk
     too). The knot derivatives are either given or chosen to minimise an
-    objective in closed form (:func:`~splinetraj.knots.min_jerk_derivatives`).
+    objective in closed form (:func:`~splinetraj.min_jerk_derivatives`).
 
     Parameters
     ----------
@@ -165,11 +167,16 @@ def trig_spline(
         Knot positions (radians or degrees; results in the same unit).
     order : int
         ``m`` in 2..6 (3 and 4 are the paper's).
-    derivatives : {'min_jerk', 'min_acceleration'} or array_like
-        An objective (minimum integral of squared jerk / acceleration), or the
-        values of derivatives ``1 .. order-1`` at every knot, shape
+    derivatives : array_like, optional
+        The values of derivatives ``1 .. order-1`` at every knot, shape
         (n_knots, order-1, n_joints) (or (n_knots, order-1) for 1-D positions),
-        real-time units (position / s**r).
+        real-time units (position / s**r). Default: chosen by `objective`. (A
+        string, ``'min_jerk'`` or ``'min_acceleration'``, is the deprecated spelling
+        of `objective`: DeprecationWarning.)
+    objective : {'min_jerk', 'min_acceleration'}, optional
+        Minimum integral of squared jerk / acceleration (the spelling of
+        :func:`~splinetraj.min_jerk_derivatives`); default ``'min_jerk'``. With given
+        `derivatives` it only chooses what ``info['cost']`` reports.
     optimize_with : {'equal', 'actual'}
         Intervals used in the optimisation: ``'equal'`` treats every interval as
         ``T_tot / n`` (the paper's recommendation, Examples II and IV) and builds
@@ -232,8 +239,21 @@ def trig_spline(
     s_given = as_time_scale(time_scale)
     s = default_scale(t, m) if s_given is None else s_given
     options: dict[str, Any] = {"order": m, "optimize_with": mode, "time_scale": s_given}
-    if isinstance(derivatives, str):
+    if isinstance(derivatives, str):  # the deprecated spelling of `objective`
+        warnings.warn(
+            "trig_spline(derivatives='min_jerk'|'min_acceleration') is deprecated; pass "
+            "objective=... (derivatives= is for given knot derivatives)",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        if objective is not None:
+            raise InputError("give `objective`, not also a string `derivatives`")
         objective = as_choice(derivatives, "derivatives", tuple(OBJECTIVES))
+        derivatives = None
+    objective = "min_jerk" if objective is None else as_choice(
+        objective, "objective", tuple(OBJECTIVES)
+    )
+    if derivatives is None:
         mo = m if optimize_order is None else as_order(
             optimize_order, "optimize_order", MIN_ORDER, MAX_ORDER
         )
@@ -251,11 +271,10 @@ def trig_spline(
         )
         kd = kd_opt if mo == m else np.array(kd_opt[:, :m])  # kd_opt is fresh
         options.update(
-            derivatives=objective, optimize_order=mo,
+            objective=objective, optimize_order=mo,
             start_derivatives=ends[0][: m - 1].tolist(), end_derivatives=ends[1][: m - 1].tolist(),
         )
     else:
-        objective = "min_jerk"
         for name, val in (("start_derivatives", start_derivatives),
                           ("end_derivatives", end_derivatives),
                           ("optimize_order", optimize_order)):
@@ -270,13 +289,13 @@ def trig_spline(
         if given.shape != (t.size, m - 1, nj):
             want = f"({t.size}, {m - 1}, {nj})" + (f" or ({t.size}, {m - 1})" if scalar else "")
             raise InputError(
-                f"`derivatives` must be 'min_jerk', 'min_acceleration' or an array of shape "
-                f"{want} (knots, derivatives 1..{m - 1}, joints); got shape {given.shape}"
+                f"`derivatives` must be an array of shape {want} (knots, derivatives "
+                f"1..{m - 1}, joints); got shape {given.shape}"
             )
         check_finite(given, "derivatives")
         kd = np.concatenate([q[:, None, :], given], axis=1)
         cost, exact = np.empty(0), False
-        options.update(derivatives=given.tolist(), optimize_order=None,
+        options.update(derivatives=given.tolist(), objective=objective, optimize_order=None,
                        start_derivatives=None, end_derivatives=None)
     block, cost = spline_block(t, kd, m, OBJECTIVES[objective], s, cost, exact)
     info = {
@@ -308,4 +327,13 @@ def _as_end_derivatives(value: Any, name: str, m: int, mo: int, nj: int) -> Floa
     return out
 
 
-register_replanner("trig_spline", trig_spline)
+def _replan(times: ArrayLike, positions: ArrayLike, **options: Any) -> Trajectory:
+    """`trig_spline` for per-interval time scaling, also reading the options of files
+    saved before ``objective=`` existed (``derivatives='min_jerk'``), without a warning."""
+    given = options.get("derivatives")
+    if isinstance(given, str):
+        options = {**options, "objective": given, "derivatives": None}
+    return trig_spline(times, positions, **options)
+
+
+register_replanner("trig_spline", _replan)

@@ -1,0 +1,112 @@
+"""Click parameter types and the command line's argument checks (per-joint values,
+joint names, units, output suffixes); every message names the option."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import click
+import numpy as np
+
+from .io import SavedTrajectory
+
+__all__ = ["FLOATS", "NAMES", "POSITIVE", "TRAJ_PATH", "OUT_PATH"]
+
+
+class FloatList(click.ParamType):
+    """``1.5`` or ``0,1.5,-2`` -> tuple of finite floats (one value or one per joint)."""
+
+    name = "FLOAT[,FLOAT...]"
+
+    def convert(self, value: Any, param: Any, ctx: Any) -> tuple[float, ...]:
+        if isinstance(value, tuple):
+            return value
+        out = []
+        for part in str(value).split(","):
+            try:
+                x = float(part)
+            except ValueError:
+                self.fail(f"{part.strip()!r} is not a number (in {value!r})", param, ctx)
+            if not math.isfinite(x):
+                self.fail(f"{part.strip()!r} is not finite", param, ctx)
+            out.append(x)
+        return tuple(out)
+
+
+class NameList(click.ParamType):
+    """``shoulder,elbow`` -> tuple of distinct non-empty names."""
+
+    name = "NAME[,NAME...]"
+
+    def convert(self, value: Any, param: Any, ctx: Any) -> tuple[str, ...]:
+        if isinstance(value, tuple):
+            return value
+        names = tuple(s.strip() for s in str(value).split(","))
+        if any(not n for n in names):
+            self.fail(f"empty joint name in {value!r}", param, ctx)
+        if len(set(names)) != len(names):
+            self.fail(f"a joint name appears twice in {value!r}", param, ctx)
+        return names
+
+
+FLOATS = FloatList()
+NAMES = NameList()
+POSITIVE = click.FloatRange(min=0.0, min_open=True)
+TRAJ_PATH = click.Path(exists=True, dir_okay=False, path_type=Path)
+OUT_PATH = click.Path(dir_okay=False, path_type=Path)
+
+
+def _per_joint(values: tuple[float, ...] | None, n: int, option: str) -> np.ndarray | None:
+    if values is None:
+        return None
+    if len(values) == 1:
+        return np.full(n, values[0])
+    if len(values) != n:
+        expected = "1 value" if n == 1 else f"1 value (all joints) or {n} (one per joint)"
+        raise click.BadParameter(
+            f"expected {expected}; got {len(values)} (wrong number of joints)",
+            param_hint=option,
+        )
+    return np.array(values)
+
+
+def _check_suffix(path: Path, allowed: Sequence[str], option: str = "--out") -> str:
+    ext = path.suffix.lower()
+    if ext not in allowed:
+        raise click.BadParameter(
+            f"{str(path)!r} must end in {' or '.join(allowed)}", param_hint=option
+        )
+    return ext
+
+
+def _names(saved: SavedTrajectory, override: tuple[str, ...] | None) -> list[str]:
+    n = saved.trajectory.n_joints
+    if override is not None:
+        if len(override) != n:
+            raise click.BadParameter(
+                f"{len(override)} names for a trajectory with {n} joints "
+                "(wrong number of joints)",
+                param_hint="--joint-names",
+            )
+        return list(override)
+    if saved.joint_names is not None:
+        return list(saved.joint_names)
+    return [f"joint{k + 1}" for k in range(n)]
+
+
+def _unit(saved: SavedTrajectory, override: str | None) -> str:
+    if override is not None and saved.unit is not None and override != saved.unit:
+        raise click.BadParameter(
+            f"the trajectory file records unit {saved.unit!r}; nothing is converted, so "
+            f"--unit {override} contradicts it",
+            param_hint="--unit",
+        )
+    unit = override or saved.unit
+    if unit is None:
+        raise click.UsageError(
+            f"{saved.source} does not record its position unit; pass --unit rad|deg"
+        )
+    return unit
