@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from splinetraj import cubic_spline
 from splinetraj.cli import cli, main
@@ -398,3 +401,207 @@ def test_reproduce_out_is_a_file(capsys: pytest.CaptureFixture[str], tmp_path: P
     p.write_text("x")
     rc, _, err = run(capsys, "reproduce", "--out", p)
     assert rc == 2 and "is a file" in err
+
+
+# ================================================ bags, --from, URDF/robot limits
+needs_rosbags = pytest.mark.skipif(
+    __import__("importlib").util.find_spec("rosbags") is None, reason="rosbags not installed"
+)
+
+
+@needs_rosbags
+@pytest.mark.parametrize("storage", ["mcap", "sqlite3"])
+def test_export_ros_bag_reads_back(capsys: pytest.CaptureFixture[str], tmp_path: Path,
+                                   two_file: Path, storage: str) -> None:
+    from splinetraj.rosbag import DEFAULT_TOPIC, read_joint_trajectory_bag
+
+    bag = tmp_path / "bag"
+    yml = tmp_path / "r.yaml"
+    rc, text, _ = run(capsys, "--no-progress", "export-ros", two_file, "--rate", 100,
+                      "--bag", bag, "--storage", storage, "--out", yml)
+    assert rc == 0
+    assert f"wrote ROS 2 bag {bag} ({storage}" in text and "601 points, identical" in text
+    assert f"ros2 bag play {bag}" in text
+    (msg,) = read_joint_trajectory_bag(bag, topic=DEFAULT_TOPIC)
+    assert msg == read_joint_trajectory(yml)  # the bag and the YAML hold the same message
+
+
+@needs_rosbags
+def test_export_ros_bag_only_with_topic_and_from(capsys: pytest.CaptureFixture[str],
+                                                 tmp_path: Path, two_file: Path) -> None:
+    from splinetraj.rosbag import read_joint_trajectory_bag
+
+    bag = tmp_path / "rest"
+    rc, text, _ = run(capsys, "export-ros", two_file, "--rate", 50, "--from", 2.5, "--bag", bag,
+                      "--topic", "/arm_controller/joint_trajectory")
+    assert rc == 0 and "the remaining part from t = 2.5 s of [0, 6] s" in text
+    (msg,) = read_joint_trajectory_bag(bag, topic="/arm_controller/joint_trajectory")
+    traj = load_trajectory(two_file).trajectory
+    first = msg["points"][0]
+    assert first["time_from_start"] == {"sec": 0, "nanosec": 0}
+    assert first["positions"] == np.radians(traj.evaluate(2.5)).tolist()
+    assert first["velocities"] == np.radians(traj.evaluate(2.5, 1)).tolist()
+    assert msg["points"][-1]["time_from_start"] == {"sec": 3, "nanosec": 500000000}
+
+
+@pytest.mark.parametrize(
+    "extra, message",
+    [
+        (["--from", "6"], r"`from` must lie in \[0.0, 6.0\) s"),
+        (["--from", "-0.1"], r"`from` must lie in"),
+        (["--from", "nan"], r"`from` must be finite"),
+        (["--from", "inf"], r"`from` must be finite"),
+        (["--from", "abc"], r"'abc' is not a valid float"),
+        (["--topic", "/a"], r"--topic: only used with --bag DIR"),
+        (["--storage", "mcap"], r"--storage: only used with --bag DIR"),
+        (["--bag", "{tmp}/b", "--topic", "no/slash"], r"fully qualified ROS 2 topic"),
+        (["--bag", "{tmp}/b", "--storage", "db3"], r"'db3' is not one of"),
+        (["--bag", "{tmp}"], r"exists already; a bag is a new directory"),
+        ([], r"give --out FILE.yaml\|FILE.json and/or --bag DIR"),
+    ],
+)
+def test_export_ros_option_errors_exit_2(capsys: pytest.CaptureFixture[str], tmp_path: Path,
+                                         two_file: Path, extra: list[str], message: str) -> None:
+    args = [a.replace("{tmp}", str(tmp_path)) for a in extra]
+    if "--bag" not in extra and extra and extra[0] == "--from":
+        args += ["--out", str(tmp_path / "r.yaml")]
+    if extra and extra[0] in ("--topic", "--storage"):
+        args += ["--out", str(tmp_path / "r.yaml")]
+    rc, _, err = run(capsys, "export-ros", two_file, "--rate", 10, *args)
+    assert rc == 2 and __import__("re").search(message, err), err
+    assert not (tmp_path / "r.yaml").exists() and not (tmp_path / "b").exists()
+
+
+def test_export_ros_bag_without_rosbags(capsys: pytest.CaptureFixture[str], tmp_path: Path,
+                                        two_file: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setitem(sys.modules, "rosbags.rosbag2", None)
+    out = tmp_path / "r.yaml"
+    rc, _, err = run(capsys, "export-ros", two_file, "--rate", 10, "--bag", tmp_path / "b",
+                     "--out", out)
+    assert rc == 1 and "pip install 'splinetraj[ros]'" in err
+    assert not out.exists() and not (tmp_path / "b").exists()  # nothing half done
+
+
+@pytest.mark.parametrize("ext", [".csv", ".json"])
+def test_sample_from(capsys: pytest.CaptureFixture[str], tmp_path: Path, two_file: Path,
+                     ext: str) -> None:
+    out = tmp_path / ("s" + ext)
+    rc, text, _ = run(capsys, "--no-progress", "sample", two_file, "--rate", 10, "--from", 2.5,
+                      "--out", out)
+    assert rc == 0 and "wrote 36 samples at 10 Hz (the remaining part from t = 2.5 s" in text
+    s, _, _ = read_samples(out)
+    traj = load_trajectory(two_file).trajectory
+    assert s.time[0] == 0.0 and s.time[-1] == 3.5
+    np.testing.assert_array_equal(s.position[0], traj.evaluate(2.5))
+    np.testing.assert_array_equal(s.acceleration[0], traj.evaluate(2.5, 2))
+    rc, _, err = run(capsys, "sample", two_file, "--rate", 10, "--from", 7, "--out", out)
+    assert rc == 2 and "`from` must lie in" in err
+
+
+def _urdf_for_two(tmp_path: Path, elbow_limit: str = 'lower="-3.2" upper="0"') -> Path:
+    p = tmp_path / "two.urdf"
+    p.write_text(
+        '<robot name="two" xmlns:xacro="http://www.ros.org/wiki/xacro">'
+        '<joint name="elbow_joint" type="revolute"><limit ' + elbow_limit
+        + ' velocity="0.6" effort="1"/><drake:rotor_inertia value="1"/></joint>'
+        '<joint name="shoulder_pan_joint" type="continuous"><limit velocity="3.0" '
+        'effort="1"/></joint></robot>')
+    return p
+
+
+def test_check_with_urdf_and_robots(capsys: pytest.CaptureFixture[str], tmp_path: Path,
+                                    two_file: Path) -> None:
+    urdf = _urdf_for_two(tmp_path)
+    rc, out, _ = run(capsys, "check", two_file, "--limits", urdf)
+    assert rc == 0, out
+    assert f"limits: URDF {urdf}, joints matched by name" in out
+    assert "converted URDF limits rad -> deg (x 180/pi)" in out
+    assert "not checked (no limit given): position of joint 0; acceleration; jerk" in out
+    tight = _urdf_for_two(tmp_path, 'lower="-1.0" upper="0"')
+    rc, out, _ = run(capsys, "check", two_file, "--limits", tight)
+    assert rc == 1 and "position of joint 1" in out
+    rc, out, _ = run(capsys, "check", two_file, "--limits", "ur5e")
+    assert rc == 0 and "robot 'ur5e'" in out and "matched by name" in out
+    rc, _, err = run(capsys, "check", two_file, "--limits", "panda")
+    assert rc == 1 and "robot 'panda' has 7 joints" in err
+    rc, _, err = run(capsys, "check", two_file, "--limits", "kuka")
+    assert rc == 2 and "does not exist" in err
+    png = tmp_path / "p.png"
+    rc, out, _ = run(capsys, "plot", two_file, "--limits", urdf, "--out", png)
+    assert rc == 0 and png.read_bytes().startswith(b"\x89PNG")
+
+
+def test_check_urdf_missing_joint_and_unit(capsys: pytest.CaptureFixture[str], tmp_path: Path,
+                                           two_file: Path) -> None:
+    p = tmp_path / "other.urdf"
+    p.write_text('<robot name="o"><joint name="elbow_joint" type="revolute"><limit lower="-1" '
+                 'upper="1" velocity="1" effort="1"/></joint></robot>')
+    rc, _, err = run(capsys, "check", two_file, "--limits", p)
+    assert rc == 1 and f"{p}: no joint 'shoulder_pan_joint'" in err
+    plain = tmp_path / "plain.json"
+    plain.write_text(cubic_spline([0.0, 1.0], [[0.0, 0.0], [0.1, 0.2]]).to_json())
+    rc, _, err = run(capsys, "check", plain, "--limits", "ur5e")
+    assert rc == 1 and "does not record its position unit" in err
+
+
+@settings(max_examples=60, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=st.data())
+def test_check_fuzzed_urdf_never_a_traceback(capsys: pytest.CaptureFixture[str], tmp_path: Path,
+                                             two_file: Path, data: st.DataObject) -> None:
+    text = bytearray(_urdf_for_two(tmp_path).read_bytes())
+    for _ in range(data.draw(st.integers(1, 6))):
+        i = data.draw(st.integers(0, len(text) - 1))
+        text[i] = data.draw(st.sampled_from(list(b'<>/"= &-.09einfa;!x\xff')))
+    p = tmp_path / "f.urdf"
+    p.write_bytes(bytes(text))
+    rc, out, err = run(capsys, "check", two_file, "--limits", p)
+    assert rc in (0, 1)
+    if err:
+        assert err.startswith("Error: ") and err.count("\n") == 1
+
+
+@settings(max_examples=40, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(value=st.one_of(st.floats(allow_nan=True, allow_infinity=True).map(repr),
+                       st.text(max_size=8)))
+def test_from_option_fuzz(capsys: pytest.CaptureFixture[str], tmp_path: Path, two_file: Path,
+                          value: str) -> None:
+    out = tmp_path / "s.csv"
+    rc, _, err = run(capsys, "--no-progress", "sample", two_file, "--rate", 5, "--from",
+                     value, "--out", out)
+    try:
+        ok = 0.0 <= float(value) < 6.0
+    except ValueError:
+        ok = False
+    assert rc == (0 if ok else 2), (value, err)
+
+
+# ================================================================ simulate TRAJ
+def test_simulate_saved_trajectory(capsys: pytest.CaptureFixture[str], tmp_path: Path,
+                                   two_file: Path) -> None:
+    pytest.importorskip("mujoco")
+    short = tmp_path / "short.json"
+    p = tmp_path / "v.yaml"
+    p.write_text("unit: deg\njoint_names: [elbow, shoulder]\ntimes: [0, 0.4]\n"
+                 "positions: [[0, 0], [10, -5]]\n")
+    assert run(capsys, "plan", p, "--out", short)[0] == 0
+    out = tmp_path / "sim"
+    rc, text, _ = run(capsys, "simulate", short, "--model", "planar2", "--settle", 0.1,
+                      "--out", out)
+    assert rc == 0, text
+    assert "converted deg -> rad" in text and "joints mapped to axes by name" in text
+    lines = text.splitlines()
+    row = next(line for line in lines if line.startswith("elbow"))
+    assert "/25 Nm" in row and row.endswith("ok")
+    assert (out / "results.csv").is_file()
+    assert (out / "figures" / "short_planar2_elbow.png").read_bytes().startswith(b"\x89PNG")
+    rc, _, err = run(capsys, "simulate", two_file, "--model", "panda", "--out", out)
+    assert rc == 1 and "has 2 joint(s)" in err and "model 'panda' has 7 axes" in err
+    rc, _, err = run(capsys, "simulate", two_file, "--out", out)
+    assert rc == 2 and "give exactly one --model with TRAJ" in err
+    rc, _, err = run(capsys, "simulate", two_file, "--model", "planar2", "--examples", "I",
+                     "--out", out)
+    assert rc == 2 and "--examples" in err
+    rc, _, err = run(capsys, "simulate", "--unit", "deg", "--out", out)
+    assert rc == 2 and "--unit" in err

@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 
 from splinetraj import cubic_spline
 from splinetraj import io as sio
-from splinetraj.exceptions import FileFormatError, InputError
+from splinetraj.exceptions import FileFormatError, InputError, TimeDomainError
 from splinetraj.io import (
     atomic_open,
     load_trajectory,
@@ -412,6 +412,30 @@ def test_samples_errors(tmp_path: Path) -> None:
         write_samples(tmp_path / "s.csv", traj, 10.0, joint_names=["a", "b"])
     with pytest.raises(InputError, match=r"`rate` must be a finite number > 0"):
         write_samples(tmp_path / "s.csv", traj, -1.0)
+
+
+@pytest.mark.parametrize("ext", [".csv", ".json"])
+def test_samples_from_a_time(tmp_path: Path, ext: str) -> None:
+    """start=T: samples at T + k/rate (and the end), the first the state at T, the
+    time column measured from T; JSON records from_time."""
+    traj = _traj_variants()["cubic_2joints"]
+    t_from = traj.t_start + 0.37 * traj.duration
+    p = tmp_path / ("s" + ext)
+    n = write_samples(p, traj, 20.0, joint_names=["a", "b"], unit="deg", start=t_from)
+    s, _, _ = read_samples(p)
+    times = t_from + np.arange(n - 1) / 20.0
+    times = np.append(times, traj.t_end) if times[-1] < traj.t_end else times
+    assert n == times.size and s.time[0] == 0.0
+    np.testing.assert_allclose(s.time, times - t_from, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(s.position[0], traj.evaluate(t_from))
+    np.testing.assert_array_equal(s.jerk[0], traj.evaluate(t_from, 3))
+    np.testing.assert_array_equal(s.position[-1], traj.evaluate(traj.t_end))
+    if ext == ".json":
+        assert json.loads(p.read_text())["from_time"] == t_from
+    with pytest.raises(TimeDomainError, match=r"`start` must lie in"):
+        write_samples(p, traj, 20.0, start=traj.t_end)
+    with pytest.raises(InputError, match=r"`start` must be finite"):
+        write_samples(p, traj, 20.0, start=float("nan"))
 
 
 # ====================================================================== limits

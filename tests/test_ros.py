@@ -13,7 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from splinetraj import Trajectory, cubic_spline
-from splinetraj.exceptions import FileFormatError, InputError
+from splinetraj.exceptions import FileFormatError, InputError, TimeDomainError
 from splinetraj.ros import (
     DEFAULT_TOLERANCE,
     joint_trajectory_state,
@@ -110,6 +110,54 @@ def test_offset_start_time() -> None:
     assert _ns(msg["points"][0]) == 0 and _ns(msg["points"][-1]) == 2_500_000_000
     assert msg["points"][0]["positions"] == [0.0]
     assert reconstruction_error(traj, msg, "rad")["position"] < 1e-14
+
+
+def test_remaining_part_from_a_time() -> None:
+    """--from T: first point = the state at T (absolute time of the trajectory), times
+    from T, every later breakpoint a point, the reconstruction as exact as the whole."""
+    traj = cubic_spline([10.0, 11.0, 12.5, 14.0], [0.0, 1.0, -0.5, 0.0])
+    whole = to_joint_trajectory(traj, 4.0, ["a"], "rad")
+    assert to_joint_trajectory(traj, 4.0, ["a"], "rad", from_time=10.0) == whole
+    rest = to_joint_trajectory(traj, 4.0, ["a"], "rad", from_time=11.3)
+    times = [_ns(p) for p in rest["points"]]
+    # the end: 14.0 - 11.3 = 2.6999999999999993 s, floored to whole ns (inside the domain)
+    assert times[0] == 0 and times[-1] == 2_699_999_999
+    assert 1_200_000_000 in times  # the knot at 12.5 s
+    assert times[:4] == [0, 250_000_000, 500_000_000, 750_000_000]
+    state = traj.state(11.3, 2)
+    assert rest["points"][0]["positions"] == [float(state[0])]
+    assert rest["points"][0]["velocities"] == [float(state[1])]
+    assert rest["points"][0]["accelerations"] == [float(state[2])]
+    err = reconstruction_error(traj, rest, "rad", from_time=11.3)
+    assert err["position"] < 1e-14 and err["n_points"] == len(times)
+    # compared from the wrong origin the same message is far off: from_time matters
+    assert reconstruction_error(traj, rest, "rad")["position"] > 0.1
+    with pytest.raises(TimeDomainError, match=r"`from_time` must lie in \[10.0, 14.0\) s"):
+        to_joint_trajectory(traj, 4.0, ["a"], "rad", from_time=14.0)
+    with pytest.raises(TimeDomainError, match=r"`from_time` must lie in .*; got 9.5"):
+        to_joint_trajectory(traj, 4.0, ["a"], "rad", from_time=9.5)
+    for bad in (math.nan, math.inf, "x", [1.0]):
+        with pytest.raises(InputError, match=r"`from_time` must be"):
+            to_joint_trajectory(traj, 4.0, ["a"], "rad", from_time=bad)
+    with pytest.raises(TimeDomainError, match=r"`from_time`"):
+        reconstruction_error(traj, rest, "rad", from_time=20.0)
+
+
+@settings(max_examples=40, deadline=None)
+@given(frac=st.floats(0.0, 0.9999), rate=st.floats(1.0, 400.0))
+def test_remaining_part_property(frac: float, rate: float) -> None:
+    traj = _two_joint()
+    t_from = traj.t_start + frac * traj.duration
+    msg = to_joint_trajectory(traj, rate, ["a", "b"], "deg", from_time=t_from)
+    assert msg["points"][0]["positions"] == np.radians(traj.evaluate(t_from)).tolist()
+    times = [_ns(p) for p in msg["points"]]
+    assert times[0] == 0 and all(b > a for a, b in zip(times, times[1:], strict=False))
+    # breakpoints after an arbitrary T are not whole ns from it: each lies up to 0.5 ns
+    # inside a quintic interval (at most 1/rate long), adding |jerk jump| 0.5 ns h^2 / 8
+    scale = float(np.radians(np.abs(traj.knot_positions).max()))
+    jerk = float(np.radians(np.abs(traj.sample(rate=1000.0).jerk).max()))
+    tol = POLY_RTOL * scale + 2.0 * jerk * 0.5e-9 / rate**2 / 8.0 * 1.01
+    assert reconstruction_error(traj, msg, "deg", from_time=t_from)["position"] <= tol
 
 
 def test_export_errors() -> None:
@@ -260,7 +308,7 @@ def test_write_errors_and_read_validation(tmp_path: Path) -> None:
     bad = json.loads(json.dumps(msg))
     bad["points"][1]["velocities"] = [1.0]
     p.write_text(json.dumps(bad))
-    with pytest.raises(FileFormatError, match=r"points\[1\].velocities`: need 2 floats"):
+    with pytest.raises(FileFormatError, match=r"points\[1\].velocities`: need 2 finite floats"):
         read_joint_trajectory(p)
 
 

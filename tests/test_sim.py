@@ -314,3 +314,46 @@ def test_cli_simulate_writes_the_report(tmp_path, capsys):
     assert main(["simulate", "--out", str(out), "--examples", "IX"]) == 1
     assert "`examples[0]`='IX'" in capsys.readouterr().err
     assert main(["simulate", "--out", str(out), "--model", "ur5"]) == 2
+
+
+# ------------------------------------------------------------ a saved trajectory
+def test_run_saved_in_degrees_is_the_run_in_radians():
+    from splinetraj.sim.saved import run_saved
+
+    q_deg = np.array([[0.0, 0.0], [15.0, -10.0], [5.0, 5.0]])
+    deg = cubic_spline([0.0, 0.3, 0.6], q_deg)
+    rad = cubic_spline([0.0, 0.3, 0.6], np.radians(q_deg))
+    a = run_saved(deg, "planar2", joint_names=["elbow", "shoulder"], unit="deg", settle=0.1)
+    b = run_saved(rad, "planar2", joint_names=["elbow", "shoulder"], unit="rad", settle=0.1)
+    assert a.mapping == "by name" and [x.axis for x in a.axes] == ["elbow", "shoulder"]
+    for name in ("exact", "mismatch"):
+        np.testing.assert_allclose(a.results[name].tracking_error,
+                                   b.results[name].tracking_error, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(a.results[name].torque, b.results[name].torque,
+                                   rtol=1e-9, atol=1e-9)
+    # by name: trajectory joint 0 ("elbow") drives axis 1
+    assert a.results["exact"].joints == (1, 0)
+    np.testing.assert_allclose(a.results["exact"].commanded_position[-1],
+                               np.radians([5.0, 5.0])[::-1], atol=1e-12)
+    f = a.axes[0]
+    assert f.joint == "elbow" and f.torque_limit == 25.0 and f.peak_error < 1e-4
+    assert f.peak_torque == pytest.approx(float(a.results["exact"].merit.peak_torque[1]))
+    assert a.axes[0].rms_error_mismatch > a.axes[0].rms_error
+    assert "elbow" in a.table().splitlines()[1]
+
+
+def test_run_saved_mapping_in_order_and_errors(tmp_path):
+    from splinetraj.sim.saved import run_saved
+
+    traj = cubic_spline([0.0, 0.3], np.zeros((2, 2)) + [[0.0, 0.0], [0.1, 0.05]])
+    run = run_saved(traj, "planar2", tmp_path / "o", joint_names=["a", "b"], settle=0.05,
+                    figures=False)
+    assert run.mapping == "in order: a -> shoulder, b -> elbow"
+    assert [p.name for p in run.files] == ["results.csv"]
+    assert (tmp_path / "o" / "results.csv").read_text().startswith("model,axis,joint,")
+    with pytest.raises(InputError, match=r"has 2 joint\(s\) \(a, b\) but model 'panda' has 7"):
+        run_saved(traj, "panda", joint_names=["a", "b"])
+    with pytest.raises(InputError, match=r"`unit` must be 'rad' or 'deg'"):
+        run_saved(traj, "planar2", unit="grad")
+    with pytest.raises(InputError, match=r"one name per joint"):
+        run_saved(traj, "planar2", joint_names=["a"])

@@ -6,14 +6,14 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import click
 import numpy as np
 
 from .io import SavedTrajectory
 
-__all__ = ["FLOATS", "NAMES", "POSITIVE", "TRAJ_PATH", "OUT_PATH"]
+__all__ = ["FLOATS", "NAMES", "LIMITS_SOURCE", "POSITIVE", "TRAJ_PATH", "OUT_PATH"]
 
 
 class FloatList(click.ParamType):
@@ -52,8 +52,22 @@ class NameList(click.ParamType):
         return names
 
 
+class LimitsSource(click.ParamType):
+    """``panda`` / ``ur5e`` (a built-in robot), or an existing limits file or URDF."""
+
+    name = "FILE|URDF|panda|ur5e"
+
+    def convert(self, value: Any, param: Any, ctx: Any) -> str | Path:
+        from .robots import ROBOTS
+
+        if isinstance(value, Path) or str(value) in ROBOTS:
+            return value if isinstance(value, Path) else str(value)
+        return cast(Path, TRAJ_PATH.convert(value, param, ctx))
+
+
 FLOATS = FloatList()
 NAMES = NameList()
+LIMITS_SOURCE = LimitsSource()
 POSITIVE = click.FloatRange(min=0.0, min_open=True)
 TRAJ_PATH = click.Path(exists=True, dir_okay=False, path_type=Path)
 OUT_PATH = click.Path(dir_okay=False, path_type=Path)

@@ -51,7 +51,9 @@ class _Core(Protocol):
     def info(self) -> Mapping[str, Any]: ...
     def evaluate_all(self, t: ArrayLike, max_derivative: int = 3) -> tuple[FloatArray, ...]: ...
     def to_dict(self) -> dict[str, Any]: ...
-    def _sample_grid(self, dt: float, include_end: bool) -> FloatArray: ...
+    def _sample_grid(
+        self, dt: float, include_end: bool, start: float | None = None
+    ) -> FloatArray: ...
 
 
 class Samples(NamedTuple):
@@ -118,12 +120,16 @@ class TrajectoryOutputs:
         q, qd, qdd, qddd = self.evaluate_all(times, 3)
         return Samples(times, q, qd, qdd, qddd)
 
-    def _sample_grid(self: _Core, dt: float, include_end: bool) -> FloatArray:
+    def _sample_grid(
+        self: _Core, dt: float, include_end: bool, start: float | None = None
+    ) -> FloatArray:
         """``t_0 + k dt`` up to ``t_n`` (by multiplication: no drift), plus ``t_n``
-        itself when `include_end` and the grid misses it (the times of :meth:`sample`)."""
-        t0, tn = self.breakpoints[0], self.breakpoints[-1]
+        itself when `include_end` and the grid misses it (the times of :meth:`sample`);
+        from `start` instead of ``t_0`` when given (a time checked to lie in the domain)."""
+        t0 = float(self.breakpoints[0] if start is None else start)
+        tn = float(self.breakpoints[-1])
         n = int(np.floor((tn - t0) / dt * (1.0 + 1e-12))) + 1
-        times = t0 + dt * np.arange(n)
+        times = t0 + dt * np.arange(n, dtype=np.float64)
         times[-1] = min(times[-1], tn)
         if include_end and tn - times[-1] > 1e-9 * dt:
             times = np.append(times, tn)

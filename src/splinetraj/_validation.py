@@ -8,6 +8,7 @@ downstream ever sees a NaN, a repeated time or a mismatched shape.
 from __future__ import annotations
 
 import bisect
+import re
 from collections.abc import Iterable
 from typing import Any
 
@@ -23,6 +24,8 @@ __all__ = [
     "as_boundary",
     "as_choice",
     "as_finite_scalar",
+    "as_time_in_domain",
+    "as_ros_topic",
 ]
 
 
@@ -315,3 +318,38 @@ def as_splice_times(times: Any, n_new: int, breaks: list[float]) -> tuple[list[f
     if c == len(breaks) or breaks[c] != t1:
         raise InputError(f"`times[-1]`={fmt(t1)} s must be a breakpoint of the trajectory")
     return t_new, c
+
+
+def as_time_in_domain(value: Any, name: str, t_start: float, t_end: float) -> float:
+    """A finite time in ``[t_start, t_end)`` s (the start of a remaining part).
+
+    Raises
+    ------
+    InputError
+        Not a finite real scalar.
+    TimeDomainError
+        Outside ``[t_start, t_end)`` (naming the domain).
+    """
+    x = as_finite_scalar(value, name)
+    if not t_start <= x < t_end:
+        raise TimeDomainError(
+            f"`{name}` must lie in [{fmt(t_start)}, {fmt(t_end)}) s (the trajectory's domain, "
+            f"end excluded: something must remain); got {fmt(x)}"
+        )
+    return x
+
+
+#: A fully qualified ROS 2 topic name: ``/`` then tokens of letters, digits and
+#: underscores (not starting with a digit), separated by single slashes.
+_ROS_TOPIC = re.compile(r"(/[A-Za-z_][A-Za-z0-9_]*)+")
+
+
+def as_ros_topic(value: Any, name: str = "topic") -> str:
+    """Validate a fully qualified ROS 2 topic name (e.g. ``/controller/joint_trajectory``)."""
+    if not isinstance(value, str) or _ROS_TOPIC.fullmatch(value) is None:
+        raise InputError(
+            f"`{name}` must be a fully qualified ROS 2 topic name ('/' then tokens of letters, "
+            f"digits and underscores, not starting with a digit, separated by '/'); "
+            f"got {value!r}"
+        )
+    return value

@@ -23,6 +23,7 @@ import numpy as np
 from . import __version__
 from ._cli_params import (
     FLOATS,
+    LIMITS_SOURCE,
     NAMES,
     OUT_PATH,
     POSITIVE,
@@ -299,19 +300,26 @@ def plan(
 @click.argument("traj_file", metavar="TRAJ", type=TRAJ_PATH)
 @click.option("--rate", type=POSITIVE, required=True, help="Sample rate, Hz.")
 @click.option("--out", type=OUT_PATH, required=True, help="FILE.csv or FILE.json.")
-def sample(traj_file: Path, rate: float, out: Path) -> int:
+@click.option(
+    "--from", "from_time", type=float, default=None,
+    help="Only the remaining part from this time of TRAJ (s); times then count from it.",
+)
+def sample(traj_file: Path, rate: float, out: Path, from_time: float | None) -> int:
     """Sample a saved trajectory TRAJ at a fixed rate.
 
     Time-major: the time, then per joint q, qd, qdd, qddd (position unit / s^k).
-    Floats are written exactly (shortest round-trip repr).
+    Floats are written exactly (shortest round-trip repr). With --from T: samples
+    at T, T + 1/rate, ... (and the end), the time column measured from T.
     """
     _check_suffix(out, (".csv", ".json"))
     saved = load_trajectory(traj_file)
+    start = _from_time(from_time, saved.trajectory)
     n = write_samples(
         out, saved.trajectory, rate, joint_names=_names(saved, None), unit=saved.unit,
-        progress=_progress_enabled(),
+        progress=_progress_enabled(), start=start,
     )
-    _say(f"wrote {n} samples at {rate:g} Hz to {out}")
+    part = "" if start is None else f" (the remaining part from t = {start:g} s; times from it)"
+    _say(f"wrote {n} samples at {rate:g} Hz{part} to {out}")
     return 0
 
 
@@ -336,7 +344,24 @@ def sample(traj_file: Path, rate: float, out: Path) -> int:
     "--breakpoints/--no-breakpoints", default=True, show_default=True,
     help="Also put a point at every breakpoint (exact reconstruction of polynomial pieces).",
 )
-@click.option("--out", type=OUT_PATH, required=True, help="FILE.yaml or FILE.json.")
+@click.option(
+    "--from", "from_time", type=float, default=None,
+    help="Export only the remaining part from this time of TRAJ (s): time_from_start counts "
+    "from it, the first point is TRAJ's state there.",
+)
+@click.option("--out", type=OUT_PATH, default=None, help="FILE.yaml or FILE.json.")
+@click.option(
+    "--bag", type=click.Path(file_okay=False, path_type=Path), default=None,
+    help="Also (or instead) write a ROS 2 bag: a new directory DIR for `ros2 bag play DIR`.",
+)
+@click.option(
+    "--topic", default=None,
+    help="Topic of the bag's message [default: /joint_trajectory_controller/joint_trajectory].",
+)
+@click.option(
+    "--storage", type=click.Choice(["mcap", "sqlite3"]), default=None,
+    help="Storage of the bag [default: mcap].",
+)
 def export_ros(
     traj_file: Path,
     rate: float,
@@ -344,9 +369,13 @@ def export_ros(
     unit: str | None,
     tolerance: float | None,
     breakpoints: bool,
-    out: Path,
+    from_time: float | None,
+    out: Path | None,
+    bag: Path | None,
+    topic: str | None,
+    storage: str | None,
 ) -> int:
-    """Export TRAJ as a ROS 2 trajectory_msgs/JointTrajectory (YAML or JSON).
+    """Export TRAJ as a ROS 2 trajectory_msgs/JointTrajectory (YAML, JSON and/or a bag).
 
     Positions in rad, velocities in rad/s, accelerations in rad/s^2 (a trajectory
     in degrees is converted, and this says so). Jerk is not exported: the message
@@ -354,6 +383,8 @@ def export_ros(
     Before writing, the points are interpolated as ROS 2's joint_trajectory_controller
     does (quintic from position, velocity, acceleration) and compared with TRAJ; the
     export fails (exit 1, nothing written) if the position error exceeds --tolerance.
+    A bag (--bag DIR, rosbag2 with MCAP or SQLite3 storage, CDR-serialised) is read
+    back after writing and compared point for point; send it with `ros2 bag play DIR`.
     """
     from .ros import (
         DEFAULT_TOLERANCE,
@@ -362,21 +393,32 @@ def export_ros(
         write_joint_trajectory,
     )
 
-    _check_suffix(out, (".yaml", ".yml", ".json"))
+    if out is None and bag is None:
+        raise click.UsageError("give --out FILE.yaml|FILE.json and/or --bag DIR")
+    if out is not None:
+        _check_suffix(out, (".yaml", ".yml", ".json"))
+    _check_bag_options(bag, topic, storage)
     saved = load_trajectory(traj_file)
     names = _names(saved, joint_names)
     u = _unit(saved, unit)
+    traj = saved.trajectory
+    start = _from_time(from_time, traj)
     tol = DEFAULT_TOLERANCE if tolerance is None else tolerance
     msg = to_joint_trajectory(
-        saved.trajectory, rate, names, u, include_breakpoints=breakpoints
+        traj, rate, names, u, include_breakpoints=breakpoints, from_time=start
     )
     if u == "deg":
         _say("converted deg -> rad (x pi/180) for ROS: positions rad, velocities rad/s, "
              "accelerations rad/s^2")
-    err = reconstruction_error(saved.trajectory, msg, u)
+    err = reconstruction_error(traj, msg, u, from_time=start)
+    span = (
+        f"t = [0, {traj.duration:g}] s" if start is None else
+        f"the remaining part from t = {start:g} s of [{traj.t_start:g}, {traj.t_end:g}] s "
+        f"(time_from_start 0 at {start:g} s, first point = the state there)"
+    )
     _say(
         f"{len(msg['points'])} points at {rate:g} Hz"
-        f"{' + breakpoints' if breakpoints else ''}, t = [0, {saved.trajectory.duration:g}] s; "
+        f"{' + breakpoints' if breakpoints else ''}, {span}; "
         "jerk not exported (no field in the message)"
     )
     _say(
@@ -386,13 +428,63 @@ def export_ros(
         f"jerk {err['jerk']:.3g} rad/s^3 (tolerance {tol:g} rad)"
     )
     if not err["position"] <= tol:
+        targets = " and ".join(str(x) for x in (out, bag) if x is not None)
         raise SplinetrajError(
             f"reconstruction error {err['position']:.3g} rad exceeds the tolerance {tol:g} rad; "
-            f"raise --rate; {out} not written"
+            f"raise --rate; {targets} not written"
         )
-    write_joint_trajectory(out, msg, progress=_progress_enabled())
-    _say(f"wrote trajectory_msgs/JointTrajectory to {out}")
+    if bag is not None:  # first: a missing `rosbags` must not leave --out half done
+        _write_bag(bag, msg, topic, storage)
+    if out is not None:
+        write_joint_trajectory(out, msg, progress=_progress_enabled())
+        _say(f"wrote trajectory_msgs/JointTrajectory to {out}")
     return 0
+
+
+def _check_bag_options(bag: Path | None, topic: str | None, storage: str | None) -> None:
+    from ._validation import as_ros_topic
+
+    if bag is None:
+        for value, option in ((topic, "--topic"), (storage, "--storage")):
+            if value is not None:
+                raise click.BadParameter("only used with --bag DIR", param_hint=option)
+        return
+    if bag.exists() or bag.is_symlink():
+        raise click.BadParameter(
+            f"{str(bag)!r} exists already; a bag is a new directory (nothing is overwritten)",
+            param_hint="--bag",
+        )
+    if topic is not None:
+        try:
+            as_ros_topic(topic, "topic")
+        except SplinetrajError as exc:
+            raise click.BadParameter(str(exc), param_hint="--topic") from None
+
+
+def _from_time(value: float | None, traj: Trajectory) -> float | None:
+    """--from T checked against TRAJ's domain (a usage error when outside)."""
+    from ._validation import as_time_in_domain
+
+    if value is None:
+        return None
+    try:
+        return as_time_in_domain(value, "from", traj.t_start, traj.t_end)
+    except SplinetrajError as exc:
+        raise click.BadParameter(str(exc), param_hint="--from") from None
+
+
+def _write_bag(bag: Path, msg: dict[str, Any], topic: str | None, storage: str | None) -> None:
+    from .rosbag import DEFAULT_TOPIC, write_joint_trajectory_bag
+
+    topic = topic or DEFAULT_TOPIC
+    storage = storage or "mcap"
+    written = write_joint_trajectory_bag(bag, msg, topic=topic, storage=storage)
+    _say(
+        f"wrote ROS 2 bag {bag} ({storage}: {written.name}, {written.stat().st_size} bytes), "
+        f"1 trajectory_msgs/msg/JointTrajectory on {topic}; read back with rosbags: "
+        f"{len(msg['points'])} points, identical"
+    )
+    _say(f"send it to the controller: ros2 bag play {bag} --delay 1")
 
 
 @cli.command()
@@ -453,23 +545,27 @@ def replan(
     return 0
 
 
-def _load_limits(path: Path, saved: SavedTrajectory, unit: str | None) -> dict[str, Any]:
-    from .io import read_limits
+def _load_limits(source: str | Path, saved: SavedTrajectory, unit: str | None) -> Any:
+    from .limit_sources import resolve_limits
 
-    return read_limits(path, saved.trajectory.n_joints, unit)
+    limits, notes = resolve_limits(source, _names(saved, None), unit)
+    for line in notes:
+        _say(line)
+    return limits
 
 
 @cli.command()
 @click.argument("traj_files", metavar="TRAJ...", type=TRAJ_PATH, nargs=-1, required=True)
 @click.option("--out", type=OUT_PATH, required=True, help="FILE.png, FILE.svg or FILE.pdf.")
 @click.option(
-    "--limits", "limits_file", type=TRAJ_PATH, default=None,
-    help="Limits file (YAML/JSON) to draw as dashed lines.",
+    "--limits", "limits_file", type=LIMITS_SOURCE, default=None,
+    help="Limits to draw as dashed lines: a limits file (YAML/JSON), a URDF, panda or ur5e.",
 )
 @click.option("--unit", type=click.Choice(["rad", "deg"]), default=None,
               help="TRAJ's unit if the file does not record it (axis labels).")
 @click.option("--title", default=None, help="Figure title [default: the file name(s)].")
-def plot(traj_files: tuple[Path, ...], out: Path, limits_file: Path | None, unit: str | None,
+def plot(traj_files: tuple[Path, ...], out: Path, limits_file: str | Path | None,
+         unit: str | None,
          title: str | None) -> int:
     """Plot position, velocity, acceleration and jerk of TRAJ, one column per joint.
 
@@ -523,15 +619,20 @@ def _unit_for_plot(saved: SavedTrajectory, unit: str | None) -> str | None:
 
 @cli.command()
 @click.argument("traj_file", metavar="TRAJ", type=TRAJ_PATH)
-@click.option("--limits", "limits_file", type=TRAJ_PATH, required=True,
-              help="Limits file (YAML/JSON), in TRAJ's unit.")
-def check(traj_file: Path, limits_file: Path) -> int:
-    """Check TRAJ against actuator limits; exit 1 if any is exceeded."""
-    from .limits import Limits, check_limits
+@click.option("--limits", "limits_file", type=LIMITS_SOURCE, required=True,
+              help="A limits file (YAML/JSON, in TRAJ's unit, joint order), a URDF (joints "
+              "matched by name) or a built-in robot: panda, ur5e.")
+def check(traj_file: Path, limits_file: str | Path) -> int:
+    """Check TRAJ against actuator limits; exit 1 if any is exceeded.
+
+    URDF and robot limits are in radians: a TRAJ in degrees gets them converted
+    (x 180/pi, and this says so). URDF has no acceleration or jerk limits; what has
+    no limit is listed as not checked.
+    """
+    from .limits import check_limits
 
     saved = load_trajectory(traj_file)
-    fields = _load_limits(limits_file, saved, saved.unit)
-    report = check_limits(saved.trajectory, Limits(**fields))
+    report = check_limits(saved.trajectory, _load_limits(limits_file, saved, saved.unit))
     names = _names(saved, None)
     _say(f"joints: {', '.join(f'{j}={n}' for j, n in enumerate(names))}; "
          f"unit: {saved.unit or 'not recorded'}")
@@ -602,11 +703,14 @@ def reproduce(out_dir: Path) -> int:
 
 
 @cli.command("simulate")
+@click.argument("traj_file", metavar="[TRAJ]", type=TRAJ_PATH, required=False)
 @click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path),
               required=True, help="Directory for report.md, results.csv and figures/.")
 @click.option("--model", "models", multiple=True,
               type=click.Choice(["planar2", "planar2_compliant", "panda"]),
-              help="Arm model (repeatable; default: all three).")
+              help="Arm model (repeatable; default: all three). With TRAJ: exactly one.")
+@click.option("--unit", type=click.Choice(["rad", "deg"]), default=None,
+              help="TRAJ's unit if the file does not record it.")
 @click.option("--examples", type=NAMES, default=None,
               help="Comma list of the paper's examples I..VIII and/or 'multi' (default all).")
 @click.option("--rate", type=click.FloatRange(min=1.0), default=1000.0, show_default=True,
@@ -615,13 +719,17 @@ def reproduce(out_dir: Path) -> int:
               help="Seconds simulated after each motion (residual vibration).")
 @click.option("--figures/--no-figures", default=True, show_default=True,
               help="Write error and torque figures per model and case.")
-def simulate_cmd(out_dir: Path, models: tuple[str, ...], examples: tuple[str, ...] | None,
-                 rate: float, settle: float, figures: bool) -> int:
-    """Closed-loop check in MuJoCo: cubic vs trig3/trig4 (and quintic replacements).
+def simulate_cmd(traj_file: Path | None, out_dir: Path, models: tuple[str, ...],
+                 unit: str | None, examples: tuple[str, ...] | None, rate: float,
+                 settle: float, figures: bool) -> int:
+    """Closed-loop check in MuJoCo: the paper's comparison, or TRAJ on one --model.
 
-    Runs the paper's Examples I-VIII and a multi-joint case on simulated arms (a planar
-    2-link arm, its compliant variant, a Franka Panda) with PD + computed-torque
-    control, and writes the table, a CSV and figures. Needs the `sim` extra
+    Without TRAJ: runs the paper's Examples I-VIII and a multi-joint case on simulated
+    arms (a planar 2-link arm, its compliant variant, a Franka Panda) with PD +
+    computed-torque control, and writes the table, a CSV and figures. With TRAJ (one
+    joint per axis of --model, absolute angles; degrees are converted): the same loop
+    and figures of merit for that trajectory, under exact feed-forward and feed-forward
+    masses 10 % low, with a CSV and one figure per axis. Needs the `sim` extra
     (pip install 'splinetraj[sim]'). See docs/simulation.md.
     """
     try:
@@ -632,6 +740,11 @@ def simulate_cmd(out_dir: Path, models: tuple[str, ...], examples: tuple[str, ..
         raise _Unavailable(
             "simulate needs MuJoCo: pip install 'splinetraj[sim]'"
         ) from None
+    if traj_file is not None:
+        return _simulate_saved(traj_file, out_dir, models, unit, examples, rate, settle,
+                               figures)
+    if unit is not None:
+        raise click.BadParameter("only used with TRAJ", param_hint="--unit")
     kwargs: dict[str, Any] = {"rate": rate, "settle": settle, "figures": figures}
     if models:
         kwargs["models"] = models
@@ -641,6 +754,31 @@ def simulate_cmd(out_dir: Path, models: tuple[str, ...], examples: tuple[str, ..
     for line in rep.verdicts:
         _say(line)
     _say(f"wrote {len(rep.files)} files to {out_dir} ({rep.runs} runs, {rep.elapsed:.0f} s)")
+    return 0
+
+
+def _simulate_saved(traj_file: Path, out_dir: Path, models: tuple[str, ...], unit: str | None,
+                    examples: tuple[str, ...] | None, rate: float, settle: float,
+                    figures: bool) -> int:
+    from .sim.saved import run_saved
+
+    if len(models) != 1:
+        raise click.BadParameter(
+            f"give exactly one --model with TRAJ; got {len(models)}", param_hint="--model"
+        )
+    if examples is not None:
+        raise click.BadParameter("only without TRAJ (the paper's examples)",
+                                 param_hint="--examples")
+    saved = load_trajectory(traj_file)
+    u = _unit(saved, unit)
+    run = run_saved(saved.trajectory, models[0], out_dir, joint_names=_names(saved, None),
+                    unit=u, rate=rate, settle=settle, figures=figures, name=traj_file.stem)
+    if u == "deg":
+        _say("converted deg -> rad (x pi/180) for the simulator")
+    _say(f"{traj_file} on {run.model}: joints mapped to axes {run.mapping}; {rate:g} Hz, "
+         f"{settle:g} s settle; errors in mrad (exact feed-forward; 'FF-10%': masses 10 % low)")
+    _say(run.table())
+    _say(f"wrote {len(run.files)} files to {out_dir}")
     return 0
 
 

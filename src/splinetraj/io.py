@@ -78,6 +78,7 @@ from ._parse import (
     _via_from_mapping,
     read_structured,
 )
+from ._validation import as_time_in_domain
 from .exceptions import FileFormatError, InputError, LimitsError
 from .limits import Limits
 from .trajectory import Samples, Trajectory
@@ -333,8 +334,9 @@ def read_limits(
         out[key] = arr
     if not out:
         raise FileFormatError(f"{p}: no limits given (fields: {', '.join(LIMIT_FIELDS)})")
+    checked: dict[str, Any] = dict(out)
     try:
-        Limits(**out)  # the rules of the limits themselves (signs, pairs, order)
+        Limits(**checked)  # the rules of the limits themselves (signs, pairs, order)
     except LimitsError as exc:
         raise FileFormatError(f"{p}: {exc}") from None
     return out
@@ -432,14 +434,25 @@ def load_trajectory(path: str | os.PathLike[str]) -> SavedTrajectory:
 
 
 # ================================================================== samples
-def sample_times(trajectory: Trajectory, rate: float) -> FloatArray:
+def sample_times(trajectory: Trajectory, rate: float, start: float | None = None) -> FloatArray:
     """The sample times of ``trajectory.sample(rate=rate)`` without evaluating.
 
-    ``t_0 + k / rate`` for ``k = 0, 1, ...`` up to ``t_n``, plus ``t_n`` itself.
+    ``t_0 + k / rate`` for ``k = 0, 1, ...`` up to ``t_n``, plus ``t_n`` itself;
+    ``start + k / rate`` with `start` (the remaining part from a time in
+    ``[t_0, t_n)``).
+
+    Raises
+    ------
+    InputError
+        A non-positive or non-finite `rate`; a `start` that is not finite.
+    TimeDomainError
+        A `start` outside ``[t_0, t_n)``.
     """
     if not (isinstance(rate, (int, float)) and math.isfinite(rate) and rate > 0):
         raise InputError(f"`rate` must be a finite number > 0 Hz; got {rate!r}")
-    return trajectory._sample_grid(1.0 / float(rate), include_end=True)
+    if start is not None:
+        start = as_time_in_domain(start, "start", trajectory.t_start, trajectory.t_end)
+    return trajectory._sample_grid(1.0 / float(rate), include_end=True, start=start)
 
 
 def _iter_samples(
@@ -473,11 +486,16 @@ def write_samples(
     joint_names: Sequence[str] | None = None,
     unit: str | None = None,
     progress: bool = False,
+    start: float | None = None,
 ) -> int:
     """Sample `trajectory` at `rate` Hz and write CSV or JSON (by extension), atomically.
 
     The samples are exactly those of ``trajectory.sample(rate=rate)``, computed
     in chunks (so memory stays bounded) with a progress bar for long runs.
+    With `start`, only the remaining part is written: samples at
+    ``start + k / rate`` (and ``t_n``), the first being the state at `start`, and
+    the time column is measured from `start` (``t - start``), as a controller that
+    starts now would count it.
 
     Parameters
     ----------
@@ -492,6 +510,9 @@ def write_samples(
         Recorded in the headers (nothing is converted).
     progress : bool
         Show a tqdm bar on stderr if writing lasts more than a second.
+    start : float, optional
+        Write the remaining part from this time (s, in ``[t_0, t_n)``); see above.
+        JSON records it as ``from_time``.
 
     Returns
     -------
@@ -503,7 +524,9 @@ def write_samples(
     FileFormatError
         Unknown extension, wrong number of joint names.
     InputError
-        A non-positive or non-finite `rate`.
+        A non-positive or non-finite `rate`; `start` not finite.
+    TimeDomainError
+        `start` outside ``[t_0, t_n)``.
 
     Examples
     --------
@@ -526,13 +549,14 @@ def write_samples(
     if ext not in (".csv", ".json"):
         raise FileFormatError(f"{p}: samples are written as .csv or .json; got {p.suffix!r}")
     names = _names_for(trajectory, joint_names, p)
-    times = sample_times(trajectory, rate)
+    times = sample_times(trajectory, rate, start)
+    origin = 0.0 if start is None else float(times[0])  # times[0] is `start`, validated
     if ext == ".csv":
         with atomic_open(p, "w") as f:
             f.write(",".join(_csv_cell(c) for c in _column_names(names, unit)) + "\n")
             for t, *vals in _iter_samples(trajectory, times, progress, f"writing {p.name}"):
                 block = np.empty((t.size, 1 + 4 * len(names)))
-                block[:, 0] = t
+                block[:, 0] = t - origin
                 for r, v in enumerate(vals):
                     block[:, 1 + r :: 4] = v
                 buf = _stdio.StringIO()
@@ -543,7 +567,7 @@ def write_samples(
     else:
         parts: list[list[Any]] = [[], [], [], [], []]
         for chunk in _iter_samples(trajectory, times, progress, f"sampling {p.name}"):
-            for lst, arr in zip(parts, chunk, strict=True):
+            for lst, arr in zip(parts, (chunk[0] - origin, *chunk[1:]), strict=True):
                 lst.extend(arr.tolist())
         data = {
             "format": "splinetraj.samples",
@@ -551,6 +575,7 @@ def write_samples(
             "unit": unit,
             "joint_names": list(names),
             "rate": float(rate),
+            "from_time": start if start is None else float(times[0]),
             "time": parts[0],
             "position": parts[1],
             "velocity": parts[2],

@@ -272,7 +272,7 @@ def _draw_limits(ax: Any, limits: Any, d: int, j: int) -> None:
     if d == 0:
         for key in ("min_position", "max_position"):
             val = _limit_value(limits, key, j)
-            if val is not None:
+            if val is not None and math.isfinite(val):  # +-inf: a joint without a range
                 ax.axhline(val, **style)
         return
     key = ("max_velocity", "max_acceleration", "max_jerk")[d - 1]

@@ -52,6 +52,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._validation import as_time_in_domain
 from .exceptions import FileFormatError, InputError
 from .io import UNITS, atomic_open, read_structured, sample_times
 from .trajectory import Trajectory
@@ -63,6 +64,7 @@ __all__ = [
     "reconstruction_error",
     "write_joint_trajectory",
     "read_joint_trajectory",
+    "check_joint_trajectory",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -79,19 +81,22 @@ def _duration(ns: int) -> dict[str, int]:
     return {"sec": int(sec), "nanosec": int(nanosec)}
 
 
-def _point_times_ns(trajectory: Trajectory, rate: float, include_breakpoints: bool) -> NDArray:
-    """Point times as integer nanoseconds from the start, strictly increasing."""
-    t0 = trajectory.t_start
-    grid = sample_times(trajectory, rate) - t0
+def _point_times_ns(
+    trajectory: Trajectory, rate: float, include_breakpoints: bool, t0: float
+) -> NDArray:
+    """Point times as integer nanoseconds from `t0` (the start, or the time the
+    remaining part starts), strictly increasing."""
+    grid = sample_times(trajectory, rate, t0) - t0
     if include_breakpoints:
-        breaks = trajectory.breakpoints - t0
+        later = trajectory.breakpoints[trajectory.breakpoints > t0]
+        breaks = np.concatenate(([0.0], later - t0))
         # Drop grid times within 1 % of a period of a breakpoint (the breakpoint stays).
         j = np.clip(np.searchsorted(breaks, grid), 1, breaks.size - 1)
         gap = np.minimum(np.abs(grid - breaks[j - 1]), np.abs(breaks[j] - grid))
         near = gap < 0.01 / rate
         grid = np.union1d(grid[~near], breaks)
     ns = np.unique(np.rint(grid * 1e9).astype(np.int64))
-    ns[-1] = min(ns[-1], int(math.floor(trajectory.duration * 1e9)))
+    ns[-1] = min(ns[-1], int(math.floor((trajectory.t_end - t0) * 1e9)))
     return ns
 
 
@@ -103,6 +108,7 @@ def to_joint_trajectory(
     *,
     include_breakpoints: bool = True,
     frame_id: str = "",
+    from_time: float | None = None,
 ) -> dict[str, Any]:
     """A ``trajectory_msgs/msg/JointTrajectory`` (plain data, radians) sampling `trajectory`.
 
@@ -121,6 +127,13 @@ def to_joint_trajectory(
         never spans a breakpoint (exact for polynomial segments). Default True.
     frame_id : str
         ``header.frame_id``. The stamp is zero ("start now" for the controller).
+    from_time : float, optional
+        Export only the remaining part, from this time of the trajectory (s, in
+        ``[t_0, t_n)``): points at ``from_time + k / rate`` (plus the later
+        breakpoints and the end), ``time_from_start`` measured from `from_time`,
+        the first point being the trajectory's state at `from_time`. For a
+        controller that is already running the trajectory: the replacement
+        starts where the robot is now. Default: the whole trajectory (from ``t_0``).
 
     Returns
     -------
@@ -128,12 +141,16 @@ def to_joint_trajectory(
         The message: ``header``, ``joint_names`` (list of str), ``points`` (list of
         dicts with ``positions``, ``velocities``, ``accelerations`` (lists of float,
         rad, rad/s, rad/s**2), ``effort`` (empty) and ``time_from_start``
-        (``{'sec': int, 'nanosec': int}``, from the trajectory's start)).
+        (``{'sec': int, 'nanosec': int}``, from the trajectory's start or from
+        `from_time`)).
 
     Raises
     ------
     InputError
-        Unknown unit, wrong number of joint names, non-positive rate.
+        Unknown unit, wrong number of joint names, non-positive rate, a
+        `from_time` that is not finite.
+    TimeDomainError
+        `from_time` outside ``[t_0, t_n)``.
 
     Notes
     -----
@@ -150,6 +167,11 @@ def to_joint_trajectory(
     [{'sec': 0, 'nanosec': 0}, {'sec': 0, 'nanosec': 500000000}, {'sec': 1, 'nanosec': 0}]
     >>> round(msg["points"][-1]["positions"][0], 12)  # 90 deg in rad
     1.570796326795
+    >>> rest = to_joint_trajectory(traj, 2, ["j1"], "deg", from_time=0.25)  # the rest from 0.25 s
+    >>> [p["time_from_start"]["nanosec"] for p in rest["points"]]
+    [0, 500000000, 750000000]
+    >>> rest["points"][0]["positions"][0] == math.radians(float(traj.evaluate(0.25)[0]))
+    True
     """
     if unit not in UNITS:
         raise InputError(f"`unit` must be one of {UNITS}; got {unit!r}")
@@ -163,8 +185,11 @@ def to_joint_trajectory(
         )
     if len(set(names)) != len(names):
         raise InputError(f"`joint_names` must be distinct; got {names}")
-    ns = _point_times_ns(trajectory, float(rate), include_breakpoints)
-    t = np.minimum(trajectory.t_start + ns * 1e-9, trajectory.t_end)
+    t0 = trajectory.t_start if from_time is None else as_time_in_domain(
+        from_time, "from_time", trajectory.t_start, trajectory.t_end
+    )
+    ns = _point_times_ns(trajectory, float(rate), include_breakpoints, t0)
+    t = np.minimum(t0 + ns * 1e-9, trajectory.t_end)
     q, qd, qdd = trajectory.evaluate_all(t, 2)
     scale = math.pi / 180.0 if unit == "deg" else 1.0
     arrays = [np.asarray(a).reshape(t.size, -1) * scale for a in (q, qd, qdd)]
@@ -285,6 +310,7 @@ def reconstruction_error(
     unit: str,
     *,
     oversample: int = 8,
+    from_time: float | None = None,
 ) -> dict[str, float]:
     """Largest difference between `trajectory` and the controller-style interpolation.
 
@@ -300,6 +326,9 @@ def reconstruction_error(
         The trajectory's unit (converted to rad for the comparison).
     oversample : int
         Evaluation points per interval (>= 1).
+    from_time : float, optional
+        The `from_time` the message was made with (its ``time_from_start`` counts
+        from there); default: the trajectory's start.
 
     Returns
     -------
@@ -320,10 +349,13 @@ def reconstruction_error(
         raise InputError(f"`unit` must be one of {UNITS}; got {unit!r}")
     if not isinstance(oversample, int) or oversample < 1:
         raise InputError(f"`oversample` must be an integer >= 1; got {oversample!r}")
+    t0 = trajectory.t_start if from_time is None else as_time_in_domain(
+        from_time, "from_time", trajectory.t_start, trajectory.t_end
+    )
     tp = _message_arrays(message)[0]
     frac = np.arange(oversample) / oversample
     t_rel = np.append((tp[:-1, None] + np.diff(tp)[:, None] * frac[None, :]).ravel(), tp[-1])
-    t_abs = np.minimum(trajectory.t_start + t_rel, trajectory.t_end)
+    t_abs = np.minimum(t0 + t_rel, trajectory.t_end)
     scale = math.pi / 180.0 if unit == "deg" else 1.0
     ref = [np.asarray(a).reshape(t_abs.size, -1) * scale
            for a in trajectory.evaluate_all(t_abs, 3)]
@@ -409,29 +441,63 @@ def read_joint_trajectory(path: str | os.PathLike[str]) -> dict[str, Any]:
     Raises
     ------
     FileFormatError
-        Missing fields, wrong types or lengths, non-increasing ``time_from_start``.
+        Missing fields, wrong types or lengths, non-finite values, non-increasing
+        ``time_from_start`` (see :func:`check_joint_trajectory`).
     """
     p = Path(path)
     msg = read_structured(p)
-    if not isinstance(msg, dict) or "joint_names" not in msg or "points" not in msg:
-        raise FileFormatError(f"{p}: expected a mapping with `joint_names` and `points`")
-    n = len(msg["joint_names"])
+    check_joint_trajectory(msg, str(p))
+    return msg
+
+
+def check_joint_trajectory(message: Any, source: str = "message") -> None:
+    """Check that `message` is a JointTrajectory as plain data that ROS would accept.
+
+    ``joint_names``: distinct strings; every point: ``positions``, ``velocities``,
+    ``accelerations``, one finite float per joint, ``effort`` empty or one per
+    joint; ``time_from_start``: integer ``sec`` (int32, >= 0) and ``nanosec`` in
+    ``[0, 1e9)``, strictly increasing.
+
+    Raises
+    ------
+    FileFormatError
+        The first field that breaks a rule, naming `source` and the field.
+    """
+    where = f"{source}: field"
+    if not isinstance(message, Mapping) or "joint_names" not in message or (
+        "points" not in message
+    ):
+        raise FileFormatError(f"{source}: expected a mapping with `joint_names` and `points`")
+    names = message["joint_names"]
+    if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+        raise FileFormatError(f"{where} `joint_names`: need a list of strings; got {names!r}")
+    if len(set(names)) != len(names):
+        raise FileFormatError(f"{where} `joint_names`: names must be distinct; got {names}")
+    points = message["points"]
+    if not isinstance(points, list):
+        raise FileFormatError(f"{where} `points`: need a list; got {type(points).__name__}")
+    n = len(names)
     last = -1
-    for k, pt in enumerate(msg["points"]):
-        for key in ("positions", "velocities", "accelerations"):
-            vals = pt.get(key)
+    for k, pt in enumerate(points):
+        if not isinstance(pt, Mapping):
+            raise FileFormatError(f"{where} `points[{k}]`: need a mapping")
+        for key in ("positions", "velocities", "accelerations", "effort"):
+            vals = pt.get(key, [] if key == "effort" else None)
+            if key == "effort" and vals == []:
+                continue
             if not isinstance(vals, list) or len(vals) != n or not all(
-                isinstance(v, float) for v in vals
+                isinstance(v, float) and math.isfinite(v) for v in vals
             ):
-                raise FileFormatError(f"{p}: field `points[{k}].{key}`: need {n} floats")
-        tfs = pt.get("time_from_start", {})
-        sec, nsec = tfs.get("sec"), tfs.get("nanosec")
-        if not isinstance(sec, int) or not isinstance(nsec, int) or not 0 <= nsec < _NS:
-            raise FileFormatError(f"{p}: field `points[{k}].time_from_start` is malformed")
+                raise FileFormatError(f"{where} `points[{k}].{key}`: need {n} finite floats")
+        tfs = pt.get("time_from_start")
+        sec = tfs.get("sec") if isinstance(tfs, Mapping) else None
+        nsec = tfs.get("nanosec") if isinstance(tfs, Mapping) else None
+        if not (type(sec) is int and type(nsec) is int and 0 <= sec < 2**31
+                and 0 <= nsec < _NS):
+            raise FileFormatError(f"{where} `points[{k}].time_from_start` is malformed")
         now = sec * _NS + nsec
         if now <= last:
             raise FileFormatError(
-                f"{p}: field `points[{k}].time_from_start`: not after the previous point"
+                f"{where} `points[{k}].time_from_start`: not after the previous point"
             )
         last = now
-    return msg

@@ -140,12 +140,78 @@ def mixed_trajectory() -> Trajectory:
         ({"max_position": 1.0}, r"give both position bounds or neither; `min_position`"),
         ({"min_position": [0.0, 1.0], "max_position": [1.0, 1.0]},
          r"`max_position` must be > `min_position`; joint 1"),
-        ({"min_position": -np.inf, "max_position": 1.0}, r"`min_position` must be finite"),
+        ({"min_position": -np.inf, "max_position": 1.0},
+         r"without a range has `min_position`=-inf and `max_position`=inf; joint 0"),
+        ({"min_position": np.inf, "max_position": np.inf}, r"`min_position` must be finite"),
+        ({"min_position": -1.0, "max_position": -np.inf}, r"`max_position` must be finite"),
     ],
 )
 def test_limits_rejects_bad_values(kwargs: dict[str, Any], match: str) -> None:
     with pytest.raises(LimitsError, match=match):
         Limits(**kwargs)
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"max_velocity": [1.0, 2.0], "joint_names": ["a"]},
+         r"`joint_names` has 1 names but `max_velocity` has 2 entries"),
+        ({"max_velocity": 1.0, "joint_names": ["a", "a"]}, r"`joint_names` must be distinct"),
+        ({"max_velocity": 1.0, "joint_names": "ab"}, r"sequence of non-empty strings"),
+        ({"max_velocity": 1.0, "joint_names": ["a", ""]}, r"sequence of non-empty strings"),
+        ({"max_velocity": 1.0, "joint_names": [1, 2]}, r"sequence of non-empty strings"),
+    ],
+)
+def test_limits_rejects_bad_joint_names(kwargs: dict[str, Any], match: str) -> None:
+    with pytest.raises(LimitsError, match=match):
+        Limits(**kwargs)
+
+
+def test_joint_names_select_convert_and_extend() -> None:
+    lim = Limits(max_velocity=[1.0, 2.0, 3.0], min_position=[-1.0, -np.inf, 0.0],
+                 max_position=[1.0, np.inf, 2.0], max_jerk=7.0, joint_names=["a", "b", "c"])
+    assert lim.n_joints == 3 and lim.joint_names == ("a", "b", "c")
+    assert Limits(max_velocity=1.0, joint_names=["x", "y"]).n_joints == 2
+    sub = lim.for_joints(["c", "a"])
+    assert sub.joint_names == ("c", "a") and sub.max_velocity.tolist() == [3.0, 1.0]
+    assert sub.min_position.tolist() == [0.0, -1.0] and float(sub.max_jerk) == 7.0
+    with pytest.raises(LimitsError, match=r"no limits for joint\(s\) 'z'; the limits have a, b, c"):
+        lim.for_joints(["a", "z"])
+    with pytest.raises(LimitsError, match=r"record no `joint_names`"):
+        Limits(max_velocity=1.0).for_joints(["a"])
+    deg = lim.to_degrees()
+    k = 180.0 / math.pi
+    assert deg.joint_names == lim.joint_names
+    np.testing.assert_array_equal(deg.max_velocity, lim.max_velocity * k)
+    np.testing.assert_array_equal(deg.min_position, lim.min_position * k)
+    assert float(deg.max_jerk) == 7.0 * k
+    more = lim.with_limits(max_acceleration=[4.0, 5.0, 6.0], max_jerk=None)
+    assert more.max_acceleration.tolist() == [4.0, 5.0, 6.0] and more.max_jerk is None
+    assert more.joint_names == lim.joint_names and lim.max_acceleration is None  # a copy
+    with pytest.raises(LimitsError, match=r"unknown limit field\(s\) \['max_speed'\]"):
+        lim.with_limits(max_speed=1.0)
+    with pytest.raises(LimitsError, match=r"`max_acceleration` has 2 entries"):
+        lim.with_limits(max_acceleration=[1.0, 2.0])
+
+
+def test_joints_without_a_range_and_unlimited_joints() -> None:
+    """-inf/inf position bounds (a continuous joint) and an inf rate limit: checked as
+    "no limit" for that joint, said by `unchecked`, recorded by time scaling."""
+    traj = cubic_spline([0.0, 1.0, 2.0], [[0.0, 0.0], [1.0, 40.0], [0.0, 80.0]])
+    lim = Limits(max_velocity=[1.0, np.inf], min_position=[-2.0, -np.inf],
+                 max_position=[2.0, np.inf])
+    report = check_limits(traj, lim)
+    assert report.ratios["position"][:, 1].tolist() == [0.0, 0.0]
+    assert report.ratios["velocity"][:, 1].tolist() == [0.0, 0.0]
+    assert report.unchecked == ("position of joint 1", "velocity of joint 1", "acceleration",
+                                "jerk")
+    assert [v.joint for v in report.violations] == [0, 0]  # joint 0 only: 1.5 > 1
+    scaled = scale_to_limits(traj, lim)
+    assert check_limits(scaled, lim).ok
+    assert scaled.info["limits_scaling"]["unlimited"] == report.unchecked
+    full = check_limits(traj, Limits(max_velocity=100.0, max_acceleration=1e3, max_jerk=1e4,
+                                     min_position=-100.0, max_position=100.0))
+    assert full.unchecked == () and "not checked" not in full.summary()
 
 
 def test_limits_are_value_errors_and_read_only() -> None:

@@ -105,14 +105,38 @@ class LimitsCheck:
                 lines.append(
                     f"{q:<13}{j:>5}{lo[j]:>13.6g}{hi[j]:>13.6g}{ratio[j]:>9.4f}{flag}"
                 )
+        unchecked = self.unchecked
+        if unchecked:
+            lines.append("not checked (no limit given): " + "; ".join(unchecked))
         for v in self.violations[:max_lines]:
             lines.append("  " + str(v))
         if len(self.violations) > max_lines:
             lines.append(f"  ... and {len(self.violations) - max_lines} more")
         return "\n".join(lines)
 
+    @property
+    def unchecked(self) -> tuple[str, ...]:
+        """What has no limit, so was not checked: whole quantities (``'jerk'``), or one
+        joint's (``'velocity of joint 2'``: an infinite limit; ``'position of joint 0'``:
+        no range)."""
+        n_j = next(iter(self.ratios.values())).shape[1] if self.ratios else None
+        return _unlimited(self.limits, n_j)
+
     def __str__(self) -> str:
         return self.summary()
+
+
+def _unlimited(limits: Limits, n_joints: int | None) -> tuple[str, ...]:
+    """Quantities without a limit, and (given `n_joints`) joints with an infinite one."""
+    out = []
+    for r, q in enumerate(QUANTITIES):
+        hi = limits.max_position if r == 0 else getattr(limits, f"max_{q}")
+        if hi is None:
+            out.append(q)
+        elif n_joints is not None:
+            free = np.flatnonzero(~np.isfinite(np.broadcast_to(hi, (n_joints,))))
+            out += [f"{q} of joint {int(j)}" for j in free]
+    return tuple(out)
 
 
 def _as_limits(limits: Any) -> Limits:

@@ -91,10 +91,14 @@ def _usage(
 
 
 def _position_usage(ext: Extremes, lower: FloatArray, upper: FloatArray) -> FloatArray:
-    """Position excursion relative to the half range around the centre (1 = at a bound)."""
-    mid = 0.5 * (upper + lower)
-    half = 0.5 * (upper - lower)
-    return np.maximum(ext.max_value - mid, mid - ext.min_value) / half
+    """Position excursion relative to the half range around the centre (1 = at a bound);
+    0 for a joint without a range (infinite bounds)."""
+    ranged = np.isfinite(upper) & np.isfinite(lower)
+    lo, hi = np.where(ranged, lower, -1.0), np.where(ranged, upper, 1.0)
+    usage = np.maximum(ext.max_value - 0.5 * (hi + lo), 0.5 * (hi + lo) - ext.min_value) / (
+        0.5 * (hi - lo)
+    )
+    return np.where(ranged, usage, 0.0)
 
 
 def _interval_of_segments(traj: Trajectory) -> NDArray[np.intp]:

@@ -9,7 +9,7 @@ from numpy.typing import NDArray
 from .._validation import as_choice, as_finite_scalar
 from ..exceptions import InputError, LimitsError
 from ..trajectory import Trajectory
-from .check import _as_limits, _as_trajectory, _raise_positions, _with_info
+from .check import _as_limits, _as_trajectory, _raise_positions, _unlimited, _with_info
 from .extremes import _needed_factors
 from .per_interval import _scale_per_interval
 from .spec import Limits
@@ -77,7 +77,9 @@ def scale_to_limits(
     Trajectory
         ``info['limits_scaling']`` records the method, the factor (uniform) or
         the interval factors ``h_new / h_old``, which intervals were stretched,
-        the iterations and whether the search converged. Per interval, the
+        the iterations and whether the search converged, and under ``'unlimited'``
+        what had no limit and was left free (``('jerk',)``, ``'velocity of joint
+        2'``, ``'position'``: see :attr:`LimitsCheck.unchecked`). Per interval, the
         producer's ``info['producer']``/``info['options']`` are kept, so the
         result can be scaled again.
 
@@ -201,8 +203,11 @@ def scale_to_limits(
     if polish is not None and not isinstance(polish, (bool, np.bool_)):
         raise InputError(f"`polish` must be a bool or None; got {polish!r}")
     if method == "uniform":
-        return _scale_uniform(traj, lim, bool(shrink))
-    return _scale_per_interval(traj, lim, bool(shrink), tol, int(max_iterations), polish)
+        out = _scale_uniform(traj, lim, bool(shrink))
+    else:
+        out = _scale_per_interval(traj, lim, bool(shrink), tol, int(max_iterations), polish)
+    record = {**out.info["limits_scaling"], "unlimited": _unlimited(lim, traj.n_joints)}
+    return _with_info(out, {"limits_scaling": record})
 
 
 def _scale_uniform(traj: Trajectory, lim: Limits, shrink: bool) -> Trajectory:

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -36,8 +39,12 @@ def _limit_array(value: ArrayLike | None, name: str, sign: int) -> FloatArray | 
         where = f"{name}[{i}]" if arr.ndim else name
         if np.isnan(x):
             raise LimitsError(f"`{name}` must not be NaN; {where}=nan")
-        if sign == 0 and not np.isfinite(x):
-            raise LimitsError(f"`{name}` must be finite; {where}={float(x)!r}")
+        if sign == 0 and not np.isfinite(x) and x != (-np.inf if name == "min_position"
+                                                      else np.inf):
+            raise LimitsError(
+                f"`{name}` must be finite ({'-inf' if name == 'min_position' else 'inf'}: no "
+                f"range, a continuous joint); {where}={float(x)!r}"
+            )
         if sign > 0 and not x > 0:
             raise LimitsError(f"`{name}` must be > 0 (inf: no limit); {where}={float(x)!r}")
         if sign < 0 and not x < 0:
@@ -63,16 +70,22 @@ class Limits:
         Asymmetric lower limits, strictly negative (``-inf``: none). Default
         ``-max_*``. A minimum needs its maximum.
     min_position, max_position : float or (n_joints,) array_like, optional
-        Joint range, position unit; give both or neither, ``min < max``.
+        Joint range, position unit; give both or neither, ``min < max``. A joint
+        without a range (a continuous joint) has ``-inf`` and ``inf``.
+    joint_names : sequence of str, optional
+        One distinct name per joint (fixes the number of joints); limits read from
+        a URDF (:meth:`from_urdf`) or of a known robot carry them, and
+        :meth:`for_joints` selects joints by name.
 
     Raises
     ------
     LimitsError
-        A limit that is NaN, not > 0 (maxima) or not < 0 (minima), an infinite
-        position bound, a limit that
+        A limit that is NaN, not > 0 (maxima) or not < 0 (minima), a position
+        bound that is infinite on one side only, a limit that
         has the wrong shape, per-joint limits of different lengths, a minimum
-        without its maximum, one position bound without the other, or
-        ``min_position >= max_position``. The message names the argument, the
+        without its maximum, one position bound without the other,
+        ``min_position >= max_position``, or joint names that are not distinct
+        strings, one per joint. The message names the argument, the
         joint index and the value.
 
     Notes
@@ -102,6 +115,7 @@ class Limits:
     min_jerk: ArrayLike | None = None
     min_position: ArrayLike | None = None
     max_position: ArrayLike | None = None
+    joint_names: Sequence[str] | None = None
     _joint_count: int | None = field(default=None, init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -136,6 +150,21 @@ class Limits:
                     f"`{name}` has {arr.size} entries but `{first}` has {n_joints} "
                     "(per-joint limits need one entry per joint)"
                 )
+        if self.joint_names is not None:
+            names = self.joint_names
+            if isinstance(names, str) or not all(isinstance(n, str) and n for n in names):
+                raise LimitsError(
+                    f"`joint_names` must be a sequence of non-empty strings; got {names!r}"
+                )
+            names = tuple(names)
+            if len(set(names)) != len(names):
+                raise LimitsError(f"`joint_names` must be distinct; got {list(names)}")
+            if n_joints is not None and len(names) != n_joints:
+                raise LimitsError(
+                    f"`joint_names` has {len(names)} names but `{first}` has {n_joints} entries"
+                )
+            n_joints = len(names)
+            set_(self, "joint_names", names)
         set_(self, "_joint_count", n_joints)
         if lo_p is not None and hi_p is not None:
             lo_b, hi_b = np.broadcast_arrays(lo_p, hi_p)
@@ -146,6 +175,14 @@ class Limits:
                 raise LimitsError(
                     f"`max_position` must be > `min_position`; joint {j}: "
                     f"max_position={hi_j!r} <= min_position={lo_j!r}"
+                )
+            half = np.flatnonzero(np.atleast_1d(np.isinf(lo_b) != np.isinf(hi_b)))
+            if half.size:
+                j = int(half[0])
+                raise LimitsError(
+                    f"a joint without a range has `min_position`=-inf and `max_position`=inf; "
+                    f"joint {j} has min_position={float(np.atleast_1d(lo_b)[j])!r}, "
+                    f"max_position={float(np.atleast_1d(hi_b)[j])!r}"
                 )
 
     @property
@@ -184,3 +221,113 @@ class Limits:
         return None if hi is None or quantity == "position" else -np.broadcast_to(
             hi, (n_joints,)
         ).astype(float)
+
+    @classmethod
+    def from_urdf(
+        cls,
+        path: Any,
+        joints: Sequence[str] | None = None,
+        *,
+        unit: str = "rad",
+        max_acceleration: ArrayLike | None = None,
+        max_jerk: ArrayLike | None = None,
+    ) -> Limits:
+        """Position range and velocity limit of each joint of a URDF file.
+
+        Parameters
+        ----------
+        path : path-like
+            The URDF file (read by :func:`splinetraj.urdf.read_urdf_limits`, which
+            checks it as untrusted input and names file and joint in every error).
+        joints : sequence of str, optional
+            Joint names in the trajectory's order. Default: every revolute,
+            continuous and prismatic joint that does not mimic another, in file order.
+        unit : {'rad', 'deg'}
+            URDF is in radians (and metres); ``'deg'`` converts the angular limits
+            (x 180/pi, :meth:`to_degrees`) and refuses prismatic joints.
+        max_acceleration, max_jerk : float or (n_joints,) array_like, optional
+            URDF has none: add them here or with :meth:`with_limits` (in `unit`/s**2,
+            `unit`/s**3); without them the checks report them as not checked.
+
+        Returns
+        -------
+        Limits
+            With ``joint_names``; continuous joints have no range (``-inf``, ``inf``)
+            and, without a ``<limit velocity>``, no velocity limit (``inf``).
+
+        Examples
+        --------
+        >>> import pathlib, tempfile
+        >>> p = pathlib.Path(tempfile.mkdtemp()) / "arm.urdf"
+        >>> _ = p.write_text('''<robot name="arm">
+        ...   <joint name="shoulder" type="revolute"><limit lower="-3.1" upper="3.1" velocity="2"
+        ...     effort="50"/></joint>
+        ...   <joint name="wrist" type="continuous"><limit velocity="4" effort="5"/></joint>
+        ... </robot>''')
+        >>> lim = Limits.from_urdf(p, ["wrist", "shoulder"], max_acceleration=10.0)
+        >>> lim.joint_names, lim.max_velocity.tolist(), lim.max_position.tolist()
+        (('wrist', 'shoulder'), [4.0, 2.0], [inf, 3.1])
+        """
+        from ..urdf import read_urdf_limits
+
+        lim = cls(**read_urdf_limits(path, joints, unit=unit))
+        lim = lim.to_degrees() if unit == "deg" else lim
+        if max_acceleration is None and max_jerk is None:
+            return lim
+        return lim.with_limits(max_acceleration=max_acceleration, max_jerk=max_jerk)
+
+    def with_limits(self, **changes: Any) -> Limits:
+        """A copy with some fields replaced (``None`` removes a limit); names are kept.
+
+        Examples
+        --------
+        >>> lim = Limits(max_velocity=[1.0, 2.0], joint_names=["a", "b"])
+        >>> lim.with_limits(max_acceleration=5.0).upper("acceleration", 2).tolist()
+        [5.0, 5.0]
+        """
+        unknown = sorted(set(changes) - {f for f in self.__dataclass_fields__ if f[0] != "_"})
+        if unknown:
+            raise LimitsError(f"unknown limit field(s) {unknown}")
+        fields = {f: getattr(self, f) for f in self.__dataclass_fields__ if f[0] != "_"}
+        return Limits(**{**fields, **changes})
+
+    def for_joints(self, names: Sequence[str]) -> Limits:
+        """The limits of the joints `names`, in that order (needs ``joint_names``).
+
+        Raises
+        ------
+        LimitsError
+            No joint names recorded, or a name that is not among them.
+
+        Examples
+        --------
+        >>> lim = Limits(max_velocity=[1.0, 2.0, 3.0], joint_names=["a", "b", "c"])
+        >>> lim.for_joints(["c", "a"]).max_velocity.tolist()
+        [3.0, 1.0]
+        """
+        if self.joint_names is None:
+            raise LimitsError("these limits record no `joint_names`; select joints by index")
+        known = list(self.joint_names)
+        missing = [n for n in names if n not in known]
+        if missing:
+            raise LimitsError(
+                f"no limits for joint(s) {', '.join(map(repr, missing))}; the limits have "
+                f"{', '.join(known)}"
+            )
+        idx = [known.index(n) for n in names]
+        fields: dict[str, Any] = {"joint_names": list(names)}
+        for f in self.__dataclass_fields__:
+            val = getattr(self, f)
+            if f[0] != "_" and f != "joint_names" and val is not None:
+                fields[f] = val if val.ndim == 0 else val[idx]
+        return Limits(**fields)
+
+    def to_degrees(self) -> Limits:
+        """These limits, given in radians (angular joints), in degrees: every bound
+        times 180/pi (positions and their rates alike; time stays in seconds)."""
+        scale = 180.0 / math.pi
+        fields = {f: getattr(self, f) for f in self.__dataclass_fields__ if f[0] != "_"}
+        for f, val in fields.items():
+            if f != "joint_names" and val is not None:
+                fields[f] = val * scale
+        return Limits(**fields)
