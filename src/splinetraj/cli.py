@@ -33,6 +33,14 @@ from ._cli_params import (
     _per_joint,
     _unit,
 )
+from ._cli_robot import (
+    bag_options,
+    check_bag_options,
+    export_message,
+    from_time_option,
+    load_limits,
+    simulate_saved,
+)
 from ._validation import fmt
 from .exceptions import SplinetrajError
 from .io import (
@@ -313,7 +321,7 @@ def sample(traj_file: Path, rate: float, out: Path, from_time: float | None) -> 
     """
     _check_suffix(out, (".csv", ".json"))
     saved = load_trajectory(traj_file)
-    start = _from_time(from_time, saved.trajectory)
+    start = from_time_option(from_time, saved.trajectory)
     n = write_samples(
         out, saved.trajectory, rate, joint_names=_names(saved, None), unit=saved.unit,
         progress=_progress_enabled(), start=start,
@@ -350,18 +358,7 @@ def sample(traj_file: Path, rate: float, out: Path, from_time: float | None) -> 
     "from it, the first point is TRAJ's state there.",
 )
 @click.option("--out", type=OUT_PATH, default=None, help="FILE.yaml or FILE.json.")
-@click.option(
-    "--bag", type=click.Path(file_okay=False, path_type=Path), default=None,
-    help="Also (or instead) write a ROS 2 bag: a new directory DIR for `ros2 bag play DIR`.",
-)
-@click.option(
-    "--topic", default=None,
-    help="Topic of the bag's message [default: /joint_trajectory_controller/joint_trajectory].",
-)
-@click.option(
-    "--storage", type=click.Choice(["mcap", "sqlite3"]), default=None,
-    help="Storage of the bag [default: mcap].",
-)
+@bag_options
 def export_ros(
     traj_file: Path,
     rate: float,
@@ -386,105 +383,18 @@ def export_ros(
     A bag (--bag DIR, rosbag2 with MCAP or SQLite3 storage, CDR-serialised) is read
     back after writing and compared point for point; send it with `ros2 bag play DIR`.
     """
-    from .ros import (
-        DEFAULT_TOLERANCE,
-        reconstruction_error,
-        to_joint_trajectory,
-        write_joint_trajectory,
-    )
-
     if out is None and bag is None:
         raise click.UsageError("give --out FILE.yaml|FILE.json and/or --bag DIR")
     if out is not None:
         _check_suffix(out, (".yaml", ".yml", ".json"))
-    _check_bag_options(bag, topic, storage)
+    check_bag_options(bag, topic, storage)
     saved = load_trajectory(traj_file)
     names = _names(saved, joint_names)
     u = _unit(saved, unit)
     traj = saved.trajectory
-    start = _from_time(from_time, traj)
-    tol = DEFAULT_TOLERANCE if tolerance is None else tolerance
-    msg = to_joint_trajectory(
-        traj, rate, names, u, include_breakpoints=breakpoints, from_time=start
-    )
-    if u == "deg":
-        _say("converted deg -> rad (x pi/180) for ROS: positions rad, velocities rad/s, "
-             "accelerations rad/s^2")
-    err = reconstruction_error(traj, msg, u, from_time=start)
-    span = (
-        f"t = [0, {traj.duration:g}] s" if start is None else
-        f"the remaining part from t = {start:g} s of [{traj.t_start:g}, {traj.t_end:g}] s "
-        f"(time_from_start 0 at {start:g} s, first point = the state there)"
-    )
-    _say(
-        f"{len(msg['points'])} points at {rate:g} Hz"
-        f"{' + breakpoints' if breakpoints else ''}, {span}; "
-        "jerk not exported (no field in the message)"
-    )
-    _say(
-        "controller-style quintic reconstruction, max error over "
-        f"{int(err['n_checked'])} times: position {err['position']:.3g} rad, "
-        f"velocity {err['velocity']:.3g} rad/s, acceleration {err['acceleration']:.3g} rad/s^2, "
-        f"jerk {err['jerk']:.3g} rad/s^3 (tolerance {tol:g} rad)"
-    )
-    if not err["position"] <= tol:
-        targets = " and ".join(str(x) for x in (out, bag) if x is not None)
-        raise SplinetrajError(
-            f"reconstruction error {err['position']:.3g} rad exceeds the tolerance {tol:g} rad; "
-            f"raise --rate; {targets} not written"
-        )
-    if bag is not None:  # first: a missing `rosbags` must not leave --out half done
-        _write_bag(bag, msg, topic, storage)
-    if out is not None:
-        write_joint_trajectory(out, msg, progress=_progress_enabled())
-        _say(f"wrote trajectory_msgs/JointTrajectory to {out}")
-    return 0
-
-
-def _check_bag_options(bag: Path | None, topic: str | None, storage: str | None) -> None:
-    from ._validation import as_ros_topic
-
-    if bag is None:
-        for value, option in ((topic, "--topic"), (storage, "--storage")):
-            if value is not None:
-                raise click.BadParameter("only used with --bag DIR", param_hint=option)
-        return
-    if bag.exists() or bag.is_symlink():
-        raise click.BadParameter(
-            f"{str(bag)!r} exists already; a bag is a new directory (nothing is overwritten)",
-            param_hint="--bag",
-        )
-    if topic is not None:
-        try:
-            as_ros_topic(topic, "topic")
-        except SplinetrajError as exc:
-            raise click.BadParameter(str(exc), param_hint="--topic") from None
-
-
-def _from_time(value: float | None, traj: Trajectory) -> float | None:
-    """--from T checked against TRAJ's domain (a usage error when outside)."""
-    from ._validation import as_time_in_domain
-
-    if value is None:
-        return None
-    try:
-        return as_time_in_domain(value, "from", traj.t_start, traj.t_end)
-    except SplinetrajError as exc:
-        raise click.BadParameter(str(exc), param_hint="--from") from None
-
-
-def _write_bag(bag: Path, msg: dict[str, Any], topic: str | None, storage: str | None) -> None:
-    from .rosbag import DEFAULT_TOPIC, write_joint_trajectory_bag
-
-    topic = topic or DEFAULT_TOPIC
-    storage = storage or "mcap"
-    written = write_joint_trajectory_bag(bag, msg, topic=topic, storage=storage)
-    _say(
-        f"wrote ROS 2 bag {bag} ({storage}: {written.name}, {written.stat().st_size} bytes), "
-        f"1 trajectory_msgs/msg/JointTrajectory on {topic}; read back with rosbags: "
-        f"{len(msg['points'])} points, identical"
-    )
-    _say(f"send it to the controller: ros2 bag play {bag} --delay 1")
+    start = from_time_option(from_time, traj)
+    return export_message(traj, rate, names, u, breakpoints, start, tolerance, out,
+                          (bag, topic, storage), _progress_enabled())
 
 
 @cli.command()
@@ -545,15 +455,6 @@ def replan(
     return 0
 
 
-def _load_limits(source: str | Path, saved: SavedTrajectory, unit: str | None) -> Any:
-    from .limit_sources import resolve_limits
-
-    limits, notes = resolve_limits(source, _names(saved, None), unit)
-    for line in notes:
-        _say(line)
-    return limits
-
-
 @cli.command()
 @click.argument("traj_files", metavar="TRAJ...", type=TRAJ_PATH, nargs=-1, required=True)
 @click.option("--out", type=OUT_PATH, required=True, help="FILE.png, FILE.svg or FILE.pdf.")
@@ -593,7 +494,7 @@ def plot(traj_files: tuple[Path, ...], out: Path, limits_file: str | Path | None
                 "nothing is converted"
             )
     u = _unit_for_plot(first, unit)
-    limits = _load_limits(limits_file, first, u) if limits_file is not None else None
+    limits = load_limits(limits_file, first, u) if limits_file is not None else None
     labels = [f.stem for f in traj_files] if len(traj_files) > 1 else [first.trajectory.method]
     curves = [(lab, sv.trajectory) for lab, sv in zip(labels, saved, strict=True)]
     fig = trajectory_figure(
@@ -623,16 +524,12 @@ def _unit_for_plot(saved: SavedTrajectory, unit: str | None) -> str | None:
               help="A limits file (YAML/JSON, in TRAJ's unit, joint order), a URDF (joints "
               "matched by name) or a built-in robot: panda, ur5e.")
 def check(traj_file: Path, limits_file: str | Path) -> int:
-    """Check TRAJ against actuator limits; exit 1 if any is exceeded.
-
-    URDF and robot limits are in radians: a TRAJ in degrees gets them converted
-    (x 180/pi, and this says so). URDF has no acceleration or jerk limits; what has
-    no limit is listed as not checked.
-    """
+    """Check TRAJ against actuator limits; exit 1 if any is exceeded (URDF and robot
+    limits are converted to TRAJ's degrees, and this says so; unlimited is unchecked)."""
     from .limits import check_limits
 
     saved = load_trajectory(traj_file)
-    report = check_limits(saved.trajectory, _load_limits(limits_file, saved, saved.unit))
+    report = check_limits(saved.trajectory, load_limits(limits_file, saved, saved.unit))
     names = _names(saved, None)
     _say(f"joints: {', '.join(f'{j}={n}' for j, n in enumerate(names))}; "
          f"unit: {saved.unit or 'not recorded'}")
@@ -724,13 +621,10 @@ def simulate_cmd(traj_file: Path | None, out_dir: Path, models: tuple[str, ...],
                  settle: float, figures: bool) -> int:
     """Closed-loop check in MuJoCo: the paper's comparison, or TRAJ on one --model.
 
-    Without TRAJ: runs the paper's Examples I-VIII and a multi-joint case on simulated
-    arms (a planar 2-link arm, its compliant variant, a Franka Panda) with PD +
-    computed-torque control, and writes the table, a CSV and figures. With TRAJ (one
-    joint per axis of --model, absolute angles; degrees are converted): the same loop
-    and figures of merit for that trajectory, under exact feed-forward and feed-forward
-    masses 10 % low, with a CSV and one figure per axis. Needs the `sim` extra
-    (pip install 'splinetraj[sim]'). See docs/simulation.md.
+    Without TRAJ: the paper's Examples I-VIII and a multi-joint case on three arms
+    (planar 2-link, compliant, Franka Panda), PD + computed-torque control: table, CSV,
+    figures. With TRAJ (one joint per axis of --model): the same figures of merit, exact
+    and 10 %-low feed-forward. Needs the `sim` extra. See docs/simulation.md.
     """
     try:
         import mujoco  # noqa: F401
@@ -741,8 +635,8 @@ def simulate_cmd(traj_file: Path | None, out_dir: Path, models: tuple[str, ...],
             "simulate needs MuJoCo: pip install 'splinetraj[sim]'"
         ) from None
     if traj_file is not None:
-        return _simulate_saved(traj_file, out_dir, models, unit, examples, rate, settle,
-                               figures)
+        return simulate_saved(traj_file, out_dir, models, unit, examples, rate, settle,
+                              figures)
     if unit is not None:
         raise click.BadParameter("only used with TRAJ", param_hint="--unit")
     kwargs: dict[str, Any] = {"rate": rate, "settle": settle, "figures": figures}
@@ -754,31 +648,6 @@ def simulate_cmd(traj_file: Path | None, out_dir: Path, models: tuple[str, ...],
     for line in rep.verdicts:
         _say(line)
     _say(f"wrote {len(rep.files)} files to {out_dir} ({rep.runs} runs, {rep.elapsed:.0f} s)")
-    return 0
-
-
-def _simulate_saved(traj_file: Path, out_dir: Path, models: tuple[str, ...], unit: str | None,
-                    examples: tuple[str, ...] | None, rate: float, settle: float,
-                    figures: bool) -> int:
-    from .sim.saved import run_saved
-
-    if len(models) != 1:
-        raise click.BadParameter(
-            f"give exactly one --model with TRAJ; got {len(models)}", param_hint="--model"
-        )
-    if examples is not None:
-        raise click.BadParameter("only without TRAJ (the paper's examples)",
-                                 param_hint="--examples")
-    saved = load_trajectory(traj_file)
-    u = _unit(saved, unit)
-    run = run_saved(saved.trajectory, models[0], out_dir, joint_names=_names(saved, None),
-                    unit=u, rate=rate, settle=settle, figures=figures, name=traj_file.stem)
-    if u == "deg":
-        _say("converted deg -> rad (x pi/180) for the simulator")
-    _say(f"{traj_file} on {run.model}: joints mapped to axes {run.mapping}; {rate:g} Hz, "
-         f"{settle:g} s settle; errors in mrad (exact feed-forward; 'FF-10%': masses 10 % low)")
-    _say(run.table())
-    _say(f"wrote {len(run.files)} files to {out_dir}")
     return 0
 
 
