@@ -30,7 +30,18 @@ limits (and, for splinetraj, its jerk limits too):
 Ratios are durations ours / TOPP-RA's (chord path); < 1 would beat the
 time-optimal reference. Planning times are wall-clock medians per trajectory.
 
-Run: ``python benchmarks/bench_limits.py [--trials N] [--quick]``.
+Planning within the limits (``--min-time``, or ``--only-min-time``), on the same sets:
+
+* ``min_time_spline`` (trig4, one free knot per interval, rest to rest, velocity,
+  acceleration, jerk limits and the joint range) against TOPP-RA (as above) and, when
+  ``pydrake`` is importable, Drake's ``KinematicTrajectoryOptimization`` (B-spline of
+  order 6 with 32 control points, position, velocity, acceleration and jerk bounds,
+  via points at chord-proportional path parameters, rest to rest, minimum duration,
+  solved by Drake's default solver for the program); per set: the duration ratio to
+  TOPP-RA, the planning time, the exact check, the largest 10 kHz sampled ratio and
+  the samples outside the joint range.
+
+Run: ``python benchmarks/bench_limits.py [--trials N] [--quick] [--min-time | --only-min-time]``.
 """
 
 from __future__ import annotations
@@ -216,16 +227,161 @@ def run(n_points: int, trials: int, seed: int) -> None:
               f"{int(sum(r['range'])):>4}/{trials}")
 
 
+LIM_ALL = Limits(min_position=QMIN, max_position=QMAX, max_velocity=VMAX,
+                 max_acceleration=AMAX, max_jerk=JMAX)
+
+
+def drake_plan(q: np.ndarray, control_points: int = 32) -> tuple[float, float, dict[str, float]]:
+    """Drake KinematicTrajectoryOptimization: duration, planning time, sampled checks."""
+    from pydrake.planning import KinematicTrajectoryOptimization
+    from pydrake.solvers import Solve
+    from pydrake.trajectories import BsplineTrajectory
+
+    t0 = time.perf_counter()
+    n_j = q.shape[1]
+    ss = chord_parameter(q)
+    opt = KinematicTrajectoryOptimization(n_j, control_points, spline_order=6)
+    prog = opt.get_mutable_prog()
+    opt.AddDurationCost(1.0)
+    opt.AddPositionBounds(QMIN, QMAX)
+    opt.AddVelocityBounds(-VMAX, VMAX)
+    opt.AddAccelerationBounds(-AMAX, AMAX)
+    opt.AddJerkBounds(-JMAX, JMAX)
+    opt.AddDurationConstraint(0.05, 100.0)
+    zero = np.zeros(n_j)
+    for s_k, q_k in zip(ss, q, strict=True):
+        opt.AddPathPositionConstraint(q_k, q_k, float(s_k))
+    for s_k in (0.0, 1.0):
+        opt.AddPathVelocityConstraint(zero, zero, s_k)
+        opt.AddPathAccelerationConstraint(zero, zero, s_k)
+    # initial guess: control points along the chord path, duration from the velocity limits
+    guess_cp = np.stack([np.interp(np.linspace(0, 1, control_points), ss, q[:, j])
+                         for j in range(n_j)])
+    guess = BsplineTrajectory(opt.basis(), [guess_cp[:, [k]] for k in range(control_points)])
+    opt.SetInitialGuess(guess)
+    prog.SetInitialGuess(opt.duration(), float(initial_times(q)[-1]) * 2.0)
+    result = Solve(prog)
+    elapsed = time.perf_counter() - t0
+    if not result.is_success():
+        return float("nan"), elapsed, {}
+    traj = opt.ReconstructTrajectory(result)
+    dur = traj.end_time() - traj.start_time()
+    ts = np.linspace(traj.start_time(), traj.end_time(), max(int(dur * 1e4), 2))
+    pos = np.stack([traj.value(t).ravel() for t in ts[::10]])
+    d1 = traj.MakeDerivative(1)
+    d2 = traj.MakeDerivative(2)
+    d3 = traj.MakeDerivative(3)
+    sub = ts[::10]
+    v = np.stack([d1.value(t).ravel() for t in sub])
+    a = np.stack([d2.value(t).ravel() for t in sub])
+    j = np.stack([d3.value(t).ravel() for t in sub])
+    return float(dur), elapsed, {
+        "v": float((np.abs(v) / VMAX).max()), "a": float((np.abs(a) / AMAX).max()),
+        "j": float((np.abs(j) / JMAX).max()),
+        "out_of_range": float(np.any((pos < QMIN) | (pos > QMAX))),
+    }
+
+
+def sampled_all(traj: Any, rate: float = 1e4) -> tuple[float, int]:
+    """Largest sampled ratio of velocity..jerk to the Panda limits at `rate` Hz, and the
+    number of samples outside the joint range."""
+    s = traj.sample(rate=rate)
+    worst = max(float((np.abs(s.velocity) / VMAX).max()),
+                float((np.abs(s.acceleration) / AMAX).max()),
+                float((np.abs(s.jerk) / JMAX).max()))
+    outside = int(np.count_nonzero((s.position < QMIN) | (s.position > QMAX)))
+    return worst, outside
+
+
+def run_min_time(n_points: int, trials: int, seed: int, with_drake: bool) -> None:
+    from splinetraj import min_time_spline
+
+    rng = np.random.default_rng(seed)
+    lo = QMIN + 0.05 * (QMAX - QMIN)
+    hi = QMAX - 0.05 * (QMAX - QMIN)
+    rows: dict[str, list[float]] = {k: [] for k in (
+        "ratio", "time", "ref_time", "check", "ok", "kHz", "outside", "drake_ratio",
+        "drake_time", "drake_fail", "drake_j", "drake_range", "ref_dur")}
+    for _ in range(trials):
+        q = rng.uniform(lo, hi, (n_points, 7))
+        dur_ref, t_ref, _ = toppra_plan(chord_parameter(q), q)
+        t0 = time.perf_counter()
+        traj = min_time_spline(q, LIM_ALL)
+        elapsed = time.perf_counter() - t0
+        rep = check_limits(traj, LIM_ALL)
+        worst, outside = sampled_all(traj)
+        rows["ratio"].append(traj.duration / dur_ref)
+        rows["ref_dur"].append(dur_ref)
+        rows["time"].append(elapsed)
+        rows["ref_time"].append(t_ref)
+        rows["check"].append(rep.max_ratio())
+        rows["ok"].append(float(rep.ok))
+        rows["kHz"].append(worst)
+        rows["outside"].append(outside)
+        if with_drake:
+            dur_d, t_d, st = drake_plan(q)
+            rows["drake_ratio"].append(dur_d / dur_ref)
+            rows["drake_time"].append(t_d)
+            rows["drake_fail"].append(float(not np.isfinite(dur_d)))
+            rows["drake_j"].append(st.get("j", float("nan")))
+            rows["drake_range"].append(st.get("out_of_range", float("nan")))
+    r = rows
+    ratio = np.array(r["ratio"])
+    print(f"\n## planning within the limits: {n_points} via points, {trials} sets "
+          f"(TOPP-RA median duration {np.median(r['ref_dur']):.3f} s)")
+    print(f"{'planner':<34}{'ratio med':>10}{'p90':>7}{'min':>7}{'max':>7}{'plan ms':>9}"
+          f"{'p90':>7}{'exact ok':>9}{'10kHz max':>11}{'outside':>9}")
+    print(f"{'TOPP-RA (v, a; jerk unbounded)':<34}{1.0:>10.3f}{1.0:>7.3f}{1.0:>7.3f}{1.0:>7.3f}"
+          f"{np.median(r['ref_time']) * 1e3:>9.1f}{np.percentile(r['ref_time'], 90) * 1e3:>7.0f}"
+          f"{'-':>9}{'-':>11}{'-':>9}")
+    print(f"{'min_time_spline trig4 (v,a,j,range)':<34}{np.median(ratio):>10.3f}"
+          f"{np.percentile(ratio, 90):>7.3f}{ratio.min():>7.3f}{ratio.max():>7.3f}"
+          f"{np.median(r['time']) * 1e3:>9.1f}{np.percentile(r['time'], 90) * 1e3:>7.0f}"
+          f"{int(sum(r['ok'])):>6}/{trials}{max(r['kHz']):>11.9f}{int(sum(r['outside'])):>9}")
+    if with_drake:
+        dr = np.array(r["drake_ratio"])
+        good = np.isfinite(dr)
+        if good.any():
+            print(f"{'Drake KTO 32 cp (v,a,j,range)':<34}{np.median(dr[good]):>10.3f}"
+                  f"{np.percentile(dr[good], 90):>7.3f}{dr[good].min():>7.3f}"
+                  f"{dr[good].max():>7.3f}{np.median(r['drake_time']) * 1e3:>9.1f}"
+                  f"{np.percentile(r['drake_time'], 90) * 1e3:>7.0f}"
+                  f"{'-':>9}{np.nanmax(r['drake_j']):>11.4f}"
+                  f"{int(np.nansum(r['drake_range'])):>9}")
+        print(f"Drake: {int(sum(r['drake_fail']))}/{trials} solves failed; its 10kHz column is "
+              "the largest sampled jerk ratio only (1 kHz grid for v, a), outside = sets")
+    print("goals: ratio median <= 1.05, p90 <= 1.10; planning median <= TOPP-RA's: "
+          f"{'met' if np.median(ratio) <= 1.05 else 'NOT met'} / "
+          f"{'met' if np.percentile(ratio, 90) <= 1.10 else 'NOT met'} / "
+          f"{'met' if np.median(r['time']) <= np.median(r['ref_time']) else 'NOT met'}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--trials", type=int, default=20)
     ap.add_argument("--seed", type=int, default=2026)
     ap.add_argument("--quick", action="store_true", help="5 trials")
+    ap.add_argument("--min-time", action="store_true",
+                    help="also plan within the limits (min_time_spline vs TOPP-RA, Drake)")
+    ap.add_argument("--only-min-time", action="store_true",
+                    help="only the planning-within-limits comparison")
     args = ap.parse_args()
     import toppra as ta
 
     ta.setup_logging("WARNING")
     trials = 5 if args.quick else args.trials
+    if args.min_time or args.only_min_time:
+        try:
+            import pydrake  # noqa: F401
+
+            with_drake = True
+        except ImportError:
+            with_drake = False
+            print("pydrake is not importable: Drake's KinematicTrajectoryOptimization skipped")
+        for n in (5, 10):
+            run_min_time(n, trials, args.seed + n, with_drake)
+        if args.only_min_time:
+            return
     print("columns: ratio = duration ours / TOPP-RA (chord path): median, 90th percentile, "
           "max, share <= 1.3; no-polish = the same with polish=False (the fixed-point "
           "iteration alone; median, p90, max); gain = median of ours / no-polish; "

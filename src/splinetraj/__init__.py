@@ -10,6 +10,7 @@ from __future__ import annotations
 from . import exceptions
 from .cubic import cubic_spline
 from .limits import Limits, LimitsCheck, check_limits, scale_to_limits
+from .limits.min_time import min_time_spline
 from .online import replace_via_point
 from .online.stream import ReplaceResult, Setpoint, SetpointStream
 from .trajectory import Samples, Trajectory
@@ -29,6 +30,7 @@ __all__ = [
     "LimitsCheck",
     "check_limits",
     "scale_to_limits",
+    "min_time_spline",
     "SetpointStream",
     "Setpoint",
     "ReplaceResult",

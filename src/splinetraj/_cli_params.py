@@ -11,7 +11,8 @@ from typing import Any, cast
 import click
 import numpy as np
 
-from .io import SavedTrajectory
+from .io import SavedTrajectory, save_trajectory, write_samples
+from .trajectory import Trajectory
 
 __all__ = ["FLOATS", "NAMES", "LIMITS_SOURCE", "POSITIVE", "TRAJ_PATH", "OUT_PATH"]
 
@@ -124,3 +125,27 @@ def _unit(saved: SavedTrajectory, override: str | None) -> str:
             f"{saved.source} does not record its position unit; pass --unit rad|deg"
         )
     return unit
+
+
+def _progress_enabled() -> bool:
+    ctx = click.get_current_context()
+    return bool(ctx.find_root().params.get("progress", True))
+
+
+def _say(text: str) -> None:
+    click.echo(text)
+
+
+def _write_trajectory_output(
+    out: Path, traj: Trajectory, names: Sequence[str], unit: str | None, rate: float | None
+) -> None:
+    ext = out.suffix.lower()
+    if ext == ".json":
+        save_trajectory(out, traj, joint_names=names, unit=unit)
+        _say(f"wrote trajectory (saved format) to {out}")
+    else:
+        n = write_samples(
+            out, traj, rate if rate is not None else 100.0, joint_names=names, unit=unit,
+            progress=_progress_enabled(),
+        )
+        _say(f"wrote {n} samples at {rate if rate is not None else 100.0:g} Hz to {out}")

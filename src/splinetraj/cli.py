@@ -21,6 +21,14 @@ import click
 import numpy as np
 
 from . import __version__
+from ._cli_limits import (
+    check_limit_options,
+    check_line,
+    plan_fastest,
+    planned_line,
+    read_limits_for,
+    scale_command,
+)
 from ._cli_params import (
     FLOATS,
     LIMITS_SOURCE,
@@ -31,7 +39,10 @@ from ._cli_params import (
     _check_suffix,
     _names,
     _per_joint,
+    _progress_enabled,
+    _say,
     _unit,
+    _write_trajectory_output,
 )
 from ._cli_robot import (
     bag_options,
@@ -66,15 +77,6 @@ _FIGURE_TYPES = (".png", ".svg", ".pdf")
 
 class _Unavailable(SplinetrajError):
     """An optional part of splinetraj that this command needs is not installed/built."""
-
-
-def _progress_enabled() -> bool:
-    ctx = click.get_current_context()
-    return bool(ctx.find_root().params.get("progress", True))
-
-
-def _say(text: str) -> None:
-    click.echo(text)
 
 
 # ---------------------------------------------------------------- planning
@@ -120,6 +122,11 @@ def _plan(vp: ViaPoints, method: str, opts: dict[str, Any]) -> Trajectory:
         derivatives = _knot_derivatives(vp, order)
     if opts.get("acceleration_method") is not None:
         raise click.BadParameter("only for --method cubic", param_hint="--acceleration-method")
+    if opts.get("limits") is not None and derivatives is not None:
+        raise SplinetrajError(
+            f"{vp.source}: per-knot derivatives are given, so --limits has nothing to choose; "
+            "check the planned trajectory with `splinetraj check` instead"
+        )
     return trig_spline(
         vp.times,
         vp.positions,
@@ -129,6 +136,7 @@ def _plan(vp: ViaPoints, method: str, opts: dict[str, Any]) -> Trajectory:
         start_derivatives=start,
         end_derivatives=end,
         optimize_order=opts.get("optimize_order"),
+        limits=opts.get("limits"),
     )
 
 
@@ -156,21 +164,6 @@ def _knot_derivatives(vp: ViaPoints, order: int) -> np.ndarray:
             f"derivatives needs {', '.join(keys)}"
         )
     return np.stack([vp.derivatives[k] for k in keys], axis=1)
-
-
-def _write_trajectory_output(
-    out: Path, traj: Trajectory, names: Sequence[str], unit: str | None, rate: float | None
-) -> None:
-    ext = out.suffix.lower()
-    if ext == ".json":
-        save_trajectory(out, traj, joint_names=names, unit=unit)
-        _say(f"wrote trajectory (saved format) to {out}")
-    else:
-        n = write_samples(
-            out, traj, rate if rate is not None else 100.0, joint_names=names, unit=unit,
-            progress=_progress_enabled(),
-        )
-        _say(f"wrote {n} samples at {rate if rate is not None else 100.0:g} Hz to {out}")
 
 
 # ================================================================= commands
@@ -233,6 +226,12 @@ def cli(progress: bool) -> None:
     help="Position unit, for a CSV that does not declare one (must agree if it does).",
 )
 @click.option("--joint-names", type=NAMES, default=None, help="Override the file's joint names.")
+@click.option("--limits", "limits_file", type=TRAJ_PATH, default=None, help="trig: limits "
+              "file (YAML/JSON): knot derivatives within them at the file's times.")
+@click.option("--fastest", is_flag=True, help="trig, --limits: the shortest rest-to-rest "
+              "timing within them (the file's times only start the search).")
+@click.option("--extra-knots", type=click.IntRange(0, 8), default=None,
+              help="With --fastest: free knots per interval [default: 1].")
 @click.option(
     "--rate",
     type=POSITIVE,
@@ -257,10 +256,16 @@ def plan(
     acceleration_method: str | None,
     unit: str | None,
     joint_names: tuple[str, ...] | None,
+    limits_file: Path | None,
+    fastest: bool,
+    extra_knots: int | None,
     rate: float | None,
     out: Path,
 ) -> int:
     """Plan a trajectory through the via points of INPUT (.csv, .json, .yaml).
+
+    With --limits (trig) the knot derivatives are chosen within the limits at the
+    file's times; with --fastest the timing too (docs/limits.md).
 
     \b
     Example:
@@ -269,6 +274,9 @@ def plan(
     _check_suffix(out, (".json", ".csv"))
     if rate is not None and out.suffix.lower() != ".csv":
         raise click.BadParameter("only used when --out is a .csv of samples", param_hint="--rate")
+    check_limit_options(method, limits_file, fastest, extra_knots,
+                         (start_velocity, end_velocity, start_acceleration, end_acceleration,
+                          optimize_with, optimize_order))
     vp = read_via_points(input_file, unit=unit, progress=_progress_enabled())
     names = list(vp.joint_names)
     if joint_names is not None:
@@ -283,23 +291,18 @@ def plan(
         f"read {vp.times.size} via points x {vp.n_joints} joint"
         f"{'s' if vp.n_joints > 1 else ''} ({', '.join(names)}) in {vp.unit} from {input_file}"
     )
-    traj = _plan(
-        vp,
-        method,
-        {
-            "optimize_with": optimize_with,
-            "optimize_order": optimize_order,
-            "start_velocity": start_velocity,
-            "end_velocity": end_velocity,
-            "start_acceleration": start_acceleration,
-            "end_acceleration": end_acceleration,
-            "acceleration_method": acceleration_method,
-        },
-    )
-    _say(
-        f"planned {traj.method}: {traj.n_segments} segments, "
-        f"t = [{traj.t_start:g}, {traj.t_end:g}] s"
-    )
+    limits = read_limits_for(limits_file, vp) if limits_file is not None else None
+    opts = {"optimize_with": optimize_with, "optimize_order": optimize_order,
+            "start_velocity": start_velocity, "end_velocity": end_velocity,
+            "start_acceleration": start_acceleration, "end_acceleration": end_acceleration,
+            "acceleration_method": acceleration_method, "limits": limits}
+    if fastest:
+        traj = plan_fastest(vp, 3 if method == "trig3" else 4, limits, extra_knots)
+    else:
+        traj = _plan(vp, method, opts)
+    _say(planned_line(traj, limits_file if fastest else None))
+    if limits is not None:
+        _say(check_line(traj, limits))
     _write_trajectory_output(out, traj, names, vp.unit, rate)
     return 0
 
@@ -535,6 +538,9 @@ def check(traj_file: Path, limits_file: str | Path) -> int:
          f"unit: {saved.unit or 'not recorded'}")
     _say(report.summary())
     return 0 if report.ok else 1
+
+
+cli.add_command(scale_command, "scale")
 
 
 @cli.command()

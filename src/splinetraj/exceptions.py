@@ -46,8 +46,20 @@ class LimitsError(InputError):
 
 
 class InfeasibleLimitsError(SplinetrajError, RuntimeError):
-    """Valid limits that time scaling cannot meet (e.g. a position bound crossed by
-    the path itself, or fixed boundary velocities above the velocity limit)."""
+    """Valid limits that cannot be met (e.g. a position bound crossed by the path
+    itself, fixed boundary velocities above the velocity limit, or knot times too short
+    for the limits).
+
+    Attributes
+    ----------
+    trajectory : Trajectory or None
+        The rejected result, when there is one to inspect (e.g. the re-timed path of
+        ``scale_to_limits(method='per_interval')`` that crosses the joint range).
+    """
+
+    def __init__(self, *args: object, trajectory: object = None) -> None:
+        super().__init__(*args)
+        self.trajectory = trajectory
 
 
 class FileFormatError(InputError):

@@ -271,13 +271,30 @@ def _with_info(traj: Trajectory, extra: Mapping[str, Any]) -> Trajectory:
     )
 
 
-def _raise_positions(traj: Trajectory, lim: Limits) -> None:
+def _raise_positions(traj: Trajectory, lim: Limits, original: Trajectory | None = None) -> None:
+    """Raise if `traj` leaves the joint range. `original`: the trajectory `traj` was
+    re-timed from by re-planning (per interval), which can move the path between the
+    via points; the message then says which of the two paths crosses, and the
+    exception carries `traj` for inspection."""
     if lim.max_position is None:
         return
-    pos = check_limits(traj, Limits(min_position=lim.min_position, max_position=lim.max_position))
-    if not pos.ok:
-        raise InfeasibleLimitsError(
-            "position limits are crossed by the path itself, which time scaling cannot "
-            f"change: {pos.violations[0]} ({len(pos.violations)} violation(s)); choose "
-            "other via points or intervals"
-        )
+    lim_p = Limits(min_position=lim.min_position, max_position=lim.max_position)
+    pos = check_limits(traj, lim_p)
+    if pos.ok:
+        return
+    where = f"{pos.violations[0]} ({len(pos.violations)} violation(s))"
+    keep = ("plan within the limits instead (trig_spline(..., limits=...) or "
+            "min_time_spline keep the joint range)")
+    if original is None:
+        msg = (f"position limits are crossed by the path itself, which time scaling cannot "
+               f"change: {where}; choose other via points or intervals, or {keep}")
+    elif check_limits(original, lim_p).ok:
+        msg = (f"position limits are crossed by the re-timed path: re-planning at the new "
+               f"interval lengths moved the path between the via points, while the original "
+               f"path stays inside the range: {where}; the re-timed trajectory is this "
+               f"exception's `trajectory` attribute; try method='uniform' or {keep}")
+    else:
+        msg = (f"position limits are crossed by the original path and by the re-timed one: "
+               f"{where} (re-timed path); the re-timed trajectory is this exception's "
+               f"`trajectory` attribute; {keep}")
+    raise InfeasibleLimitsError(msg, trajectory=traj)

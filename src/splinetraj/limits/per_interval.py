@@ -59,8 +59,8 @@ def _scale_per_interval(
         shift = np.concatenate([[0.0], np.cumsum(h - h0)])
         try:
             return replan(knots + shift, positions, **options)
-        except InputError as exc:
-            refused.append(str(exc))
+        except (InputError, InfeasibleLimitsError) as exc:  # a producer planning within
+            refused.append(str(exc))  # limits refuses timings they cannot meet
             return None
 
     first = replan(knots, positions, **options)
@@ -234,7 +234,6 @@ def _scale_per_interval(
             f"fixed boundary values may exceed a limit; try method='uniform'{why}"
         )
     _, h_best, result = best
-    _raise_positions(result, lim)
     factors = h_best / h0
     info = {
         "limits_scaling": {
@@ -254,7 +253,9 @@ def _scale_per_interval(
             "shrink": shrink,
         }
     }
-    return _with_info(result, info)
+    out = _with_info(result, info)
+    _raise_positions(out, lim, original=traj)
+    return out
 
 
 def _usage_vector(traj: Trajectory, lim: Limits) -> FloatArray:

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -69,6 +70,7 @@ def min_jerk_derivatives(
     time_scale: float | None = None,
     optimize_order: int | None = None,
     build_order: int | None = None,
+    limits: Any = None,
 ) -> tuple[FloatArray, FloatArray]:
     """Knot derivatives of a trigonometric spline minimising the objective.
 
@@ -105,6 +107,11 @@ def min_jerk_derivatives(
     build_order : int, optional
         Deprecated spelling (DeprecationWarning): ``order=m, build_order=b`` is
         ``order=b, optimize_order=m``.
+    limits : Limits, optional
+        Minimise the same objective subject to these limits on the order-`order`
+        spline built on `times` (joint range, velocity, acceleration, jerk; see
+        :func:`~splinetraj.trig_spline`). The closed form is returned unchanged when
+        it meets them.
 
     Returns
     -------
@@ -124,6 +131,11 @@ def min_jerk_derivatives(
         values), or a segment with ``theta >= 2 pi``.
     IllConditionedError
         A segment too close to ``2 pi`` (see :func:`~splinetraj.trig.theta_limits`).
+    LimitsError
+        `limits` malformed or for another number of joints.
+    InfeasibleLimitsError
+        No knot derivatives meet `limits` at these times (names the joint, the
+        quantity, the segment and the time).
 
     Notes
     -----
@@ -174,6 +186,13 @@ def min_jerk_derivatives(
             raise InputError(f"`optimize_order` must be >= `order`={mb}; got {optimize_order!r}")
     mask, values = _as_fixed(fixed, t.size, m, q.shape[1])
     kd, cost, exact = solve_knot_derivatives(t, q, m, p, mode, mask, values, s_given, mb)
+    if limits is not None:
+        from ..limits.planning import limits_argument, plan_trig
+
+        lim = limits_argument(limits, q.shape[1])
+        kd_lim, _, report = plan_trig(t, q, m, p, mode, mask, values, s_given, mb, lim, kd, None)
+        if report["constrained"]:
+            kd, exact = kd_lim, False
     if not exact:
         s_build = default_scale(t, mb) if s_given is None else s_given
         cost = spline_block(t, kd, mb, p, s_build, cost, exact)[1]

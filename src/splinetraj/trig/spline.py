@@ -23,7 +23,7 @@ from .._validation import (
     as_times,
     check_finite,
 )
-from ..exceptions import InputError
+from ..exceptions import InputError, LimitsError
 from ..limits.replan import register_replanner
 from ..trajectory import Trajectory
 from ._kernels import MAX_ORDER, MIN_ORDER
@@ -152,6 +152,7 @@ def trig_spline(
     end_derivatives: ArrayLike | None = None,
     optimize_order: int | None = None,
     time_scale: float | None = None,
+    limits: Any = None,
 ) -> Trajectory:
     """Trigonometric spline of order `order` through via points (paper Section 2.3).
 
@@ -196,6 +197,13 @@ def trig_spline(
         derivatives of the order-4 problem are zero.
     time_scale : float, optional
         ``s`` in rad/s; default eq (7) ``n pi / (m T_tot)`` for each order used.
+    limits : Limits, optional
+        Choose the knot derivatives within these limits (joint range, velocity,
+        acceleration, jerk; only with an objective): the same objective, minimised
+        subject to the limits on the returned spline, exactly (``check_limits``
+        passes; :mod:`splinetraj.limits.planning`). When the unconstrained optimum
+        meets them it is returned unchanged. The times stay as given; limits they
+        cannot meet raise :class:`~splinetraj.exceptions.InfeasibleLimitsError`.
 
     Returns
     -------
@@ -204,7 +212,11 @@ def trig_spline(
         ``'options'`` (JSON-able keyword arguments to re-plan with new times),
         ``'knot_derivatives'`` (n_knots, order, n_joints), ``'cost'`` (n_joints,):
         the exact objective of the returned trajectory (squared jerk when the
-        derivatives were given), ``'objective'`` and ``'time_scale'`` (rad/s).
+        derivatives were given), ``'objective'`` and ``'time_scale'`` (rad/s); with
+        `limits`, ``'limits_plan'`` (``'constrained'``: whether a limit was active,
+        the solver, rounds of the exact check, QP solves, constraints per joint) and
+        ``options['limits']`` (plain lists: ``scale_to_limits(method='per_interval')``
+        re-plans within them).
 
     Raises
     ------
@@ -214,6 +226,12 @@ def trig_spline(
         ``theta >= 2 pi``.
     IllConditionedError
         A segment too close to ``2 pi`` for its order (names the segment and theta).
+    LimitsError
+        `limits` malformed, for another number of joints, or given with a
+        `derivatives` array.
+    InfeasibleLimitsError
+        No knot derivatives meet `limits` at these times: names the joint, the
+        quantity, the segment and the time of the binding constraint.
 
     Notes
     -----
@@ -234,6 +252,11 @@ def trig_spline(
     t = as_times(times, "times")
     q, scalar = as_knots(positions, t.size, "positions")
     nj = q.shape[1]
+    lim = None
+    if limits is not None:
+        from ..limits.planning import limits_argument
+
+        lim = limits_argument(limits, nj)
     m = as_order(order, "order", MIN_ORDER, MAX_ORDER)
     mode = as_choice(optimize_with, "optimize_with", OPTIMIZE_WITH)
     s_given = as_time_scale(time_scale)
@@ -269,12 +292,25 @@ def trig_spline(
         kd_opt, cost, exact = solve_knot_derivatives(
             t, q, mo, p, mode, None, end_values, s_given, m
         )
+        if lim is not None:
+            from ..limits.planning import plan_trig
+
+            kd_lim, _, plan_report = plan_trig(
+                t, q, mo, p, mode, None, end_values, s_given, m, lim, kd_opt, None
+            )
+            if plan_report["constrained"]:
+                kd_opt, exact = kd_lim, False
         kd = kd_opt if mo == m else np.array(kd_opt[:, :m])  # kd_opt is fresh
         options.update(
             objective=objective, optimize_order=mo,
             start_derivatives=ends[0][: m - 1].tolist(), end_derivatives=ends[1][: m - 1].tolist(),
         )
     else:
+        if lim is not None:
+            raise LimitsError(
+                "`limits` apply to an objective: the given `derivatives` array leaves "
+                "nothing to choose"
+            )
         for name, val in (("start_derivatives", start_derivatives),
                           ("end_derivatives", end_derivatives),
                           ("optimize_order", optimize_order)):
@@ -306,6 +342,11 @@ def trig_spline(
         "objective": objective,
         "time_scale": s,
     }
+    if lim is not None:
+        from ..limits.planning import limits_fields
+
+        options["limits"] = limits_fields(lim)
+        info["limits_plan"] = plan_report
     return _trajectory(t, block, m, scalar, info)
 
 
