@@ -2,14 +2,15 @@
 
 The problems are the project's own: random 7-joint Panda via points (5, 10 and 20
 points, uniform in the inner 90 % of the joint ranges), times too short for the
-minimum-jerk trig4 spline (the per-interval time of the fastest joint at 40 % of its
-velocity limit, plus 0.3 s), the Panda's limits. ``trig_spline(..., limits=...)`` is
+minimum-jerk trig4 spline (per interval the slowest joint's displacement over 90 % of
+its velocity limit, plus 0.2 s), the Panda's limits. ``trig_spline(..., limits=...)`` is
 solved once with DAQP; each joint's final working set (the sample and extreme rows the
 exactness loop imposed) is then handed to every solver that is installed: DAQP,
 quadprog, proxsuite (dense), PIQP (dense), OSQP, Clarabel, HiGHS (through highspy). Per
 solver: the median and largest time per joint QP, the largest relative difference of
 the optimal cost from DAQP's, and the largest constraint violation relative to the
-limit (the exactness loop needs the QP solved to rounding).
+limit (the exactness loop needs the QP solved to rounding). Joints whose working set
+is empty (no limit active: an unconstrained solve) are left out.
 
 Run: ``python benchmarks/bench_qp_solvers.py [--sets N]``.
 """
@@ -145,9 +146,11 @@ def problems(n_points: int, sets: int, seed: int) -> list[tuple[np.ndarray, ...]
     lo = QMIN + 0.05 * (QMAX - QMIN)
     hi = QMAX - 0.05 * (QMAX - QMIN)
     out = []
-    while len(out) < sets * 7:
+    for _ in range(50 * sets):
+        if len(out) >= sets * 7:
+            break
         q = rng.uniform(lo, hi, (n_points, 7))
-        d = (np.abs(np.diff(q, axis=0)) / (0.4 * VMAX)).max(axis=1) + 0.3
+        d = (np.abs(np.diff(q, axis=0)) / (0.9 * VMAX)).max(axis=1) + 0.2
         t = np.concatenate([[0.0], np.cumsum(d)])
         ft = for_trig(t, q, 4, 3, "equal", None, np.zeros((2, 4, 7)), None, 4)
         try:
@@ -158,7 +161,8 @@ def problems(n_points: int, sets: int, seed: int) -> list[tuple[np.ndarray, ...]
         for jp in _joint_problems(ft):
             jp.rows = list(report["working_sets"][jp.j])
             a, lo_b, hi_b, _ = _assemble(ft, jp, limits, _MARGIN)
-            out.append((jp.H, jp.g, a, lo_b, hi_b))
+            if a.shape[0]:
+                out.append((jp.H, jp.g, a, lo_b, hi_b))
     return out
 
 
