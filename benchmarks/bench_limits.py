@@ -337,7 +337,7 @@ def run_min_time(n_points: int, trials: int, seed: int, with_drake: bool) -> Non
     print(f"{'min_time_spline trig4 (v,a,j,range)':<34}{np.median(ratio):>10.3f}"
           f"{np.percentile(ratio, 90):>7.3f}{ratio.min():>7.3f}{ratio.max():>7.3f}"
           f"{np.median(r['time']) * 1e3:>9.1f}{np.percentile(r['time'], 90) * 1e3:>7.0f}"
-          f"{int(sum(r['ok'])):>6}/{trials}{max(r['kHz']):>11.9f}{int(sum(r['outside'])):>9}")
+          f"{int(sum(r['ok'])):>6}/{trials}{max(r['kHz']):>13.9f}{int(sum(r['outside'])):>9}")
     if with_drake:
         dr = np.array(r["drake_ratio"])
         good = np.isfinite(dr)

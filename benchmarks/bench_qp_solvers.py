@@ -2,8 +2,8 @@
 
 The problems are the project's own: random 7-joint Panda via points (5, 10 and 20
 points, uniform in the inner 90 % of the joint ranges), times too short for the
-minimum-jerk trig4 spline (per interval the slowest joint's displacement over 90 % of
-its velocity limit, plus 0.2 s), the Panda's limits. ``trig_spline(..., limits=...)`` is
+minimum-jerk trig4 spline (per interval the slowest joint's displacement over 60 % of
+its velocity limit, plus 0.3 s), the Panda's limits. ``trig_spline(..., limits=...)`` is
 solved once with DAQP; each joint's final working set (the sample and extreme rows the
 exactness loop imposed) is then handed to every solver that is installed: DAQP,
 quadprog, proxsuite (dense), PIQP (dense), OSQP, Clarabel, HiGHS (through highspy). Per
@@ -150,7 +150,7 @@ def problems(n_points: int, sets: int, seed: int) -> list[tuple[np.ndarray, ...]
         if len(out) >= sets * 7:
             break
         q = rng.uniform(lo, hi, (n_points, 7))
-        d = (np.abs(np.diff(q, axis=0)) / (0.9 * VMAX)).max(axis=1) + 0.2
+        d = (np.abs(np.diff(q, axis=0)) / (0.6 * VMAX)).max(axis=1) + 0.3
         t = np.concatenate([[0.0], np.cumsum(d)])
         ft = for_trig(t, q, 4, 3, "equal", None, np.zeros((2, 4, 7)), None, 4)
         try:

@@ -47,7 +47,7 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 
-from .._validation import as_float_array, as_knots, as_times
+from .._validation import as_float_array, as_knots, as_order, as_times
 from ..exceptions import InfeasibleLimitsError, InputError, LimitsError
 from ..trajectory import Trajectory
 from .check import check_limits
@@ -461,18 +461,6 @@ class _Search:
                 "search_duration": float(self.h.sum())}
 
 
-def _as_order(order: Any) -> int:
-    if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or order not in _ORDERS:
-        raise InputError(f"`order` must be an integer in 3..6; got {order!r}")
-    return int(order)
-
-
-def _as_count(value: Any, name: str, lo: int, hi: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not lo <= value <= hi:
-        raise InputError(f"`{name}` must be an integer in {lo}..{hi}; got {value!r}")
-    return int(value)
-
-
 def min_time_spline(
     positions: ArrayLike,
     limits: Limits,
@@ -560,9 +548,9 @@ def min_time_spline(
         raise LimitsError(f"`limits` must be a splinetraj.Limits; got {type(limits).__name__}")
     lim = limits
     lim._check_joints(nj)
-    m = _as_order(order)
-    extra = _as_count(extra_knots, "extra_knots", 0, _MAX_EXTRA)
-    iters = _as_count(max_iterations, "max_iterations", 1, 10_000)
+    m = as_order(order, "order", _ORDERS[0], _ORDERS[-1])
+    extra = as_order(extra_knots, "extra_knots", 0, _MAX_EXTRA)
+    iters = as_order(max_iterations, "max_iterations", 1, 10_000)
     tol_arr = as_float_array(tolerance, "tolerance")
     if tol_arr.ndim != 0 or not (0.0 < float(tol_arr) < 0.1):
         raise InputError(f"`tolerance` must be a scalar in (0, 0.1); got {tolerance!r}")

@@ -37,7 +37,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 from numpy.typing import NDArray
@@ -308,7 +308,7 @@ def _solve_qp(h: FloatArray, g: FloatArray, a: FloatArray, lo: FloatArray, hi: F
     import daqp
 
     if a.shape[0] == 0:
-        return np.linalg.solve(h, -g)
+        return np.asarray(np.linalg.solve(h, -g), dtype=np.float64)
     lo = np.where(np.isfinite(lo), lo, -1e30)
     hi = np.where(np.isfinite(hi), hi, 1e30)
     x, _, flag, _ = daqp.solve(
@@ -363,10 +363,10 @@ def solve_within_limits(ft: FixedTimes, lim: Limits, start: FloatArray | None = 
             if bad.any():
                 k = int(np.argmax(bad))
                 _raise_pinned(ft, jp.j, r, int(seg_s[k]), float(x_s[k]), float(const[k]), lo, hi)
-    if start is not None:
-        seed = [np.asarray(start[:, :, jp.j]).reshape(-1) * units for jp in joints]
-    else:
-        seed = [None] * len(joints)
+    seed: list[FloatArray | None] = [
+        None if start is None else np.asarray(start[:, :, jp.j]).reshape(-1) * units
+        for jp in joints
+    ]
     kd = np.array(ft.values, dtype=np.float64)
     for _ in range(_MAX_ROUNDS):
         for jp, sd in zip(joints, seed, strict=True):
@@ -380,8 +380,8 @@ def solve_within_limits(ft: FixedTimes, lim: Limits, start: FloatArray | None = 
                         lo, hi, _ = _bounds(limits[r], r, jp.j, 0.5 * _MARGIN)
                         v = full @ full_x
                         dep = _depends(full[:, jp.free])
-                        for k in np.flatnonzero(dep & ((v > hi) | (v < lo))):
-                            jp.add((r, int(seg_s[k]), float(x_s[k])))
+                        for kk in np.flatnonzero(dep & ((v > hi) | (v < lo))):
+                            jp.add((r, int(seg_s[kk]), float(x_s[kk])))
                 if not jp.dirty:
                     break
                 a, lo_v, hi_v, _ = _assemble(ft, jp, limits, _MARGIN)
@@ -433,7 +433,7 @@ def _where(ft: FixedTimes, s: int, x: float) -> str:
 
 
 def _raise_pinned(ft: FixedTimes, j: int, r: int, s: int, x: float, value: float, lo: float,
-                  hi: float) -> None:
+                  hi: float) -> NoReturn:
     q = QUANTITIES[r]
     lim_v = hi if value > hi else lo
     raise InfeasibleLimitsError(
@@ -444,7 +444,7 @@ def _raise_pinned(ft: FixedTimes, j: int, r: int, s: int, x: float, value: float
 
 
 def _raise_infeasible(ft: FixedTimes, jp: _Joint, limits: dict[int, tuple[FloatArray, FloatArray]]
-                      ) -> None:
+                      ) -> NoReturn:
     """Phase 1: the smallest uniform excess ``sigma`` of joint `jp`'s limits (over its
     working set) and the binding row; raise naming them."""
     from scipy.optimize import linprog
