@@ -123,10 +123,8 @@ def _plan(vp: ViaPoints, method: str, opts: dict[str, Any]) -> Trajectory:
     if opts.get("acceleration_method") is not None:
         raise click.BadParameter("only for --method cubic", param_hint="--acceleration-method")
     if opts.get("limits") is not None and derivatives is not None:
-        raise SplinetrajError(
-            f"{vp.source}: per-knot derivatives are given, so --limits has nothing to choose; "
-            "check the planned trajectory with `splinetraj check` instead"
-        )
+        raise SplinetrajError(f"{vp.source}: per-knot derivatives are given, so --limits has "
+                              "nothing to choose; check the plan with `splinetraj check`")
     return trig_spline(
         vp.times,
         vp.positions,
@@ -264,8 +262,7 @@ def plan(
 ) -> int:
     """Plan a trajectory through the via points of INPUT (.csv, .json, .yaml).
 
-    With --limits (trig) the knot derivatives are chosen within the limits at the
-    file's times; with --fastest the timing too (docs/limits.md).
+    --limits (trig): knot derivatives within the limits; --fastest: the timing too.
 
     \b
     Example:
@@ -274,9 +271,9 @@ def plan(
     _check_suffix(out, (".json", ".csv"))
     if rate is not None and out.suffix.lower() != ".csv":
         raise click.BadParameter("only used when --out is a .csv of samples", param_hint="--rate")
-    check_limit_options(method, limits_file, fastest, extra_knots,
-                         (start_velocity, end_velocity, start_acceleration, end_acceleration,
-                          optimize_with, optimize_order))
+    check_limit_options(method, limits_file, fastest, extra_knots, (
+        start_velocity, end_velocity, start_acceleration, end_acceleration, optimize_with,
+        optimize_order))
     vp = read_via_points(input_file, unit=unit, progress=_progress_enabled())
     names = list(vp.joint_names)
     if joint_names is not None:
@@ -292,14 +289,12 @@ def plan(
         f"{'s' if vp.n_joints > 1 else ''} ({', '.join(names)}) in {vp.unit} from {input_file}"
     )
     limits = read_limits_for(limits_file, vp) if limits_file is not None else None
-    opts = {"optimize_with": optimize_with, "optimize_order": optimize_order,
-            "start_velocity": start_velocity, "end_velocity": end_velocity,
-            "start_acceleration": start_acceleration, "end_acceleration": end_acceleration,
-            "acceleration_method": acceleration_method, "limits": limits}
-    if fastest:
-        traj = plan_fastest(vp, 3 if method == "trig3" else 4, limits, extra_knots)
-    else:
-        traj = _plan(vp, method, opts)
+    opts = dict(optimize_with=optimize_with, optimize_order=optimize_order, limits=limits,
+                start_velocity=start_velocity, end_velocity=end_velocity,
+                start_acceleration=start_acceleration, end_acceleration=end_acceleration,
+                acceleration_method=acceleration_method)
+    traj = (plan_fastest(vp, 3 if method == "trig3" else 4, limits, extra_knots) if fastest
+            else _plan(vp, method, opts))
     _say(planned_line(traj, limits_file if fastest else None))
     if limits is not None:
         _say(check_line(traj, limits))
