@@ -15,6 +15,7 @@ import click
 import numpy as np
 
 from ._cli_params import (
+    LIMITS_SOURCE,
     OUT_PATH,
     POSITIVE,
     TRAJ_PATH,
@@ -31,7 +32,7 @@ from .trajectory import Trajectory
 __all__ = ["check_limit_options", "plan_fastest", "check_line", "scale_command"]
 
 
-def check_limit_options(method: str, limits_file: Path | None, fastest: bool,
+def check_limit_options(method: str, limits_file: str | Path | None, fastest: bool,
                          extra_knots: int | None, boundary: Sequence[Any]) -> None:
     """Usage errors (exit 2) of --limits / --fastest / --extra-knots."""
     if limits_file is not None and method == "cubic":
@@ -51,15 +52,18 @@ def check_limit_options(method: str, limits_file: Path | None, fastest: bool,
         )
 
 
-def read_limits_for(path: Path, vp: ViaPoints) -> Any:
-    """The limits file `path` for the via points `vp` (their joints and unit)."""
-    from .io import read_limits
-    from .limits import Limits
+def read_limits_for(source: str | Path, vp: ViaPoints) -> Any:
+    """``--limits FILE|URDF|panda|ur5e`` for the via points `vp` (their joints and unit),
+    printing how they were matched."""
+    from .limit_sources import resolve_limits
 
-    return Limits(**read_limits(path, vp.n_joints, vp.unit))
+    limits, notes = resolve_limits(source, list(vp.joint_names), vp.unit)
+    for line in notes:
+        click.echo(line)
+    return limits
 
 
-def planned_line(traj: Trajectory, fastest_within: Path | None) -> str:
+def planned_line(traj: Trajectory, fastest_within: str | Path | None) -> str:
     """What `plan` says about its result."""
     span = f"t = [{traj.t_start:g}, {traj.t_end:g}] s"
     if fastest_within is None:
@@ -104,8 +108,8 @@ SCALE_METHODS = ("uniform", "per-interval", "fastest")
 
 @click.command("scale")
 @click.argument("traj_file", metavar="TRAJ", type=TRAJ_PATH)
-@click.option("--limits", "limits_file", type=TRAJ_PATH, required=True,
-              help="Limits file (YAML/JSON), in TRAJ's unit.")
+@click.option("--limits", "limits_file", type=LIMITS_SOURCE, required=True,
+              help="Limits: a file (YAML/JSON) in TRAJ's unit, a URDF, or panda / ur5e.")
 @click.option(
     "--method", type=click.Choice(SCALE_METHODS), default="uniform", show_default=True,
     help="uniform: the same path k times slower or faster (exact smallest k); per-interval: "
@@ -122,7 +126,7 @@ SCALE_METHODS = ("uniform", "per-interval", "fastest")
 @click.option("--out", type=OUT_PATH, required=True,
               help="FILE.json (saved) or FILE.csv (samples).")
 @click.option("--rate", type=POSITIVE, default=None, help="Sample rate for a .csv --out [100].")
-def scale_command(traj_file: Path, limits_file: Path, method: str, shrink: bool | None,
+def scale_command(traj_file: Path, limits_file: str | Path, method: str, shrink: bool | None,
           extra_knots: int | None, out: Path, rate: float | None) -> int:
     """Re-time TRAJ to meet the limits of --limits (docs/limits.md).
 
@@ -130,8 +134,8 @@ def scale_command(traj_file: Path, limits_file: Path, method: str, shrink: bool 
     per-interval, a re-timed path that leaves the joint range is refused (exit 1)
     and nothing is written.
     """
-    from .io import read_limits
-    from .limits import Limits, scale_to_limits
+    from ._cli_robot import load_limits
+    from .limits import scale_to_limits
 
     _check_suffix(out, (".json", ".csv"))
     if rate is not None and out.suffix.lower() != ".csv":
@@ -143,7 +147,7 @@ def scale_command(traj_file: Path, limits_file: Path, method: str, shrink: bool 
                                  param_hint="--shrink/--no-shrink")
     saved = load_trajectory(traj_file)
     traj = saved.trajectory
-    limits = Limits(**read_limits(limits_file, traj.n_joints, saved.unit))
+    limits = load_limits(limits_file, saved, saved.unit)
     if method == "fastest":
         from . import min_time_spline
 

@@ -224,8 +224,9 @@ def cli(progress: bool) -> None:
     help="Position unit, for a CSV that does not declare one (must agree if it does).",
 )
 @click.option("--joint-names", type=NAMES, default=None, help="Override the file's joint names.")
-@click.option("--limits", "limits_file", type=TRAJ_PATH, default=None, help="trig: limits "
-              "file (YAML/JSON): knot derivatives within them at the file's times.")
+@click.option("--limits", "limits_file", type=LIMITS_SOURCE, default=None, help="trig: limits "
+              "(a YAML/JSON file, a URDF, or panda / ur5e): knot derivatives within them at "
+              "the file's times.")
 @click.option("--fastest", is_flag=True, help="trig, --limits: the shortest rest-to-rest "
               "timing within them (the file's times only start the search).")
 @click.option("--extra-knots", type=click.IntRange(0, 8), default=None,
@@ -254,7 +255,7 @@ def plan(
     acceleration_method: str | None,
     unit: str | None,
     joint_names: tuple[str, ...] | None,
-    limits_file: Path | None,
+    limits_file: str | Path | None,
     fastest: bool,
     extra_knots: int | None,
     rate: float | None,
