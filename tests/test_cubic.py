@@ -239,3 +239,101 @@ def test_equal_intervals_interpolate_knots_to_1e13():
     q = rng.standard_normal((51, 3)) * 100
     traj = cubic_spline(t, q)
     np.testing.assert_allclose(traj.evaluate(t), q, rtol=0, atol=1e-13 * np.abs(q).max())
+
+
+# ------------------------------------------- quintic ends on spread intervals
+ISSUE16_TIMES = np.array([0.0, 0.001, 58.063, 179.224, 285.754])
+
+
+def _segment_peaks(traj, r):
+    """Exact largest |derivative r| on each segment, (n_segments, n_joints) (check_limits' extremes)."""
+    from splinetraj import Limits, check_limits
+
+    if r == 0:
+        lim, name = Limits(min_position=-1e300, max_position=1e300), "position"
+    else:
+        name = ("velocity", "acceleration", "jerk")[r - 1]
+        lim = Limits(**{f"max_{name}": np.inf})
+    if r == 4:
+        raise ValueError("snap has no limit")
+    e = check_limits(traj, lim).extremes[name]
+    return np.maximum(np.abs(e.max_value), np.abs(e.min_value))
+
+
+def _knot_scale(traj, knots, r):
+    """Scale of derivative r at breakpoints `knots` (len(knots), n_joints): over the two
+    segments meeting there, the largest exact peak of derivative r and of
+    ``peak_k / h**(r - k)`` for the derivatives ``1 <= k < r`` (a derivative computed
+    from knot velocities carries their rounding divided by h**(r - 1); docs/conventions.md)."""
+    h = np.diff(traj.breakpoints)[:, None]
+    seg = _segment_peaks(traj, r)
+    for k in range(1, r):
+        seg = np.maximum(seg, _segment_peaks(traj, k) / h ** (r - k))
+    idx = np.asarray(knots)
+    return np.maximum(np.maximum(seg[idx - 1], seg[idx]), 1e-300)
+
+
+def _assert_knot_continuity(traj, knots, r, rtol):
+    """One-sided values of derivative r at breakpoints `knots` agree to `rtol` relative
+    to the derivative's scale there (`_knot_scale`)."""
+    if not knots:
+        return
+    t = traj.breakpoints[knots]
+    left = traj.one_sided(t, r, side="left").reshape(len(knots), -1)
+    right = traj.one_sided(t, r, side="right").reshape(len(knots), -1)
+    rel = np.abs(left - right) / _knot_scale(traj, knots, r)
+    assert np.all(rel <= rtol), (r, rel)
+
+
+def _quintic_continuity(t, q, v0, vn, a0, an):
+    traj = cubic_spline(t, q, v0, vn, start_acceleration=a0, end_acceleration=an)
+    n = t.size - 1
+    inner = list(range(1, n))
+    for r in (0, 1, 2):
+        _assert_knot_continuity(traj, inner, r, 1e-9)
+    if n >= 3:
+        _assert_knot_continuity(traj, [1, n - 1], 3, 1e-9)  # the quintics' promise
+    elif n == 2:
+        _assert_knot_continuity(traj, [1], 3, 1e-9)
+    for time, r, val in ((t[0], 1, v0), (t[-1], 1, vn), (t[0], 2, a0), (t[-1], 2, an)):
+        np.testing.assert_allclose(np.atleast_1d(traj.evaluate(time, r)), np.atleast_1d(val),
+                                   rtol=1e-9, atol=1e-9 * _segment_peaks(traj, r).max())
+    return traj
+
+
+@pytest.mark.parametrize("case", ["example_I", "smooth", "random"])
+def test_quintic_ends_issue16_times(case):
+    """The issue's spread intervals: before the scaled junction rows (and the
+    continued end quintic), jerk at t_1 was continuous to 1e-11 of the peak but to
+    only 12-129 % of its own value; now to 1e-15 of the peak."""
+    t = ISSUE16_TIMES
+    if case == "example_I":
+        data = (EXAMPLE_Q, 0.0, 0.0, 0.0, 0.0)
+    elif case == "smooth":  # the end quintics are almost cubic: nothing to hide a jump behind
+        data = (np.sin(t / 40), 1 / 40, np.cos(t[-1] / 40) / 40, 0.0, -np.sin(t[-1] / 40) / 1600)
+    else:
+        rng = np.random.default_rng(16)
+        data = (rng.standard_normal((5, 3)) * 30, *(rng.standard_normal((4, 3)) * [[1], [1], [5], [5]]))
+    traj = _quintic_continuity(t, *data)
+    if case == "smooth":
+        # relative to its own value too (there is no larger peak nearby)
+        for k in (1, 3):
+            left, right = (float(traj.one_sided(t[k], 3, side=s)) for s in ("left", "right"))
+            assert abs(left - right) <= 1e-9 * abs(right)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    exps=st.lists(st.floats(-3, 3), min_size=1, max_size=7),
+    seed=st.integers(0, 2**32 - 1),
+    n_joints=st.integers(1, 3),
+)
+def test_quintic_ends_continuity_spread_intervals(exps, seed, n_joints):
+    """Intervals spread over 1e-3..1e3 s: continuity of position..acceleration at every
+    interior knot, of the jerk at t_1 and t_{n-1}, and the end conditions, to 1e-9
+    relative to the derivative's exact peak over the two segments meeting there."""
+    rng = np.random.default_rng(seed)
+    t = np.concatenate([[0.0], np.cumsum(10.0 ** np.array(exps))])
+    q = rng.standard_normal((t.size, n_joints)) * 10
+    v0, vn, a0, an = (rng.standard_normal(n_joints) for _ in range(4))
+    _quintic_continuity(t, q, v0, vn, a0, an)

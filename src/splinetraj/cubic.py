@@ -8,6 +8,8 @@ segments are then cubic (or quintic) Hermite polynomials in local time.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import lapack, solve_banded
@@ -204,18 +206,6 @@ def _hermite_coeffs(h: FloatArray, data0: list[FloatArray], data1: list[FloatArr
     return c / hc[:, :, None] ** np.arange(2 * k)[None, :, None]
 
 
-def _end_derivative(
-    k: int, r: int, end: int, h: float, data0: list[FloatArray], data1: list[FloatArray]
-) -> FloatArray:
-    """Derivative r (in x) at `end` of one Hermite segment of degree 2k-1."""
-    _, ends = hermite_unit(k)
-    row = ends[r, end]
-    acc = sum(row[j] * data0[j] * h**j for j in range(k)) + sum(
-        row[k + j] * data1[j] * h**j for j in range(k)
-    )
-    return np.asarray(acc) / h**r
-
-
 def _quintic_ends(
     t: FloatArray,
     q: FloatArray,
@@ -228,82 +218,40 @@ def _quintic_ends(
 ) -> Trajectory:
     h = np.diff(t)
     n = h.size
-    nj = q.shape[1]
-    v = np.empty((n + 1, nj))
+    v = np.empty((n + 1, q.shape[1]))
     v[0], v[n] = v0, vn
-    acc = np.zeros((n + 1, nj))  # knot accelerations used by the quintics
+    acc = np.zeros_like(v)  # knot accelerations used by the quintics
     acc[0], acc[n] = a0, an
-    zero = np.zeros(nj)
+    d = np.diff(q, axis=0) / h[:, None]  # slopes of the intervals (unit/s)
     if n == 1:
-        coeffs = _hermite_coeffs(h, [q[:1], v[:1], acc[:1]], [q[1:], v[1:], acc[1:]])
+        coeffs = _quintic_segment(h, q, v, acc, 0)[None]
     elif n == 2:
-        # Two quintics meeting at t_1: unknowns v_1, a_1 from continuity of jerk and snap.
-        unit = np.eye(2)
-        mat = np.empty((2, 2))
-        rhs = np.empty((2, nj))
-
-        def residual(r: int, v1: FloatArray, a1: FloatArray) -> FloatArray:
-            left = _end_derivative(3, r, 1, h[0], [q[0], v0, a0], [q[1], v1, a1])
-            right = _end_derivative(3, r, 0, h[1], [q[1], v1, a1], [q[2], vn, an])
-            return left - right
-
-        for row, r in enumerate((3, 4)):
-            base = residual(r, zero, zero)
-            rhs[row] = -base
-            for col in range(2):
-                e = residual(r, unit[col, 0] + zero, unit[col, 1] + zero) - base
-                mat[row, col] = e[0]
-        sol = np.linalg.solve(mat, rhs)
-        v[1], acc[1] = sol[0], sol[1]
-        coeffs = _hermite_coeffs(h, [q[:-1], v[:-1], acc[:-1]], [q[1:], v[1:], acc[1:]])
+        v[1], acc[1] = _two_quintics(h, d, v0, vn, a0, an)
+        coeffs = np.empty((2, 6, q.shape[1]))
+        # The longer quintic is the Hermite one; the shorter continues it through t_1
+        # (derivatives 0..4 shared by construction) plus the x**5 term its far end needs.
+        long_, short = (0, 1) if h[0] >= h[1] else (1, 0)
+        coeffs[long_] = _quintic_segment(h, q, v, acc, long_)
+        coeffs[short] = _continued(coeffs[long_], long_ == 0, h[long_], h[short],
+                                   q[1], v[1], acc[1], q[2 * short], None)
     else:
-        # Interior cubic rows as in the clamped spline; the rows at t_1 and t_{n-1}
-        # state jerk continuity with the junction acceleration taken from the cubic.
-        m = n - 1
-        delta = np.diff(q, axis=0) / h[:, None]
-        dl = h[2:].copy()
-        diag = 2.0 * (h[:-1] + h[1:])
-        du = h[: n - 2].copy()
-        rhs = 3.0 * (h[1:, None] * delta[:-1] + h[:-1, None] * delta[1:])
-
-        def junction(first: bool, va: FloatArray, vb: FloatArray) -> FloatArray:
-            """Quintic jerk minus cubic jerk at t_1 (first) or t_{n-1}, as a
-            function of the two unknown velocities next to it (affine)."""
-            if first:
-                cub0, cub1 = [q[1], va], [q[2], vb]
-                hc = h[1]
-                a_j = _end_derivative(2, 2, 0, hc, cub0, cub1)
-                j_cubic = _end_derivative(2, 3, 0, hc, cub0, cub1)
-                j_quint = _end_derivative(3, 3, 1, h[0], [q[0], v0, a0], [q[1], va, a_j])
-            else:
-                cub0, cub1 = [q[n - 2], va], [q[n - 1], vb]
-                hc = h[n - 2]
-                a_j = _end_derivative(2, 2, 1, hc, cub0, cub1)
-                j_cubic = _end_derivative(2, 3, 1, hc, cub0, cub1)
-                j_quint = _end_derivative(3, 3, 0, h[n - 1], [q[n - 1], vb, a_j], [q[n], vn, an])
-            return j_quint - j_cubic
-
-        one = np.ones(nj)
-        for first in (True, False):
-            base = junction(first, zero, zero)
-            ca = (junction(first, one, zero) - base)[0]
-            cb = (junction(first, zero, one) - base)[0]
-            if first:  # row of t_1: unknowns v_1 (diagonal), v_2 (super)
-                diag[0], du[0], rhs[0] = ca, cb, -base
-            else:  # row of t_{n-1}: unknowns v_{n-2} (sub), v_{n-1} (diagonal)
-                dl[m - 2], diag[m - 1], rhs[m - 1] = ca, cb, -base
+        dl, diag, du, rhs = _quintic_ends_system(h, d, v0, vn, a0, an)
         _, _, _, x, info = lapack.dgtsv(dl, diag, du, np.asfortranarray(rhs))
-        if info != 0:
+        if info != 0:  # cannot happen: the scaled system is strictly diagonally dominant
             raise InputError(f"`times` give a singular quintic-ends system (gtsv info={info})")
         v[1:n] = x
-        acc[1] = _end_derivative(2, 2, 0, h[1], [q[1], v[1]], [q[2], v[2]])
-        acc[n - 1] = _end_derivative(2, 2, 1, h[n - 2], [q[n - 2], v[n - 2]], [q[n - 1], v[n - 1]])
-        coeffs = np.zeros((n, 6, nj))
+        # junction accelerations from the neighbouring cubics: 2 (3 d - 2 v_a - v_b) / h
+        acc[1] = (6.0 * d[1] - 4.0 * v[1] - 2.0 * v[2]) / h[1]
+        acc[n - 1] = (2.0 * v[n - 2] + 4.0 * v[n - 1] - 6.0 * d[n - 2]) / h[n - 2]
+        coeffs = np.zeros((n, 6, q.shape[1]))
         coeffs[1 : n - 1, :4] = _cubic_hermite(t[1:n], q[1:n], v[1:n])
-        coeffs[:1] = _hermite_coeffs(h[:1], [q[:1], v[:1], acc[:1]], [q[1:2], v[1:2], acc[1:2]])
-        coeffs[n - 1 :] = _hermite_coeffs(
-            h[n - 1 :], [q[n - 1 : n], v[n - 1 : n], acc[n - 1 : n]], [q[n:], v[n:], acc[n:]]
-        )
+        for first in (True, False):
+            seg, nb, knot, end = (0, 1, 1, 0) if first else (n - 1, n - 2, n - 1, n)
+            if h[seg] <= h[nb]:  # short end: the neighbouring cubic continued
+                coeffs[seg] = _continued(coeffs[nb], not first, h[nb], h[seg], q[knot],
+                                         v[knot], acc[knot], q[end], v[end])
+            else:
+                coeffs[seg] = _quintic_segment(h, q, v, acc, seg)
     return _polynomial_trajectory(
         t,
         coeffs,
@@ -311,6 +259,140 @@ def _quintic_ends(
         scalar,
         {**producer_info, "knot_velocities": v, "start_acceleration": a0, "end_acceleration": an},
     )
+
+
+def _quintic_segment(
+    h: FloatArray, q: FloatArray, v: FloatArray, acc: FloatArray, i: int
+) -> FloatArray:
+    """The quintic Hermite segment of interval `i`, (6, n_joints)."""
+    a, b = slice(i, i + 1), slice(i + 1, i + 2)
+    return _hermite_coeffs(h[a], [q[a], v[a], acc[a]], [q[b], v[b], acc[b]])[0]
+
+
+def _taylor_shift(c: FloatArray, s: float) -> FloatArray:
+    """Coefficients of ``p(x + s)`` in powers of x, for ``p`` with ascending
+    coefficients ``c`` (degree + 1, n_joints)."""
+    out = np.zeros_like(c)
+    for k in range(c.shape[0]):
+        for j in range(k + 1):
+            out[j] += math.comb(k, j) * s ** (k - j) * c[k]
+    return out
+
+
+def _continued(
+    nb: FloatArray,
+    nb_before: bool,
+    h_nb: float,
+    h: float,
+    q_knot: FloatArray,
+    v_knot: FloatArray,
+    a_knot: FloatArray,
+    q_far: FloatArray,
+    v_far: FloatArray | None,
+) -> FloatArray:
+    """An end quintic, interval `h`, that continues its neighbour segment (coefficients
+    `nb`, interval `h_nb`, before it when `nb_before`) through their common knot.
+
+    In ``y`` = time since the knot, the quintic is the neighbour's Taylor expansion at
+    the knot (position, velocity, acceleration from the knot data; jerk and, for a
+    quintic neighbour, snap from `nb`) with its ``y**4`` and ``y**5`` terms (only
+    ``y**5`` for a quintic neighbour) chosen so that the far end has position `q_far`
+    (and velocity `v_far`). Continuity at the knot up to jerk (snap) then holds by
+    construction, not through a cancelling sum; the remaining end condition (the
+    acceleration) holds because the knot data solve the junction equations. The
+    continuation extrapolates the neighbour over at most its own length (callers
+    continue from the longer side), so no term is amplified.
+    """
+    taylor = _taylor_shift(nb, h_nb) if nb_before else nb.copy()
+    p = np.zeros((6, q_knot.shape[0]))
+    p[: taylor.shape[0]] = taylor
+    p[0], p[1], p[2] = q_knot, v_knot, 0.5 * a_knot
+    y = h if nb_before else -h  # the far end of the quintic, in time since the knot
+    if v_far is None:  # quintic neighbour: only y**5 is free, fixed by the position
+        p[5] = 0.0
+        e0 = q_far - np.polynomial.polynomial.polyval(y, p)
+        p[5] = e0 / y**5
+    else:  # cubic neighbour: y**4 and y**5 fixed by position and velocity
+        e0 = q_far - (p[0] + y * (p[1] + y * (p[2] + y * p[3])))
+        e1 = v_far - (p[1] + y * (2.0 * p[2] + 3.0 * y * p[3]))
+        # alpha y**4 + beta y**5 = e0, 4 alpha y**3 + 5 beta y**4 = e1
+        p[5] = (e1 * y - 4.0 * e0) / y**5
+        p[4] = (5.0 * e0 - e1 * y) / y**4
+    return p if nb_before else _taylor_shift(p, -h)
+
+
+def _quintic_ends_system(
+    h: FloatArray, d: FloatArray, v0: FloatArray, vn: FloatArray, a0: FloatArray, an: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Tridiagonal system of the interior velocities ``v_1 .. v_{n-1}`` (n >= 3), every
+    row divided by its diagonal (all entries dimensionless, right-hand sides in unit/s).
+
+    Interior rows: acceleration continuity of the cubics (eq 3). The rows of ``t_1``
+    and ``t_{n-1}`` state jerk continuity between the end quintic (interval ``h``) and
+    the neighbouring cubic (``H``), whose acceleration at the junction the quintic
+    takes over; in closed form, with ``rho = h / H`` and slopes ``d``:
+
+    ``(6 + 6 rho + rho**2) v_1 + (3 rho + rho**2) v_2
+    = 10 d_0 - 4 v_0 - a_0 h / 2 + (9 rho + 2 rho**2) d_1``
+
+    (mirrored at ``t_{n-1}``, with ``+ a_n h / 2``). Written as jerk differences, these
+    rows have entries of order ``36 / h**2`` next to the cubic rows' ``h`` and lost the
+    jerk continuity to cancellation on intervals spread over decades; scaled, the
+    system is strictly diagonally dominant (off-diagonal sums 1/2 in cubic rows, below
+    1 in junction rows).
+    """
+    n = h.size
+    w = 2.0 * (h[:-1] + h[1:])  # diagonal of the unscaled cubic row of t_1 .. t_{n-1}
+    dl = h[2:] / w[1:]
+    du = h[:-2] / w[:-1]
+    diag = np.ones(n - 1)
+    rhs = 3.0 * (h[1:, None] * d[:-1] + h[:-1, None] * d[1:]) / w[:, None]
+    for first in (True, False):
+        if first:
+            rho, slope_q, slope_c = h[0] / h[1], d[0], d[1]
+            ends = 10.0 * slope_q - 4.0 * v0 - 0.5 * a0 * h[0]
+        else:
+            rho, slope_q, slope_c = h[n - 1] / h[n - 2], d[n - 1], d[n - 2]
+            ends = 10.0 * slope_q - 4.0 * vn + 0.5 * an * h[n - 1]
+        big = 6.0 + rho * (6.0 + rho)
+        off = rho * (3.0 + rho) / big
+        row = (ends + rho * (9.0 + 2.0 * rho) * slope_c) / big
+        if first:
+            du[0], rhs[0] = off, row
+        else:
+            dl[n - 3], rhs[n - 2] = off, row
+    return dl, diag, du, rhs
+
+
+def _two_quintics(
+    h: FloatArray, d: FloatArray, v0: FloatArray, vn: FloatArray, a0: FloatArray, an: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """Velocity and acceleration at ``t_1`` where two quintics meet with continuous
+    jerk and snap (closed form, Cramer's rule).
+
+    With ``mu = H / (h + H)``, ``sigma = h / (h + H)`` (intervals ``h``, ``H``, slopes
+    ``d``) and the scaled acceleration ``A = a_1 h H / (h + H)``, jerk and snap
+    continuity read
+
+    ``12 (sigma - mu) v_1 + 3 A = sigma**2 (20 d_1 - 8 v_n + a_n H)
+    - mu**2 (20 d_0 - 8 v_0 - a_0 h)``,
+
+    ``-16 (mu**3 + sigma**3) v_1 + 3 (mu - sigma) A = sigma**3 (14 v_n - 30 d_1 - 2 a_n H)
+    - mu**3 (30 d_0 - 14 v_0 - 2 a_0 h)``:
+
+    every coefficient of order 1, and the determinant is 12 for any ``h``, ``H``.
+    """
+    h0, h1 = float(h[0]), float(h[1])
+    mu, sigma = h1 / (h0 + h1), h0 / (h0 + h1)
+    a11, a21, a22 = 12.0 * (sigma - mu), -16.0 * (mu**3 + sigma**3), 3.0 * (mu - sigma)
+    b1 = sigma**2 * (20.0 * d[1] - 8.0 * vn + an * h1) - mu**2 * (20.0 * d[0] - 8.0 * v0 - a0 * h0)
+    b2 = sigma**3 * (14.0 * vn - 30.0 * d[1] - 2.0 * an * h1) - mu**3 * (
+        30.0 * d[0] - 14.0 * v0 - 2.0 * a0 * h0
+    )
+    det = a11 * a22 - 3.0 * a21  # = 12
+    v1 = (b1 * a22 - 3.0 * b2) / det
+    big_a = (a11 * b2 - a21 * b1) / det
+    return v1, big_a / (h0 * mu)
 
 
 def _extra_knots(
