@@ -28,6 +28,7 @@ from numpy.typing import NDArray
 
 from . import _kernels
 from ._quadrature import gauss_legendre
+from ._subcells import subcell_bounds
 from .exceptions import InputError
 
 __all__ = [
@@ -567,9 +568,13 @@ def _sampled_extremes(
     cell (Rolle) and lies within ``2 * M3 * delta**3`` of its end values, where
     ``delta`` is the cell width and ``M3`` the block's bound of
     ``|derivative r + 3|`` over the segment (`SegmentBlock.derivative_bound`; twice
-    the largest sampled value for a family without one); how far such cells could
-    reach beyond the reported
-    extreme is returned as the accuracy (usually 0). Returns per order
+    the largest sampled value for a family without one). Such "suspect" cells are
+    cut into ``SUBCELLS`` sub-cells and bounded by Taylor's theorem from each
+    sub-cell's value, slope and curvature (:func:`~splinetraj._subcells.subcell_bounds`:
+    the remainder ``M3 d**3 / 6`` is ``12 * SUBCELLS**3`` times smaller than the cell's
+    bound); how far they could reach beyond the reported extreme is returned as the
+    accuracy (usually 0; since issue 16 at most ~1e-7 of the peak at flat extrema, was
+    1.9 %). Returns per order
     ``(max_value, max_x, min_value, min_x, accuracy)``.
     """
     n_seg = rows.size
@@ -654,15 +659,13 @@ def _sampled_extremes(
         d2v = vals[r + 2].reshape(n_seg, n_s, n_j)
         near = (np.abs(dv) <= m3 * delta**2 / 2.0) & (np.abs(d2v) <= m3 * delta)
         suspect = ~change & near[:, :-1] & near[:, 1:]
-        bump = 2.0 * m3 * delta**3
-        reach_hi = np.where(suspect, np.maximum(v[:, :-1], v[:, 1:]) + bump, -np.inf).max(axis=1)
-        reach_lo = np.where(suspect, np.minimum(v[:, :-1], v[:, 1:]) - bump, np.inf).min(axis=1)
+        max_t = np.take_along_axis(cx, i_hi, 1)[:, 0]
+        min_t = np.take_along_axis(cx, i_lo, 1)[:, 0]
+        reach_hi = np.full((n_seg, n_j), -np.inf)
+        reach_lo = np.full((n_seg, n_j), np.inf)
+        if suspect.any():
+            subcell_bounds(block, rows, h, r, suspect, m3[:, 0, :], n_s,
+                           (max_v, max_t, min_v, min_t), reach_hi, reach_lo)
         accuracy = np.maximum(np.maximum(reach_hi - max_v, 0.0), np.maximum(min_v - reach_lo, 0.0))
-        out[r] = (
-            max_v,
-            np.take_along_axis(cx, i_hi, 1)[:, 0],
-            min_v,
-            np.take_along_axis(cx, i_lo, 1)[:, 0],
-            accuracy,
-        )
+        out[r] = (max_v, max_t, min_v, min_t, accuracy)
     return out

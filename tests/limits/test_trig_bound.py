@@ -1,0 +1,31 @@
+"""The sub-cell Taylor bound on sampled (trigonometric) extremes (issue 16)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from splinetraj import Limits, check_limits, scale_to_limits
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_uniform_scaling_of_trig_ends_at_the_limit(seed: int) -> None:
+    """Issue 16: check_limits' accuracy bound for trigonometric blocks was up to 1.9 % of
+    the peak at flat extrema, so uniform scaling (which inflates by it) ended 1-1.2 %
+    below the limit; with the sub-cell Taylor bound it ends within 1e-6 of it (and never
+    above: dense sampling)."""
+    from splinetraj import trig_spline
+
+    rng = np.random.default_rng(seed)
+    t = np.cumsum(np.r_[0, rng.uniform(0.5, 2, 5)])
+    traj = trig_spline(t, rng.uniform(-1, 1, (6, 2)), order=4)
+    for lim in (Limits(max_velocity=0.5, max_acceleration=0.7, max_jerk=2.0),
+                Limits(max_velocity=1.0, max_acceleration=0.7, max_jerk=1.3)):
+        out = scale_to_limits(traj, lim, shrink=True)
+        tt = np.linspace(out.t_start, out.t_end, 100_001)
+        used = max(float(np.abs(out.evaluate(tt, r)).max()) / float(getattr(lim, name))
+                   for r, name in ((1, "max_velocity"), (2, "max_acceleration"), (3, "max_jerk")))
+        assert 1.0 - 1e-6 <= used <= 1.0 + 1e-12
+        acc = check_limits(out, lim).extremes
+        for e in acc.values():
+            assert float((e.accuracy.max(axis=0) / e.peak).max()) < 1e-6
