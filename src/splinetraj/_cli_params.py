@@ -12,8 +12,13 @@ import click
 import numpy as np
 
 from .io import SavedTrajectory
+from .trajectory import Trajectory
 
-__all__ = ["FLOATS", "NAMES", "POSITIVE", "TRAJ_PATH", "OUT_PATH"]
+__all__ = ["FLOATS", "NAMES", "POSITIVE", "FINITE", "TRAJ_PATH", "OUT_PATH", "MAX_SAMPLES"]
+
+#: Most samples (or ROS points) one command computes and writes: a resource bound
+#: (1e7 rows of a CSV with 7 joints are about 2.5 GB), reported as a bad option value.
+MAX_SAMPLES = 10_000_000
 
 
 class FloatList(click.ParamType):
@@ -36,6 +41,28 @@ class FloatList(click.ParamType):
         return tuple(out)
 
 
+class FiniteFloat(click.ParamType):
+    """A finite float (NaN and infinities refused), optionally bounded below."""
+
+    name = "FLOAT"
+
+    def __init__(self, minimum: float | None = None, *, min_open: bool = False) -> None:
+        self.minimum = minimum
+        self.min_open = min_open
+
+    def convert(self, value: Any, param: Any, ctx: Any) -> float:
+        try:
+            x = float(value)
+        except (TypeError, ValueError, OverflowError):
+            self.fail(f"{value!r} is not a number", param, ctx)
+        if not math.isfinite(x):
+            self.fail(f"{value!r} is not a finite number", param, ctx)
+        lo = self.minimum
+        if lo is not None and (x < lo or (self.min_open and x == lo)):
+            self.fail(f"{value!r} must be {'>' if self.min_open else '>='} {lo:g}", param, ctx)
+        return x
+
+
 class NameList(click.ParamType):
     """``shoulder,elbow`` -> tuple of distinct non-empty names."""
 
@@ -54,7 +81,8 @@ class NameList(click.ParamType):
 
 FLOATS = FloatList()
 NAMES = NameList()
-POSITIVE = click.FloatRange(min=0.0, min_open=True)
+POSITIVE = FiniteFloat(0.0, min_open=True)
+FINITE = FiniteFloat()
 TRAJ_PATH = click.Path(exists=True, dir_okay=False, path_type=Path)
 OUT_PATH = click.Path(dir_okay=False, path_type=Path)
 
@@ -110,3 +138,40 @@ def _unit(saved: SavedTrajectory, override: str | None) -> str:
             f"{saved.source} does not record its position unit; pass --unit rad|deg"
         )
     return unit
+
+
+def _check_rate(traj: Trajectory, rate: float, option: str = "--rate") -> None:
+    """Refuse a rate that gives more than MAX_SAMPLES samples over `traj` (exit 2)."""
+    count = traj.duration * rate + 2.0
+    if not count <= MAX_SAMPLES:
+        raise click.BadParameter(
+            f"{rate:g} Hz over {traj.duration:g} s gives {count:.3g} samples; at most "
+            f"{MAX_SAMPLES:.0e} per command (lower the rate)",
+            param_hint=option,
+        )
+
+
+def _check_via_index(traj: Trajectory, index: int) -> None:
+    """Refuse a --index that is not a replaceable via point of `traj` (exit 2)."""
+    n_knots = traj.knot_times.size
+    if not (1 <= index <= n_knots - 1 or -(n_knots - 1) <= index <= -1):
+        raise click.BadParameter(
+            f"{index} is not a via point that can be replaced: TRAJ has {n_knots} via points "
+            f"(use 1..{n_knots - 1}, or -1 for the final one)",
+            param_hint="--index",
+        )
+
+
+def _load_limits(path: Path, saved: SavedTrajectory, unit: str | None) -> dict[str, Any]:
+    from .io import read_limits
+
+    return read_limits(path, saved.trajectory.n_joints, unit)
+
+
+def _unit_for_plot(saved: SavedTrajectory, unit: str | None) -> str | None:
+    if unit is not None and saved.unit is not None and unit != saved.unit:
+        raise click.BadParameter(
+            f"{saved.source} records unit {saved.unit!r}; nothing is converted",
+            param_hint="--unit",
+        )
+    return unit or saved.unit

@@ -3,8 +3,10 @@
 Argument parsing and file handling only; the numerics live in the library.
 Exit codes: 0 success, 1 failure (malformed file content, planning error,
 limits exceeded, a missing optional part), 2 usage error (unknown command or
-option, bad option value, missing file). Expected errors print one line
-``Error: ...`` naming the file and line/field, never a traceback.
+option, bad option value - NaN, infinite, out of range, or more samples than
+:data:`MAX_SAMPLES` - missing file). Expected errors print one line
+``Error: ...`` naming the file and line/field, never a traceback; an unexpected
+one prints ``Error: internal error ...`` (please report it) and exits 1.
 
 Run ``splinetraj --help`` and ``splinetraj COMMAND --help``; docs/cli.md has a
 worked example.
@@ -22,20 +24,26 @@ import numpy as np
 
 from . import __version__
 from ._cli_params import (
+    FINITE,
     FLOATS,
+    MAX_SAMPLES,
     NAMES,
     OUT_PATH,
     POSITIVE,
     TRAJ_PATH,
+    FiniteFloat,
+    _check_rate,
     _check_suffix,
+    _check_via_index,
+    _load_limits,
     _names,
     _per_joint,
     _unit,
+    _unit_for_plot,
 )
 from ._validation import fmt
 from .exceptions import SplinetrajError
 from .io import (
-    SavedTrajectory,
     ViaPoints,
     atomic_open,
     load_trajectory,
@@ -46,7 +54,7 @@ from .io import (
 from .plotting import trajectory_figure
 from .trajectory import Trajectory
 
-__all__ = ["main", "cli"]
+__all__ = ["main", "cli", "MAX_SAMPLES"]
 
 #: Paper's Example I: knots in degrees, equal intervals of 2 s.
 EXAMPLE_I_POSITIONS = (120.0, 60.0, 80.0, 120.0, 0.0)
@@ -157,6 +165,7 @@ def _write_trajectory_output(
         save_trajectory(out, traj, joint_names=names, unit=unit)
         _say(f"wrote trajectory (saved format) to {out}")
     else:
+        _check_rate(traj, rate if rate is not None else 100.0)
         n = write_samples(
             out, traj, rate if rate is not None else 100.0, joint_names=names, unit=unit,
             progress=_progress_enabled(),
@@ -307,6 +316,7 @@ def sample(traj_file: Path, rate: float, out: Path) -> int:
     """
     _check_suffix(out, (".csv", ".json"))
     saved = load_trajectory(traj_file)
+    _check_rate(saved.trajectory, rate)
     n = write_samples(
         out, saved.trajectory, rate, joint_names=_names(saved, None), unit=saved.unit,
         progress=_progress_enabled(),
@@ -364,6 +374,7 @@ def export_ros(
 
     _check_suffix(out, (".yaml", ".yml", ".json"))
     saved = load_trajectory(traj_file)
+    _check_rate(saved.trajectory, rate)
     names = _names(saved, joint_names)
     u = _unit(saved, unit)
     tol = DEFAULT_TOLERANCE if tolerance is None else tolerance
@@ -402,7 +413,7 @@ def export_ros(
     "--position", type=FLOATS, required=True,
     help="New knot position in TRAJ's unit, one per joint (comma-separated).",
 )
-@click.option("--now", type=float, required=True, help="Current time of the motion, s.")
+@click.option("--now", type=FINITE, required=True, help="Current time of the motion, s.")
 @click.option(
     "--order", type=click.IntRange(3, 4), default=4, show_default=True,
     help="Trigonometric order: 3 (continuous acceleration) or 4 (continuous jerk).",
@@ -440,6 +451,7 @@ def replan(
 
     saved = load_trajectory(traj_file)
     traj = saved.trajectory
+    _check_via_index(traj, index)
     pos = cast(np.ndarray, _per_joint(position, traj.n_joints, "--position"))
     new = replace_via_point(
         traj, index, pos if not traj.scalar_joint else float(pos[0]), now=now, order=order,
@@ -451,12 +463,6 @@ def replan(
     )
     _write_trajectory_output(out, new, _names(saved, None), saved.unit, rate)
     return 0
-
-
-def _load_limits(path: Path, saved: SavedTrajectory, unit: str | None) -> dict[str, Any]:
-    from .io import read_limits
-
-    return read_limits(path, saved.trajectory.n_joints, unit)
 
 
 @cli.command()
@@ -510,15 +516,6 @@ def plot(traj_files: tuple[Path, ...], out: Path, limits_file: Path | None, unit
         f"position..jerk) to {out}"
     )
     return 0
-
-
-def _unit_for_plot(saved: SavedTrajectory, unit: str | None) -> str | None:
-    if unit is not None and saved.unit is not None and unit != saved.unit:
-        raise click.BadParameter(
-            f"{saved.source} records unit {saved.unit!r}; nothing is converted",
-            param_hint="--unit",
-        )
-    return unit or saved.unit
 
 
 @cli.command()
@@ -609,9 +606,9 @@ def reproduce(out_dir: Path) -> int:
               help="Arm model (repeatable; default: all three).")
 @click.option("--examples", type=NAMES, default=None,
               help="Comma list of the paper's examples I..VIII and/or 'multi' (default all).")
-@click.option("--rate", type=click.FloatRange(min=1.0), default=1000.0, show_default=True,
+@click.option("--rate", type=FiniteFloat(1.0), default=1000.0, show_default=True,
               help="Control rate, Hz (a whole number of 1 ms physics steps).")
-@click.option("--settle", type=click.FloatRange(min=0.0), default=1.5, show_default=True,
+@click.option("--settle", type=FiniteFloat(0.0), default=1.5, show_default=True,
               help="Seconds simulated after each motion (residual vibration).")
 @click.option("--figures/--no-figures", default=True, show_default=True,
               help="Write error and torque figures per model and case.")
@@ -682,6 +679,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     except OSError as exc:
         name = exc.filename if exc.filename is not None else ""
         click.echo(f"Error: {name}: {exc.strerror or exc}", err=True)
+        return 1
+    except (MemoryError, RecursionError) as exc:
+        click.echo(f"Error: out of resources ({type(exc).__name__}); the input is too large "
+                   "or too deeply nested", err=True)
+        return 1
+    except Exception as exc:  # a bug: say so in one line rather than a traceback
+        click.echo(f"Error: internal error (please report it): {type(exc).__name__}: {exc}",
+                   err=True)
         return 1
     if isinstance(rv, int):
         return rv
