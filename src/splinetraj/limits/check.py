@@ -206,21 +206,26 @@ def check_limits(trajectory: Trajectory, limits: Limits, *, rtol: float = 1e-12)
         if lo is None or hi is None:  # cannot happen: `orders` hold limited ones only
             continue
         usage = _position_usage(e, lo, hi) if r == 0 else _usage(e, lo, hi)
+        # Non-finite values never pass: NaN compares False, so it is flagged explicitly.
+        bad_hi, bad_lo = ~np.isfinite(e.max_value), ~np.isfinite(e.min_value)
+        usage = np.where(bad_hi | bad_lo, np.inf, usage)
         extremes[q] = e
         ratios[q] = readonly(usage)
         if r == 0:
             slack = rtol * 0.5 * (hi - lo)
-            up = e.max_value > hi + slack
-            down = e.min_value < lo - slack
+            up = (e.max_value > hi + slack) | bad_hi
+            down = (e.min_value < lo - slack) | bad_lo
         else:
-            up = e.max_value > hi * (1.0 + rtol)
-            down = e.min_value < lo * (1.0 + rtol)
+            up = (e.max_value > hi * (1.0 + rtol)) | bad_hi
+            down = (e.min_value < lo * (1.0 + rtol)) | bad_lo
         for side_mask, val, tim, lim_arr in (
             (up, e.max_value, e.max_time, hi),
             (down, e.min_value, e.min_time, lo),
         ):
             for s, j in zip(*np.nonzero(side_mask), strict=True):
-                if r == 0:
+                if not np.isfinite(val[s, j]):
+                    ratio = np.inf
+                elif r == 0:
                     ratio = abs(val[s, j] - 0.5 * (hi[j] + lo[j])) / (0.5 * (hi[j] - lo[j]))
                 else:
                     ratio = val[s, j] / lim_arr[j]

@@ -1,4 +1,4 @@
-"""The sub-cell Taylor bound on sampled (trigonometric) extremes (issue 16)."""
+"""check_limits after issue 16: the sub-cell Taylor bound on sampled extremes; NaN fails."""
 
 from __future__ import annotations
 
@@ -29,3 +29,21 @@ def test_uniform_scaling_of_trig_ends_at_the_limit(seed: int) -> None:
         acc = check_limits(out, lim).extremes
         for e in acc.values():
             assert float((e.accuracy.max(axis=0) / e.peak).max()) < 1e-6
+
+
+def test_nan_is_a_violation() -> None:
+    """Issue 16: a trajectory with a NaN coefficient fails the check (ratio inf)
+    instead of passing (NaN compares False against every limit)."""
+    import math
+
+    from splinetraj import Trajectory
+    from splinetraj.segments import PolynomialBlock
+
+    c = np.zeros((2, 4, 1))
+    c[1, 1, 0] = math.nan
+    traj = Trajectory(np.array([0.0, 1.0, 2.0]), (PolynomialBlock(c),),
+                      np.zeros(2, dtype=np.intp), np.arange(2, dtype=np.intp), scalar_joint=True)
+    report = check_limits(traj, Limits(max_velocity=1.0, min_position=-1.0, max_position=1.0))
+    assert not report.ok
+    assert report.max_ratio() == math.inf
+    assert {v.quantity for v in report.violations} == {"position", "velocity"}
