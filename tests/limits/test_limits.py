@@ -425,7 +425,8 @@ def test_per_interval_repairs_a_timing_the_fixed_point_leaves_short() -> None:
     never = ~np.array(info["ever_violated"])
     assert never.any() and np.all(np.array(info["interval_factors"])[never] == 1.0)
     np.testing.assert_allclose(np.diff(out.knot_times)[never], np.diff(t)[never], rtol=1e-14)
-    assert np.all(np.diff(out.knot_times) >= np.diff(t) * (1 - 1e-15))
+    # (differences of knot times near 10 s carry ~2e-15 s of rounding)
+    assert np.all(np.diff(out.knot_times) >= np.diff(t) * (1 - 1e-14))
 
 
 def test_per_interval_with_shrink_reaches_every_interval_at_a_limit() -> None:
