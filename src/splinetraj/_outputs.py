@@ -187,6 +187,10 @@ class TrajectoryOutputs:
             data = json.loads(text)
         except json.JSONDecodeError as exc:
             raise FileFormatError(f"not valid JSON: {exc}") from None
+        except RecursionError:
+            raise FileFormatError("not valid JSON: nested too deeply") from None
+        except ValueError as exc:  # e.g. an integer literal over Python's 4300-digit limit
+            raise FileFormatError(f"not valid JSON: {str(exc).split(';')[0]}") from None
         return cls.from_dict(data)
 
 

@@ -20,7 +20,15 @@ from numpy.typing import NDArray
 
 from .exceptions import FileFormatError
 
-__all__ = ["UNITS", "ViaPoints", "read_structured"]
+__all__ = ["UNITS", "ViaPoints", "read_structured", "parse_json", "parse_yaml",
+           "MAX_DEPTH", "MAX_FILE_BYTES"]
+
+#: Deepest nesting of YAML sequences/mappings accepted in an input file (libyaml's
+#: composer recurses in C: deeper input would crash the process).
+MAX_DEPTH = 32
+
+#: Largest input file (via points, limits, saved trajectory) read, bytes.
+MAX_FILE_BYTES = 256 * 2**20
 
 FloatArray = NDArray[np.float64]
 
@@ -71,6 +79,12 @@ class ViaPoints:
 
 
 def _read_text(p: Path) -> str:
+    size = p.stat().st_size
+    if size > MAX_FILE_BYTES:
+        raise FileFormatError(
+            f"{p}: the file is {size / 2**20:.0f} MiB; input files are limited to "
+            f"{MAX_FILE_BYTES // 2**20} MiB"
+        )
     try:
         return p.read_text(encoding="utf-8-sig")
     except UnicodeDecodeError as exc:
@@ -83,27 +97,70 @@ def read_structured(path: str | os.PathLike[str]) -> Any:
     Raises
     ------
     FileFormatError
-        A syntax error, naming the file and line.
+        A syntax error, naming the file and line; a file over :data:`MAX_FILE_BYTES`,
+        nesting deeper than :data:`MAX_DEPTH` (YAML) or than the JSON parser's stack,
+        YAML aliases, integers over 4300 digits.
     """
     p = Path(path)
     text = _read_text(p)
     if p.suffix.lower() == ".json":
-        try:
-            return json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise FileFormatError(
-                f"{p}: line {exc.lineno}, column {exc.colno}: invalid JSON: {exc.msg}"
-            ) from None
+        return parse_json(text, str(p))
+    return parse_yaml(text, str(p))
+
+
+def parse_json(text: str | bytes | bytearray, where: str) -> Any:
+    """Parse untrusted JSON text: syntax errors name the line and column; nesting
+    beyond the parser's stack and integers of over 4300 digits are refused."""
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise FileFormatError(
+            f"{where}: line {exc.lineno}, column {exc.colno}: invalid JSON: {exc.msg}"
+        ) from None
+    except RecursionError:
+        raise FileFormatError(f"{where}: invalid JSON: nested too deeply") from None
+    except ValueError as exc:  # e.g. an integer literal over Python's 4300-digit limit
+        raise FileFormatError(f"{where}: invalid JSON: {str(exc).split(';')[0]}") from None
+
+
+def parse_yaml(text: str, where: str) -> Any:
+    """Parse untrusted YAML text with the safe loader, after a pass over its events
+    that refuses nesting deeper than :data:`MAX_DEPTH` (libyaml's composer recurses
+    in C and crashes the process on deep input) and aliases (``*name``: a few lines
+    can expand to billions of values)."""
     import yaml
 
+    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml when available
     try:
-        # The libyaml SafeLoader when available (same safe tag set, much faster).
-        return yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+        depth = 0
+        for event in yaml.parse(text, Loader=loader):
+            if isinstance(event, (yaml.SequenceStartEvent, yaml.MappingStartEvent)):
+                depth += 1
+                if depth > MAX_DEPTH:
+                    raise FileFormatError(
+                        f"{where}: {_yaml_where(event)}invalid YAML: nested deeper than "
+                        f"{MAX_DEPTH} levels"
+                    )
+            elif isinstance(event, (yaml.SequenceEndEvent, yaml.MappingEndEvent)):
+                depth -= 1
+            elif isinstance(event, yaml.AliasEvent):
+                raise FileFormatError(
+                    f"{where}: {_yaml_where(event)}invalid YAML: aliases (*{event.anchor}) are "
+                    "not accepted in splinetraj files; write the values out"
+                )
+        return yaml.load(text, Loader=loader)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
+        at = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
         problem = getattr(exc, "problem", None) or str(exc)
-        raise FileFormatError(f"{p}: {where}invalid YAML: {problem}") from None
+        raise FileFormatError(f"{where}: {at}invalid YAML: {problem}") from None
+    except ValueError as exc:  # e.g. an integer over Python's 4300-digit limit
+        raise FileFormatError(f"{where}: invalid YAML: {str(exc).split(';')[0]}") from None
+
+
+def _yaml_where(event: Any) -> str:
+    mark = getattr(event, "start_mark", None)
+    return f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
 
 
 def _check_unit(value: Any, where: str) -> str:
@@ -161,7 +218,10 @@ def _parse_via_csv(p: Path, unit: str | None, lines: list[str], bar: Any) -> Via
                     )
                 declared = u
             continue
-        cells = next(csv.reader([raw]))
+        try:
+            cells = next(csv.reader([raw]))
+        except csv.Error as exc:  # e.g. a field over csv.field_size_limit() characters
+            raise FileFormatError(f"{p}: line {lineno}: malformed CSV: {exc}") from None
         if header is None:
             header, header_line = [c.strip() for c in cells], lineno
             declared = _csv_header(header, p, lineno, declared, names)
@@ -282,7 +342,12 @@ def _field_scalar(value: Any, name: str, p: Path, *, inf: float = 0.0) -> float:
     where = f"{p}: field `{name}`"
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise FileFormatError(f"{where}: non-numeric value {value!r}")
-    x = float(value)
+    try:
+        x = float(value)
+    except OverflowError:
+        raise FileFormatError(
+            f"{where}: a {len(str(abs(value)))}-digit integer is out of range"
+        ) from None
     if not math.isfinite(x) and not (inf != 0.0 and x == inf):
         raise FileFormatError(f"{where}: non-finite value {value!r}")
     return x
