@@ -8,6 +8,7 @@ downstream ever sees a NaN, a repeated time or a mismatched shape.
 from __future__ import annotations
 
 import bisect
+import reprlib
 from collections.abc import Iterable
 from typing import Any
 
@@ -24,6 +25,12 @@ __all__ = [
     "as_choice",
     "as_finite_scalar",
 ]
+
+
+_short = reprlib.Repr()
+_short.maxstring = _short.maxother = 60
+_short.maxlist = _short.maxtuple = 6
+_short.maxlevel = 3
 
 
 def _first_bad(mask: NDArray[np.bool_]) -> tuple[int, ...]:
@@ -56,12 +63,61 @@ def _index_str(index: tuple[int, ...]) -> str:
 
 
 def as_float_array(value: ArrayLike, name: str) -> NDArray[np.float64]:
-    """Convert to a float64 array, naming `name` if that is impossible."""
+    """Convert real numbers (a scalar or a rectangular array) to float64, naming `name`
+    if that is impossible: strings, booleans, complex numbers and ragged lists are
+    refused rather than coerced (numpy would parse ``"1.5"``, take ``True`` as 1 and
+    drop imaginary parts)."""
+    if value is None or isinstance(value, (str, bytes, bool, np.bool_)):
+        raise InputError(f"`{name}` must be numeric (real numbers); got {value!r}")
     try:
-        arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"`{name}` must be numeric; got {value!r} ({exc})") from None
-    return arr
+        arr = np.asarray(value)
+    except (TypeError, ValueError, OverflowError, RecursionError) as exc:
+        raise InputError(
+            f"`{name}` must be numeric (a real number or a rectangular array); got "
+            f"{_short.repr(value)} ({exc})"
+        ) from None
+    kind = arr.dtype.kind
+    if kind == "f" and arr.dtype == np.float64:
+        return arr
+    if kind in "fiu":
+        return arr.astype(np.float64)
+    if kind == "O":
+        try:
+            return arr.astype(np.float64)
+        except (TypeError, ValueError, OverflowError) as exc:
+            raise InputError(
+                f"`{name}` must be numeric (real numbers); got {_short.repr(value)} ({exc})"
+            ) from None
+    what = {"c": "complex", "b": "boolean", "U": "text", "S": "bytes"}.get(kind, str(arr.dtype))
+    raise InputError(
+        f"`{name}` must be numeric (real numbers); got {what} data {_short.repr(value)}"
+    )
+
+
+def as_time(value: Any, name: str = "t") -> float:
+    """One time in seconds: a real scalar, not NaN (infinite times are left to the
+    domain check). The control-loop path: a float or int costs one type test."""
+    if type(value) is float or type(value) is int:
+        x = float(value)
+    else:
+        arr = as_float_array(value, name)
+        if arr.ndim != 0:
+            raise InputError(f"`{name}` must be one time (a scalar); got shape {arr.shape}")
+        x = float(arr)
+    if x != x:
+        raise InputError(f"`{name}` must not be NaN; got {name}=nan")
+    return x
+
+
+def as_integer(value: Any, name: str, lo: int | None = None, hi: int | None = None) -> int:
+    """An integer (not a bool, not a float) in ``lo..hi`` (inclusive, where given)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise InputError(f"`{name}` must be an integer; got {value!r}")
+    k = int(value)
+    if (lo is not None and k < lo) or (hi is not None and k > hi):
+        rng = f"{'' if lo is None else lo}..{'' if hi is None else hi}"
+        raise InputError(f"`{name}` must be in {rng}; got {k}")
+    return k
 
 
 def check_finite(arr: NDArray[np.float64], name: str) -> None:
@@ -236,7 +292,7 @@ def as_sample_times(
 ) -> tuple[NDArray[np.float64], bool]:
     """Validate evaluation times against the domain ``[t0, tn]``: returns the flat
     float array (clipped with ``outside='hold'``) and whether `t` was a scalar."""
-    arr = np.asarray(t, dtype=np.float64)
+    arr = as_float_array(t, "t")
     scalar = arr.ndim == 0
     if arr.ndim > 1:
         raise InputError(f"`t` must be a scalar or 1-D; got shape {arr.shape}")
@@ -266,13 +322,22 @@ def as_segment_times(
     (``Trajectory.evaluate_segment``): returns ``(segment, local_time, scalar)``, 1-D,
     broadcast against each other, the times C-contiguous."""
     seg = np.asarray(segment)
-    x = np.asarray(local_time, dtype=np.float64)
+    if seg.dtype.kind not in "iu" or seg.ndim > 1:
+        raise InputError(
+            f"`segment` must be an integer or a 1-D array of integers; got {segment!r}"
+        )
+    x = as_float_array(local_time, "local_time")
+    if x.ndim > 1:
+        raise InputError(f"`local_time` must be a scalar or 1-D; got shape {x.shape}")
     scalar = seg.ndim == 0 and x.ndim == 0
     seg, x = np.atleast_1d(seg), np.atleast_1d(x)
     if seg.shape != x.shape:
+        if seg.size != 1 and x.size != 1:
+            raise InputError(
+                f"`segment` and `local_time` must have the same length (or one be a "
+                f"scalar); got {seg.size} and {x.size}"
+            )
         seg, x = np.broadcast_arrays(seg, x)
-    if seg.ndim != 1 or seg.dtype.kind not in "iu":
-        raise InputError(f"`segment` must be integer indices; got {segment!r}")
     n = breaks.shape[0] - 1
     bad_seg = (seg < 0) | (seg >= n)
     if bad_seg.any():

@@ -30,10 +30,12 @@ from ._validation import (
     as_derivative_order,
     as_finite_scalar,
     as_float_array,
+    as_integer,
     as_sample_times,
     as_segment_tables,
     as_segment_times,
     as_splice_times,
+    as_time,
     fmt,
 )
 from .exceptions import InputError, TimeDomainError
@@ -378,7 +380,7 @@ class Trajectory(TrajectoryOutputs):
             return self._shape(val, scalar)
         outside = as_choice(outside, "outside", ("raise", "hold"))
         tt, scalar = self._times(t, outside)
-        t_raw = np.asarray(t, dtype=np.float64).reshape(-1)
+        t_raw = as_float_array(t, "t").reshape(-1)
         (val,) = self._eval_located(tt, self._locate(tt), (d,))
         if d > 0:
             val[(t_raw < self._breaks[0]) | (t_raw > self._breaks[-1])] = 0.0
@@ -387,7 +389,7 @@ class Trajectory(TrajectoryOutputs):
     def _evaluate(self, t: ArrayLike, derivatives: Sequence[int]) -> tuple[list[FloatArray], bool]:
         """Evaluate `derivatives` at `t` (domain enforced); fast path for one block."""
         if self._single:
-            arr = np.asarray(t, dtype=np.float64)
+            arr = as_float_array(t, "t")
             if arr.ndim <= 1:
                 scalar = arr.ndim == 0
                 flat = np.ascontiguousarray(arr.reshape(-1))
@@ -441,7 +443,9 @@ class Trajectory(TrajectoryOutputs):
         >>> cubic_spline([0, 1, 2], [0, 1, 0]).state(1.0).round(6).tolist()
         [1.0, 0.0, -6.0, 12.0]
         """
-        tf = float(t)
+        tf = as_time(t)
+        if type(max_derivative) is not int or max_derivative < 0:
+            max_derivative = as_derivative_order(max_derivative, "max_derivative")
         if self._single:
             out = self._blocks[0].state_at(self._breaks, tf, max_derivative)
             if out is not None and out.shape[0]:
@@ -533,19 +537,15 @@ class Trajectory(TrajectoryOutputs):
         Returns ``(max_derivative + 1, n_joints)`` (joint axis kept).
         """
         n = self.n_segments
+        side = as_choice(side, "side", ("left", "right"))
+        m = as_derivative_order(max_derivative, "max_derivative")
         if side == "left":
-            if not 1 <= index <= n:
-                raise InputError(f"`index` must be in 1..{n} for side='left'; got {index}")
+            index = as_integer(index, "index", 1, n)
             seg, x = index - 1, float(self._breaks[index] - self._breaks[index - 1])
-        elif side == "right":
-            if not 0 <= index <= n - 1:
-                raise InputError(f"`index` must be in 0..{n - 1} for side='right'; got {index}")
-            seg, x = index, 0.0
         else:
-            raise InputError(f"`side` must be 'left' or 'right'; got {side!r}")
-        return self._blocks[self._seg_block[seg]].state(
-            int(self._seg_index[seg]), x, max_derivative
-        )
+            index = as_integer(index, "index", 0, n - 1)
+            seg, x = index, 0.0
+        return self._blocks[self._seg_block[seg]].state(int(self._seg_index[seg]), x, m)
 
     # ------------------------------------------------------------ conversion
     def time_scaled(self, factor: float) -> Trajectory:
