@@ -172,7 +172,7 @@ def run(n_points: int, trials: int, seed: int) -> None:
                                     polish=False)
             elapsed_fixed = time.perf_counter() - t0
             same, _, _ = toppra_plan(traj.knot_times / traj.duration, q)
-            uni = scale_to_limits(make(t_init, q), lim)
+            uni = scale_to_limits(make(t_init, q), lim, shrink=True)
             r = rows[name]
             r["ratio"].append(traj.duration / dur_ref)
             r["ratio_same"].append(traj.duration / same)

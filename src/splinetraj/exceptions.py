@@ -17,6 +17,8 @@ __all__ = [
     "LimitsError",
     "InfeasibleLimitsError",
     "FileFormatError",
+    "SplinetrajWarning",
+    "UnlimitedQuantityWarning",
 ]
 
 
@@ -52,3 +54,14 @@ class InfeasibleLimitsError(SplinetrajError, RuntimeError):
 
 class FileFormatError(InputError):
     """A file is malformed; the message names the file, the line or field and the rule."""
+
+
+class SplinetrajWarning(UserWarning):
+    """Base class of the warnings splinetraj issues (filter them with
+    ``warnings.simplefilter("error", SplinetrajWarning)`` to make them errors)."""
+
+
+class UnlimitedQuantityWarning(SplinetrajWarning):
+    """A derivative is left unlimited where the result may depend on it: e.g. time
+    scaling against limits without an acceleration limit (the motion may get as
+    violent as the remaining limits allow)."""

@@ -47,3 +47,31 @@ def test_nan_is_a_violation() -> None:
     assert not report.ok
     assert report.max_ratio() == math.inf
     assert {v.quantity for v in report.violations} == {"position", "velocity"}
+
+
+def test_unlimited_acceleration_warns_and_shrink_default_is_the_same() -> None:
+    """Issue 16: UR5E has no acceleration limit; scaling against it warns, and shrink
+    defaults to False for every method (uniform was True): never faster than planned."""
+    import warnings
+
+    from splinetraj import cubic_spline
+    from splinetraj.exceptions import UnlimitedQuantityWarning
+    from splinetraj.robots import UR5E
+
+    t = [0.0, 2.5, 5.0, 7.5]
+    q = 0.1 * np.array([[0.0] * 6, [1.0, -1.0, 1.0, 0.5, 0.2, 0.0],
+                        [1.5, -0.5, 0.2, 0.0, 0.0, 1.0], [0.0] * 6])
+    traj = cubic_spline(t, q)  # slow: uniform could speed it up
+    with pytest.warns(UnlimitedQuantityWarning, match=r"acceleration of joint 0, joint 1"):
+        out = scale_to_limits(traj, UR5E)
+    assert out.duration == traj.duration
+    with pytest.warns(UnlimitedQuantityWarning):
+        fast = scale_to_limits(traj, UR5E, shrink=True)
+    assert fast.duration < traj.duration
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        scale_to_limits(traj, Limits(max_velocity=3.0, max_acceleration=10.0))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", UnlimitedQuantityWarning)
+        with pytest.raises(UnlimitedQuantityWarning):
+            scale_to_limits(traj, UR5E, method="per_interval")

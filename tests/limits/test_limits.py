@@ -356,7 +356,9 @@ def test_uniform_factor_is_the_exact_smallest() -> None:
     # shrink=False never speeds up a slow trajectory
     slow = traj.time_scaled(10 * k)
     assert scale_to_limits(slow, lim, shrink=False).duration == slow.duration
-    assert scale_to_limits(slow, lim).duration == pytest.approx(out.duration, rel=1e-12)
+    assert scale_to_limits(slow, lim).duration == slow.duration  # the default (issue 16)
+    assert scale_to_limits(slow, lim, shrink=True).duration == pytest.approx(
+        out.duration, rel=1e-12)
 
 
 def test_uniform_works_for_any_trajectory_and_keeps_the_path() -> None:
@@ -576,7 +578,7 @@ def problems(draw: Any) -> tuple[np.ndarray, np.ndarray, Limits, dict[str, Any]]
 def test_scaled_trajectories_meet_every_limit_at_1khz(problem: Any, method: str) -> None:
     t, q, lim, options = problem
     traj = cubic_spline(t, q, **options)
-    out = scale_to_limits(traj, lim, method=method)
+    out = scale_to_limits(traj, lim, method=method, shrink=method == "uniform")
     assert check_limits(out, lim).ok
     ok, worst = sampled_ok(out, lim)
     assert ok, worst

@@ -3,11 +3,13 @@ re-planning with the producer's method), and the producers' re-planner registry.
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 from numpy.typing import NDArray
 
 from .._validation import as_choice, as_finite_scalar
-from ..exceptions import InputError, LimitsError
+from ..exceptions import InputError, LimitsError, UnlimitedQuantityWarning
 from ..trajectory import Trajectory
 from .check import _as_limits, _as_trajectory, _raise_positions, _with_info
 from .extremes import _needed_factors
@@ -53,12 +55,12 @@ def scale_to_limits(
           stretched, re-planning with the producer's method and options each
           time, until every limit holds (see Notes).
     shrink : bool, optional
-        Whether the result may be faster than `trajectory`. Default: True for
-        ``'uniform'`` (``k < 1`` speeds up a slow trajectory), False for
-        ``'per_interval'`` (intervals are only lengthened, the paper's "increase
-        some of the spline times"). ``shrink=True`` with ``'per_interval'``
-        frees every interval: the search then looks for the shortest timing
-        through the via points with every interval at a limit.
+        Whether the result may be faster than `trajectory`. Default (None) False for
+        every method: the result is never faster than planned (intervals are only
+        lengthened, the paper's "increase some of the spline times"; until issue 16
+        ``'uniform'`` defaulted to True). ``shrink=True`` allows ``k < 1`` (uniform)
+        and with ``'per_interval'`` frees every interval: the search then looks for
+        the shortest timing through the via points with every interval at a limit.
     tolerance : float
         ``'per_interval'``: stop when every free interval uses at least
         ``1 - tolerance`` of its tightest limit. In (0, 0.5).
@@ -80,6 +82,13 @@ def scale_to_limits(
         the iterations and whether the search converged. Per interval, the
         producer's ``info['producer']``/``info['options']`` are kept, so the
         result can be scaled again.
+
+    Warns
+    -----
+    UnlimitedQuantityWarning
+        When `limits` leave the acceleration of some joint unlimited (a warning, not a
+        refusal: robots.UR5E publishes no acceleration limit, and velocity-only scaling
+        is a legitimate request; but the result may accelerate arbitrarily hard).
 
     Raises
     ------
@@ -188,9 +197,10 @@ def scale_to_limits(
             "for time scaling"
         )
     if shrink is None:
-        shrink = method == "uniform"
+        shrink = False  # the same default for every method: never faster than planned
     elif not isinstance(shrink, (bool, np.bool_)):
         raise InputError(f"`shrink` must be a bool or None; got {shrink!r}")
+    _warn_unlimited(lim, traj)
     tol = as_finite_scalar(tolerance, "tolerance", positive=True)
     if tol >= 0.5:
         raise InputError(f"`tolerance` must be in (0, 0.5); got {tol!r}")
@@ -203,6 +213,22 @@ def scale_to_limits(
     if method == "uniform":
         return _scale_uniform(traj, lim, bool(shrink))
     return _scale_per_interval(traj, lim, bool(shrink), tol, int(max_iterations), polish)
+
+
+def _warn_unlimited(lim: Limits, traj: Trajectory) -> None:
+    """Warn when acceleration is left unlimited for some joint: the scaling then only
+    sees velocity (and jerk) and may return an arbitrarily violent motion."""
+    acc = lim.upper("acceleration", traj.n_joints)
+    free = np.arange(traj.n_joints) if acc is None else np.flatnonzero(~np.isfinite(acc))
+    if free.size:
+        names = ", ".join(f"joint {int(j)}" for j in free[:6])
+        warnings.warn(
+            f"`limits` leave the acceleration of {names} unlimited: the scaled trajectory "
+            "may accelerate as hard as the other limits allow; give `max_acceleration` "
+            "(robots.UR5E has none published)",
+            UnlimitedQuantityWarning,
+            stacklevel=3,
+        )
 
 
 def _scale_uniform(traj: Trajectory, lim: Limits, shrink: bool) -> Trajectory:
