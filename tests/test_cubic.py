@@ -337,3 +337,10 @@ def test_quintic_ends_continuity_spread_intervals(exps, seed, n_joints):
     q = rng.standard_normal((t.size, n_joints)) * 10
     v0, vn, a0, an = (rng.standard_normal(n_joints) for _ in range(4))
     _quintic_continuity(t, q, v0, vn, a0, an)
+
+
+def test_unknown_acceleration_method_is_refused_without_accelerations():
+    """Issue 16: `acceleration_method='bogus'` was ignored when no end accelerations
+    were given."""
+    with pytest.raises(InputError, match="acceleration_method"):
+        cubic_spline([0, 1, 2], [0, 1, 0], acceleration_method="bogus")

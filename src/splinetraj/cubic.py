@@ -86,7 +86,8 @@ def cubic_spline(
     InputError
         Non-increasing, repeated or non-finite times; NaN or infinite positions
         or boundary values; mismatched shapes; fewer than two knots; only one of
-        the end accelerations; an unknown `acceleration_method`.
+        the end accelerations; an unknown `acceleration_method` (checked whether or
+        not end accelerations are given).
 
     Notes
     -----
@@ -115,6 +116,7 @@ def cubic_spline(
     nj = q.shape[1]
     v0 = as_boundary(start_velocity, nj, "start_velocity")
     vn = as_boundary(end_velocity, nj, "end_velocity")
+    method = as_choice(acceleration_method, "acceleration_method", ACCELERATION_METHODS)
     if (start_acceleration is None) != (end_acceleration is None):
         missing = "end_acceleration" if end_acceleration is None else "start_acceleration"
         raise InputError(
@@ -129,7 +131,6 @@ def cubic_spline(
             t, coeffs, "cubic", scalar, {"producer": "cubic_spline", "options": options,
                                          "knot_velocities": v}
         )
-    method = as_choice(acceleration_method, "acceleration_method", ACCELERATION_METHODS)
     a0 = as_boundary(start_acceleration, nj, "start_acceleration")
     an = as_boundary(end_acceleration, nj, "end_acceleration")
     options.update(
