@@ -11,10 +11,16 @@ from typing import Any, cast
 import click
 import numpy as np
 
-from .io import SavedTrajectory, save_trajectory, write_samples
+from .exceptions import SplinetrajError
+from .io import SavedTrajectory, ViaPoints, save_trajectory, write_samples
 from .trajectory import Trajectory
 
-__all__ = ["FLOATS", "NAMES", "LIMITS_SOURCE", "POSITIVE", "TRAJ_PATH", "OUT_PATH"]
+__all__ = ["FLOATS", "NAMES", "LIMITS_SOURCE", "POSITIVE", "FINITE", "TRAJ_PATH", "OUT_PATH",
+           "MAX_SAMPLES"]
+
+#: Most samples (or ROS points) one command computes and writes: a resource bound
+#: (1e7 rows of a CSV with 7 joints are about 2.5 GB), reported as a bad option value.
+MAX_SAMPLES = 10_000_000
 
 
 class FloatList(click.ParamType):
@@ -35,6 +41,28 @@ class FloatList(click.ParamType):
                 self.fail(f"{part.strip()!r} is not finite", param, ctx)
             out.append(x)
         return tuple(out)
+
+
+class FiniteFloat(click.ParamType):
+    """A finite float (NaN and infinities refused), optionally bounded below."""
+
+    name = "FLOAT"
+
+    def __init__(self, minimum: float | None = None, *, min_open: bool = False) -> None:
+        self.minimum = minimum
+        self.min_open = min_open
+
+    def convert(self, value: Any, param: Any, ctx: Any) -> float:
+        try:
+            x = float(value)
+        except (TypeError, ValueError, OverflowError):
+            self.fail(f"{value!r} is not a number", param, ctx)
+        if not math.isfinite(x):
+            self.fail(f"{value!r} is not a finite number", param, ctx)
+        lo = self.minimum
+        if lo is not None and (x < lo or (self.min_open and x == lo)):
+            self.fail(f"{value!r} must be {'>' if self.min_open else '>='} {lo:g}", param, ctx)
+        return x
 
 
 class NameList(click.ParamType):
@@ -69,7 +97,8 @@ class LimitsSource(click.ParamType):
 FLOATS = FloatList()
 NAMES = NameList()
 LIMITS_SOURCE = LimitsSource()
-POSITIVE = click.FloatRange(min=0.0, min_open=True)
+POSITIVE = FiniteFloat(0.0, min_open=True)
+FINITE = FiniteFloat()
 TRAJ_PATH = click.Path(exists=True, dir_okay=False, path_type=Path)
 OUT_PATH = click.Path(dir_okay=False, path_type=Path)
 
@@ -144,8 +173,66 @@ def _write_trajectory_output(
         save_trajectory(out, traj, joint_names=names, unit=unit)
         _say(f"wrote trajectory (saved format) to {out}")
     else:
+        _check_rate(traj, rate if rate is not None else 100.0)
         n = write_samples(
             out, traj, rate if rate is not None else 100.0, joint_names=names, unit=unit,
             progress=_progress_enabled(),
         )
         _say(f"wrote {n} samples at {rate if rate is not None else 100.0:g} Hz to {out}")
+
+
+def _check_rate(traj: Trajectory, rate: float, option: str = "--rate") -> None:
+    """Refuse a rate that gives more than MAX_SAMPLES samples over `traj` (exit 2)."""
+    count = traj.duration * rate + 2.0
+    if not count <= MAX_SAMPLES:
+        raise click.BadParameter(
+            f"{rate:g} Hz over {traj.duration:g} s gives {count:.3g} samples; at most "
+            f"{MAX_SAMPLES:.0e} per command (lower the rate)",
+            param_hint=option,
+        )
+
+
+def _check_via_index(traj: Trajectory, index: int) -> None:
+    """Refuse a --index that is not a replaceable via point of `traj` (exit 2)."""
+    n_knots = traj.knot_times.size
+    if not (1 <= index <= n_knots - 1 or -(n_knots - 1) <= index <= -1):
+        raise click.BadParameter(
+            f"{index} is not a via point that can be replaced: TRAJ has {n_knots} via points "
+            f"(use 1..{n_knots - 1}, or -1 for the final one)",
+            param_hint="--index",
+        )
+
+
+def _unit_for_plot(saved: SavedTrajectory, unit: str | None) -> str | None:
+    if unit is not None and saved.unit is not None and unit != saved.unit:
+        raise click.BadParameter(
+            f"{saved.source} records unit {saved.unit!r}; nothing is converted",
+            param_hint="--unit",
+        )
+    return unit or saved.unit
+
+
+def _end_derivatives(
+    v: np.ndarray | None, a: np.ndarray | None, order: int, nj: int
+) -> np.ndarray | None:
+    """End derivatives 1..order-1 as (order-1, n_joints); None when nothing is given."""
+    if v is None and a is None:
+        return None
+    out = np.zeros((order - 1, nj))
+    if v is not None:
+        out[0] = v
+    if a is not None:
+        out[1] = a
+    return out
+
+
+def _knot_derivatives(vp: ViaPoints, order: int) -> np.ndarray:
+    """Per-knot derivatives 1..order-1 from the file, (n_knots, order-1, n_joints)."""
+    keys = ("velocities", "accelerations", "jerks")[: order - 1]
+    missing = [k for k in keys if k not in vp.derivatives]
+    if missing:
+        raise SplinetrajError(
+            f"{vp.source}: missing field `{missing[0]}`: a trig{order} spline with given knot "
+            f"derivatives needs {', '.join(keys)}"
+        )
+    return np.stack([vp.derivatives[k] for k in keys], axis=1)
