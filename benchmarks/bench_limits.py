@@ -124,7 +124,8 @@ def variants() -> dict[str, tuple[Callable[[np.ndarray, np.ndarray], Any], Limit
     try:
         from splinetraj.trig import trig_spline
 
-        out["trig4 min-jerk v,a,j"] = (lambda t, q: trig_spline(t, q, order=4), LIM_VAJ)
+        out["trig4 min-jerk v,a,j"] = (
+            lambda t, q: trig_spline(t, q, order=4, optimize_with="equal"), LIM_VAJ)
         out["trig4 min-jerk actual v,a,j"] = (
             lambda t, q: trig_spline(t, q, order=4, optimize_with="actual"),
             LIM_VAJ,
@@ -135,7 +136,8 @@ def variants() -> dict[str, tuple[Callable[[np.ndarray, np.ndarray], Any], Limit
             LIM_VAJ,
         )
         out["trig3 min-acc v,a,j"] = (
-            lambda t, q: trig_spline(t, q, order=3, objective="min_acceleration"),
+            lambda t, q: trig_spline(t, q, order=3, objective="min_acceleration",
+                                     optimize_with="equal"),
             LIM_VAJ,
         )
     except ImportError:

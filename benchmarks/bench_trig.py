@@ -130,12 +130,12 @@ def construction(quick: bool) -> None:
         t_eq = np.arange(n + 1.0)
         t_near = np.arange(n + 1) * 0.1
         t_rand = np.r_[0.0, np.cumsum(rng.uniform(0.5, 1.5, n))]
-        trig_spline(t_eq, q)  # warm caches / compiled kernels
-        trig_spline(t_near, q)
+        trig_spline(t_eq, q, optimize_with="equal")  # warm caches / compiled kernels
+        trig_spline(t_near, q, optimize_with="equal")
         cub, cub_min = _median_time(lambda: cubic_spline(t_eq, q), rep)
-        teq, teq_min = _median_time(lambda: trig_spline(t_eq, q), rep)
-        tne, tne_min = _median_time(lambda: trig_spline(t_near, q), rep)
-        trd, trd_min = _median_time(lambda: trig_spline(t_rand, q), rep)
+        teq, teq_min = _median_time(lambda: trig_spline(t_eq, q, optimize_with="equal"), rep)
+        tne, tne_min = _median_time(lambda: trig_spline(t_near, q, optimize_with="equal"), rep)
+        trd, trd_min = _median_time(lambda: trig_spline(t_rand, q, optimize_with="equal"), rep)
         print(
             f"{n:>7} {cub * 1e3:8.3f} [{cub_min * 1e3:6.3f}] "
             f"{teq * 1e3:8.3f} [{teq_min * 1e3:6.3f}] {teq / cub:5.1f}x "
@@ -174,7 +174,7 @@ def evaluation() -> None:
     for nj in (7, 1):
         q = rng.uniform(-1, 1, (11, nj))
         cub = cubic_spline(t, q)
-        tri = trig_spline(t, q)
+        tri = trig_spline(t, q, optimize_with="equal")
         print(f"\nEvaluation ({nj} joint{'s' if nj > 1 else ''}, 1e5 sorted samples): "
               "median ns/sample; state() us")
         res = {}

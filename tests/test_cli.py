@@ -403,6 +403,68 @@ def test_reproduce_out_is_a_file(capsys: pytest.CaptureFixture[str], tmp_path: P
     assert rc == 2 and "is a file" in err
 
 
+# ============================================================ first contact
+def test_help_and_import_load_nothing_heavy() -> None:
+    """`splinetraj --help` and `import splinetraj` import neither the numerics nor numba,
+    scipy or matplotlib (issue 17: they start at once); a public name loads its module."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; import splinetraj; a = set(sys.modules); "
+        "from splinetraj.cli import main; main(['--help']); b = set(sys.modules); "
+        "splinetraj.cubic_spline; c = set(sys.modules); "
+        "heavy = ('numba', 'scipy', 'matplotlib', 'splinetraj.trajectory', 'splinetraj.io'); "
+        "print([m for m in b if m.split('.')[0] in heavy[:3] or m in heavy]); "
+        "print('splinetraj.cubic' in c, sorted(splinetraj.__all__) == sorted(dir(splinetraj)) "
+        "or set(splinetraj.__all__) <= set(dir(splinetraj)))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.splitlines()
+    assert out[-2:] == ["[]", "True True"]
+
+
+def test_every_public_name_resolves() -> None:
+    import splinetraj
+
+    for name in splinetraj.__all__:
+        assert getattr(splinetraj, name) is not None
+    with pytest.raises(AttributeError, match="no attribute 'nope'"):
+        splinetraj.nope  # noqa: B018
+
+
+def test_plan_cubic_says_its_acceleration_step(capsys: pytest.CaptureFixture[str],
+                                               tmp_path: Path) -> None:
+    rc, text, _ = run(capsys, "plan", TWO, "--out", tmp_path / "c.json")
+    assert rc == 0 and "acceleration steps from 0 (start [48.1, 62.7] deg/s^2" in text
+    rc, text, _ = run(capsys, "plan", TWO, "--start-acceleration", "0", "--end-acceleration",
+                      "0", "--out", tmp_path / "q.json")
+    assert rc == 0 and "acceleration steps" not in text
+
+
+def test_export_ros_says_what_is_exact_and_explains_off_grid_knots(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    """A knot between two nanoseconds: the jerk step is reported as such, apart from the
+    errors elsewhere, and positions at the points are exact."""
+    from splinetraj.io import save_trajectory
+
+    traj = cubic_spline([0.0, 0.7123456784, 1.5, 3.0], [[0.0], [0.7], [0.3], [1.0]])
+    src = tmp_path / "off.json"
+    save_trajectory(src, traj, joint_names=["a"], unit="rad")
+    rc, text, _ = run(capsys, "export-ros", src, "--rate", 100, "--out", tmp_path / "r.yaml")
+    assert rc == 0
+    lines = text.splitlines()
+    away = next(s for s in lines if s.startswith("controller-style"))
+    assert "away from the 1 knot below" in away
+    jerk_away = float(away.split("jerk ")[1].split(" ")[0])
+    off = next(s for s in lines if "between two nanoseconds" in s)
+    assert "t = 0.7123456784 s" in off
+    jerk_off = float(off.split("differs by up to ")[1].split(" ")[0])
+    assert jerk_off > 1e3 * jerk_away
+    assert any(s.startswith("exact at the 302 points") for s in lines)
+
+
 # ================================================ bags, --from, URDF/robot limits
 needs_rosbags = pytest.mark.skipif(
     __import__("importlib").util.find_spec("rosbags") is None, reason="rosbags not installed"

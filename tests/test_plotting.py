@@ -75,3 +75,39 @@ def test_bad_input_is_named(curves):
         plot_derivative(curves, 7)
     with pytest.raises(InputError, match=r"`joint` must be in 0..0 for curves\[0\]; got 2"):
         plot_derivative(curves, 0, joint=2)
+
+
+def test_trajectory_figure_scales_to_the_data_and_keeps_limits_out_of_the_range():
+    """Position axes follow the curves, a far limit is named instead of widening the
+    range, a near one is drawn; one row per joint, readable size for 7 joints."""
+    from splinetraj.plotting import FIGURE_WIDTH, JOINT_ROW_HEIGHT, trajectory_figure
+
+    q = np.array([[10.0, -100.0], [12.0, -80.0], [11.0, -95.0]])
+    traj = cubic_spline([0.0, 1.0, 2.0], q)
+    limits = {"min_position": [-360.0, -360.0], "max_position": [360.0, -81.0],
+              "max_velocity": 1e4, "max_acceleration": None}
+    fig = trajectory_figure([("c", traj)], ["j1", "j2"], limits=limits)
+    axes = np.array(fig.axes[:8]).reshape(2, 4)
+    lo, hi = axes[0, 0].get_ylim()
+    assert 9.0 < lo < 10.0 and 12.0 < hi < 13.0  # not stretched to +-360 (nor to 0)
+    texts = [t.get_text() for t in axes[0, 0].texts]
+    assert texts == ["limit -360, +360 off scale"]
+    drawn = [ln.get_ydata()[0] for ln in axes[1, 0].get_lines() if ln.get_linestyle() == "--"]
+    assert drawn == [-81.0]  # inside the data's range: drawn
+    assert axes[1, 1].texts[0].get_text() == "limit -1e+04, +1e+04 off scale"
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert labels[0] == "c" and any("acceleration step" in s for s in labels)
+    w, h = fig.get_size_inches()
+    assert (w, h) == (FIGURE_WIDTH, JOINT_ROW_HEIGHT * 2 + 1.0)
+    assert JOINT_ROW_HEIGHT * 7 + 1.0 < 17  # 7 joints: under 1900 px at 110 dpi
+
+
+def test_rest_step_drawn_only_where_at_rest_with_acceleration():
+    from splinetraj.plotting import trajectory_figure
+
+    smooth = cubic_spline(T, Q, start_acceleration=0.0, end_acceleration=0.0)
+    fig = trajectory_figure([("q", smooth)], ["j"])
+    assert not any("acceleration step" in t.get_text() for t in fig.legends[0].get_texts())
+    fig = trajectory_figure([("c", cubic_spline(T, Q))], ["j"])
+    dotted = [ln for ln in fig.axes[2].get_lines() if ln.get_linestyle() == ":"]
+    assert len(dotted) == 2 and dotted[0].get_ydata()[0] == 0.0

@@ -173,3 +173,25 @@ def test_progress_goes_to_stderr_and_bad_out_dir(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "reproduce" in err and "100%" in err
     assert (tmp_path / "quick" / "table.json").exists() and "report.md" in res["files"][-1]
+
+
+def test_progress_leaves_compilation_out_of_the_estimate(monkeypatch, capsys):
+    """A first step that compiles kernels for 30 s says so, and the estimate of the time
+    left counts only the steps' own time (no half-hour ETA after one step)."""
+    from splinetraj import reproduce
+
+    clock = [0.0]
+    monkeypatch.setattr(reproduce.time, "perf_counter", lambda: clock[0])
+    with reproduce._Progress(50, True) as bar:
+        bar.step("Example I")
+        bar._compile_started("_nb_hermite")
+        assert "Example I: compiling kernels (_nb_hermite; first run only)" in bar._bar.postfix
+        clock[0] += 30.0
+        bar._compile_ended()
+        clock[0] += 0.5
+        bar.step("Example II")
+        assert bar._bar.postfix.endswith("Example II, about 24 s left")  # 0.5 s x 49 steps
+        for k in range(48):
+            bar.step(f"Fig. {k}")
+    err = capsys.readouterr().err
+    assert "50/50" in err

@@ -330,3 +330,27 @@ def test_awkward_floats_survive_exactly(tmp_path: Path, ext: str) -> None:
     assert back == msg
     assert all(type(v) is float for v in back["points"][1]["positions"])
     assert read_joint_trajectory(p) == msg
+
+
+@pytest.mark.parametrize(("knot", "early"), [(0.7123456784, True), (0.7123456789012, False),
+                                              (0.75, None)])
+def test_reconstruction_report_separates_off_grid_knots(knot: float, early: bool | None) -> None:
+    """Rounded down, a knot between two nanoseconds makes the controller's jerk step up
+    to 0.5 ns early: the jerk jump shows within 1 ns of it only, positions stay exact at
+    the points; rounded up or on the grid nothing stands out."""
+    from splinetraj.ros import off_grid_breakpoints
+
+    traj = cubic_spline([0.0, knot, 1.5, 3.0], [[0.0, 0.2], [0.7, 0.5], [0.3, -0.2], [1.0, 0.0]])
+    msg = to_joint_trajectory(traj, 100.0, ["a", "b"], "rad")
+    err = reconstruction_error(traj, msg, "rad")
+    assert off_grid_breakpoints(traj).tolist() == ([] if early is None else [knot])
+    assert err["off_grid_knots"] == (0 if early is None else 1)
+    for q in ("position", "velocity", "acceleration"):
+        assert err[f"{q}_at_points"] <= 1e-13 and err[q] < 1e-6
+        assert err[q] == max(err[f"{q}_elsewhere"], err[f"{q}_off_grid"])
+    jump = float(np.max(np.abs(traj.one_sided(knot, 3, "right") - traj.one_sided(knot, 3, "left"))))
+    assert err["jerk_elsewhere"] < 1e-4
+    if early:
+        assert err["jerk_off_grid"] == pytest.approx(jump, rel=1e-6)
+    else:
+        assert err["jerk_off_grid"] < 1e-4

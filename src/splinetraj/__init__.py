@@ -3,20 +3,41 @@
 Every planner returns a :class:`Trajectory`; evaluate it at any time for
 position, velocity, acceleration and jerk. Arrays are time-major; times are in
 seconds, positions in the unit you give (radians or degrees).
+
+After A. Visioli, "Trajectory planning of robot manipulators by using algebraic and
+trigonometric splines", Robotica 18(6):611-631, 2000.
+
+``import splinetraj`` loads nothing heavy: each public name imports its module on
+first use (PEP 562), so that the command line and a plain import start at once.
 """
 
 from __future__ import annotations
 
+import importlib
+from typing import TYPE_CHECKING, Any
+
 from . import exceptions
-from .cubic import cubic_spline
-from .limits import Limits, LimitsCheck, check_limits, scale_to_limits
-from .limits.min_time import min_time_spline
-from .online import replace_via_point
-from .online.stream import ReplaceResult, Setpoint, SetpointStream
-from .trajectory import Samples, Trajectory
-from .trig import min_jerk_derivatives, trig_segments, trig_spline
 
 __version__ = "0.1.0"
+
+#: Public name -> the module that defines it.
+_WHERE = {
+    "Trajectory": "trajectory",
+    "Samples": "trajectory",
+    "cubic_spline": "cubic",
+    "trig_spline": "trig",
+    "trig_segments": "trig",
+    "min_jerk_derivatives": "trig",
+    "replace_via_point": "online",
+    "Limits": "limits",
+    "LimitsCheck": "limits",
+    "check_limits": "limits",
+    "scale_to_limits": "limits",
+    "min_time_spline": "limits.min_time",
+    "SetpointStream": "online.stream",
+    "Setpoint": "online.stream",
+    "ReplaceResult": "online.stream",
+}
 
 __all__ = [
     "Trajectory",
@@ -37,3 +58,25 @@ __all__ = [
     "exceptions",
     "__version__",
 ]
+
+if TYPE_CHECKING:  # the names as static tools see them
+    from .cubic import cubic_spline
+    from .limits import Limits, LimitsCheck, check_limits, scale_to_limits
+    from .limits.min_time import min_time_spline
+    from .online import replace_via_point
+    from .online.stream import ReplaceResult, Setpoint, SetpointStream
+    from .trajectory import Samples, Trajectory
+    from .trig import min_jerk_derivatives, trig_segments, trig_spline
+
+
+def __getattr__(name: str) -> Any:
+    module = _WHERE.get(name)
+    if module is None:
+        raise AttributeError(f"module 'splinetraj' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value  # later look-ups skip this function
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})

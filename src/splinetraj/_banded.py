@@ -25,12 +25,13 @@ entries past the end of the matrix are ignored.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from ._compiled import inline, kernel
 
 __all__ = ["spd_band_solve"]
 
 
-@njit(cache=True, nogil=True, inline="always")
+@inline
 def _eliminate(ab, rhs, j, lim):  # pragma: no cover - compiled
     """Pivot row j: store ``L[j+a, j]`` in ``ab[j, a]``, update the trailing band and the
     right-hand side (forward substitution fused in). ``lim`` = rows below j in the band."""
@@ -45,7 +46,7 @@ def _eliminate(ab, rhs, j, lim):  # pragma: no cover - compiled
             rhs[j + a, k] -= f * rhs[j, k]
 
 
-@njit(cache=True, nogil=True, inline="always")
+@inline
 def _solve_band(ab, rhs, bw):  # pragma: no cover - compiled
     """The whole solve for half-bandwidth `bw` (a constant after inlining, so that the
     loops of `_eliminate` unroll). Returns 0, or the 1-based row of a bad pivot."""
@@ -73,17 +74,17 @@ def _solve_band(ab, rhs, bw):  # pragma: no cover - compiled
     return 0
 
 
-@njit(cache=True, nogil=True)
+@kernel("i8(f8[:, ::1], f8[:, ::1])")
 def _solve_bw5(ab, rhs):  # pragma: no cover - compiled
     return _solve_band(ab, rhs, 5)
 
 
-@njit(cache=True, nogil=True)
+@kernel("i8(f8[:, ::1], f8[:, ::1])")
 def _solve_bw3(ab, rhs):  # pragma: no cover - compiled
     return _solve_band(ab, rhs, 3)
 
 
-@njit(cache=True, nogil=True)
+@kernel("i8(f8[:, ::1], f8[:, ::1])")
 def _solve_any(ab, rhs):  # pragma: no cover - compiled
     return _solve_band(ab, rhs, ab.shape[1] - 1)
 

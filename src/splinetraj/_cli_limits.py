@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import click
 import numpy as np
@@ -25,8 +25,11 @@ from ._cli_params import (
 )
 from ._validation import fmt
 from .exceptions import SplinetrajError
-from .io import ViaPoints, load_trajectory
-from .trajectory import Trajectory
+
+if TYPE_CHECKING:  # io and the numerics load inside the commands (`--help` stays light)
+    from .io import ViaPoints
+    from .trajectory import Trajectory
+
 
 __all__ = ["check_limit_options", "plan_fastest", "check_line", "scale_command"]
 
@@ -141,6 +144,8 @@ def scale_command(traj_file: Path, limits_file: Path, method: str, shrink: bool 
     if shrink is not None and method == "fastest":
         raise click.BadParameter("not with --method fastest (it is as short as it can be)",
                                  param_hint="--shrink/--no-shrink")
+    from .io import load_trajectory
+
     saved = load_trajectory(traj_file)
     traj = saved.trajectory
     limits = Limits(**read_limits(limits_file, traj.n_joints, saved.unit))

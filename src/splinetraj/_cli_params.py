@@ -6,13 +6,16 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, cast
+from typing import TYPE_CHECKING, Any, cast
 
 import click
 import numpy as np
 
-from .io import SavedTrajectory, save_trajectory, write_samples
-from .trajectory import Trajectory
+from ._validation import fmt
+
+if TYPE_CHECKING:  # the CLI loads io (and the numerics) only inside its commands
+    from .io import SavedTrajectory
+    from .trajectory import Trajectory
 
 __all__ = ["FLOATS", "NAMES", "LIMITS_SOURCE", "POSITIVE", "TRAJ_PATH", "OUT_PATH"]
 
@@ -127,6 +130,24 @@ def _unit(saved: SavedTrajectory, override: str | None) -> str:
     return unit
 
 
+def _rest_step_note(traj: Trajectory, unit: str) -> list[str]:
+    """The clamped cubic's acceleration step at an end where it is at rest, said aloud:
+    the acceleration jumps from 0 (rest before the start) to a_0, and back at the end."""
+    parts = []
+    for label, tk, side in (("start", traj.t_start, "right"), ("end", traj.t_end, "left")):
+        v = np.ravel(traj.one_sided(tk, 1, side=side))
+        a = np.ravel(traj.one_sided(tk, 2, side=side))
+        if np.any((v == 0.0) & (a != 0.0)):
+            parts.append(f"{label} {fmt(a, 6)} {unit}/s^2")
+    if not parts:
+        return []
+    return [
+        "note: at rest at the ends, the clamped cubic's acceleration steps from 0 ("
+        + ", ".join(parts) + "), a jerk impulse; --start-acceleration 0 --end-acceleration 0 "
+        "(quintic ends) or --method trig3/trig4 start and end smoothly"
+    ]
+
+
 def _progress_enabled() -> bool:
     ctx = click.get_current_context()
     return bool(ctx.find_root().params.get("progress", True))
@@ -139,6 +160,8 @@ def _say(text: str) -> None:
 def _write_trajectory_output(
     out: Path, traj: Trajectory, names: Sequence[str], unit: str | None, rate: float | None
 ) -> None:
+    from .io import save_trajectory, write_samples
+
     ext = out.suffix.lower()
     if ext == ".json":
         save_trajectory(out, traj, joint_names=names, unit=unit)
@@ -149,3 +172,19 @@ def _write_trajectory_output(
             progress=_progress_enabled(),
         )
         _say(f"wrote {n} samples at {rate if rate is not None else 100.0:g} Hz to {out}")
+
+
+def _load(path: Path) -> SavedTrajectory:
+    """`io.load_trajectory`, imported on first use (the CLI's start-up stays light)."""
+    from .io import load_trajectory
+
+    return load_trajectory(path)
+
+
+def _unit_for_plot(saved: SavedTrajectory, unit: str | None) -> str | None:
+    if unit is not None and saved.unit is not None and unit != saved.unit:
+        raise click.BadParameter(
+            f"{saved.source} records unit {saved.unit!r}; nothing is converted",
+            param_hint="--unit",
+        )
+    return unit or saved.unit

@@ -5,14 +5,17 @@ and ``simulate TRAJ``; every message names the option."""
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import click
 
 from ._cli_params import _names, _unit
 from .exceptions import SplinetrajError
-from .io import SavedTrajectory, load_trajectory
-from .trajectory import Trajectory
+
+if TYPE_CHECKING:  # io and the numerics load inside the commands (`--help` stays light)
+    from .io import SavedTrajectory
+    from .trajectory import Trajectory
+
 
 __all__ = ["bag_options", "check_bag_options", "from_time_option", "write_bag", "export_message",
            "simulate_saved", "load_limits"]
@@ -91,6 +94,8 @@ def simulate_saved(traj_file: Path, out_dir: Path, models: tuple[str, ...], unit
     if examples is not None:
         raise click.BadParameter("only without TRAJ (the paper's examples)",
                                  param_hint="--examples")
+    from .io import load_trajectory
+
     saved = load_trajectory(traj_file)
     u = _unit(saved, unit)
     run = run_saved(saved.trajectory, models[0], out_dir, joint_names=_names(saved, None),
@@ -114,6 +119,7 @@ def export_message(
     from .ros import (
         DEFAULT_TOLERANCE,
         reconstruction_error,
+        reconstruction_report,
         to_joint_trajectory,
         write_joint_trajectory,
     )
@@ -137,12 +143,8 @@ def export_message(
         f"{' + breakpoints' if breakpoints else ''}, {span}; "
         "jerk not exported (no field in the message)"
     )
-    click.echo(
-        "controller-style quintic reconstruction, max error over "
-        f"{int(err['n_checked'])} times: position {err['position']:.3g} rad, "
-        f"velocity {err['velocity']:.3g} rad/s, acceleration {err['acceleration']:.3g} rad/s^2, "
-        f"jerk {err['jerk']:.3g} rad/s^3 (tolerance {tol:g} rad)"
-    )
+    for line in reconstruction_report(traj, err, tol):
+        click.echo(line)
     if not err["position"] <= tol:
         targets = " and ".join(str(x) for x in (out, bag) if x is not None)
         raise SplinetrajError(

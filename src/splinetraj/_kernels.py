@@ -18,7 +18,8 @@ folders of ``splinetraj/trig`` (docs/architecture.md, "Compiled kernels").
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from ._compiled import helper, inline, kernel
 
 __all__ = [
     "hermite_window",
@@ -32,7 +33,7 @@ __all__ = [
 ]
 
 
-@njit(cache=True, nogil=True, inline="always")
+@inline
 def _find(breaks, n_seg, tk, i):  # pragma: no cover - compiled
     """Segment of time `tk` (half-open, last closed), starting from hint `i`."""
     if breaks[i] <= tk and (tk < breaks[i + 1] or i == n_seg - 1):
@@ -51,7 +52,7 @@ def _find(breaks, n_seg, tk, i):  # pragma: no cover - compiled
     return lo
 
 
-@njit(cache=True, nogil=True)
+@kernel("i8(f8[::1], f8)")
 def locate_one(breaks, tk):  # pragma: no cover - compiled
     """Segment of one time, or -1 if it is outside the domain or NaN."""
     n_seg = breaks.shape[0] - 1
@@ -60,7 +61,7 @@ def locate_one(breaks, tk):  # pragma: no cover - compiled
     return _find(breaks, n_seg, tk, 0)
 
 
-@njit(cache=True, nogil=True)
+@kernel("i8(f8[::1], f8[::1], i8[::1])")
 def locate(breaks, t, idx):  # pragma: no cover - compiled
     """Fill `idx` with the segment of each time; return the first sample outside
     ``[breaks[0], breaks[-1]]`` (or NaN), or -1."""
@@ -77,26 +78,18 @@ def locate(breaks, t, idx):  # pragma: no cover - compiled
     return -1
 
 
-@njit(cache=True, nogil=True)
-def poly_eval_local(crs, seg, x, out):  # pragma: no cover - compiled
+@kernel("void(f8[:, :, :, ::1], i8[::1], i8[::1], f8[::1], f8[:, :, ::1])")
+def poly_eval_local(stack, derivs, seg, x, out):  # pragma: no cover - compiled
     """Already located samples (segment `seg[k]`, local time `x[k]`): like
-    `poly_eval_many`, from a tuple of pre-differentiated coefficient arrays."""
+    `poly_eval_many`, from the block's stack of pre-differentiated coefficients."""
     for k in range(x.shape[0]):
         i = seg[k]
         xk = x[k]
-        a = 0
-        for cr in crs:
-            deg = cr.shape[1] - 1
-            for j in range(cr.shape[2]):
-                acc = cr[i, deg, j]
-                for p in range(deg - 1, -1, -1):
-                    acc = acc * xk + cr[i, p, j]
-                out[a, k, j] = acc
-            a += 1
-    return out
+        for a in range(derivs.shape[0]):
+            _horner_into(stack, derivs[a], i, xk, out, a, k)
 
 
-@njit(cache=True, nogil=True)
+@kernel("i8(f8[::1], f8[:, :, ::1], f8[::1], f8[:, ::1])")
 def poly_eval_one(breaks, cr, t, out):  # pragma: no cover - compiled
     """One derivative from pre-differentiated coefficients.
 
@@ -123,10 +116,11 @@ def poly_eval_one(breaks, cr, t, out):  # pragma: no cover - compiled
     return -1
 
 
-@njit(cache=True, nogil=True)
-def poly_eval_many(breaks, crs, t, out):  # pragma: no cover - compiled
-    """Several derivatives in one pass: `crs` is a tuple of pre-differentiated
-    coefficient arrays (one per derivative, as in `poly_eval_one`), out (nd, ns, nj)."""
+@kernel("i8(f8[::1], f8[:, :, :, ::1], i8[::1], f8[::1], f8[:, :, ::1])")
+def poly_eval_many(breaks, stack, derivs, t, out):  # pragma: no cover - compiled
+    """Several derivatives in one pass: ``stack[r]`` (n_seg, deg+1, nj) holds the
+    coefficients of derivative r (as in `poly_eval_one`, zero-padded above its degree
+    ``max(deg - r, 0)``), `derivs` the derivatives wanted; out (nd, ns, nj)."""
     n_seg = breaks.shape[0] - 1
     t0 = breaks[0]
     tn = breaks[n_seg]
@@ -137,19 +131,25 @@ def poly_eval_many(breaks, crs, t, out):  # pragma: no cover - compiled
             return k
         i = _find(breaks, n_seg, tk, i)
         x = tk - breaks[i]
-        a = 0
-        for cr in crs:
-            deg = cr.shape[1] - 1
-            for j in range(cr.shape[2]):
-                acc = cr[i, deg, j]
-                for p in range(deg - 1, -1, -1):
-                    acc = acc * x + cr[i, p, j]
-                out[a, k, j] = acc
-            a += 1
+        for a in range(derivs.shape[0]):
+            _horner_into(stack, derivs[a], i, x, out, a, k)
     return -1
 
 
-@njit(cache=True, nogil=True)
+@inline
+def _horner_into(stack, r, i, x, out, a, k):  # pragma: no cover - compiled
+    """``out[a, k, :]`` = derivative `r` of segment `i` at local time `x` by Horner's rule
+    from the derivative's own degree (the zero padding above it is never read)."""
+    full = stack.shape[2] - 1
+    deg = full - r if r < full else 0
+    for j in range(stack.shape[3]):
+        acc = stack[r, i, deg, j]
+        for p in range(deg - 1, -1, -1):
+            acc = acc * x + stack[r, i, p, j]
+        out[a, k, j] = acc
+
+
+@kernel("f8[:, ::1](f8[::1], f8[:, :, ::1], f8, i8)")
 def poly_state(breaks, c, tk, m):  # pragma: no cover - compiled
     """Derivatives 0..m at one time: (m+1, nj); a (0, nj) array if `tk` is outside
     the domain or NaN. The control-loop path (no per-call Python work)."""
@@ -160,7 +160,7 @@ def poly_state(breaks, c, tk, m):  # pragma: no cover - compiled
     return poly_state_local(c, i, tk - breaks[i], m)
 
 
-@njit(cache=True, nogil=True)
+@kernel("f8[:, ::1](f8[:, :, ::1], i8, f8, i8)")
 def poly_state_local(c, i, x, m):  # pragma: no cover - compiled
     """Derivatives 0..m of segment `i` at local time `x`: (m+1, nj)."""
     deg = c.shape[1] - 1
@@ -178,7 +178,7 @@ def poly_state_local(c, i, x, m):  # pragma: no cover - compiled
     return out
 
 
-@njit(cache=True, nogil=True)
+@kernel("void(f8[::1], f8[:, ::1], f8[::1], f8[::1], f8[::1], f8[::1], f8[:, :])")
 def clamped_system(t, q, v0, vn, d, e, rhs):  # pragma: no cover - compiled
     """Symmetric positive definite tridiagonal system of the clamped cubic's interior
     velocities (acceleration continuity, eq 3, divided by h_i h_{i+1}; see cubic.py).
@@ -206,7 +206,7 @@ def clamped_system(t, q, v0, vn, d, e, rhs):  # pragma: no cover - compiled
         rhs[n - 2, j] -= g1 * vn[j]
 
 
-@njit(cache=True, nogil=True)
+@kernel("void(f8[::1], f8[:, ::1], f8[:, ::1], f8[:, :, ::1])")
 def cubic_hermite(t, q, v, out):  # pragma: no cover - compiled
     """Cubic Hermite coefficients (ascending powers of local time) into out (n, 4, nj)."""
     n = t.shape[0] - 1
@@ -223,7 +223,7 @@ def cubic_hermite(t, q, v, out):  # pragma: no cover - compiled
             out[i, 3, j] = (va + vb - 2.0 * slope) * (g * g)
 
 
-@njit(cache=True, nogil=True)
+@kernel("i8(f8[::1])")
 def first_bad_time(t):  # pragma: no cover - compiled
     """0 if `t` is finite and strictly increasing; else 1 (non-finite) or 2
     (not increasing). The validation gate then builds the message."""
@@ -236,7 +236,7 @@ def first_bad_time(t):  # pragma: no cover - compiled
     return 0
 
 
-@njit(cache=True, nogil=True)
+@kernel("b1(f8[::1])")
 def all_finite(x):  # pragma: no cover - compiled
     """True if every entry of the flat array `x` is finite."""
     for k in range(x.shape[0]):
@@ -245,7 +245,7 @@ def all_finite(x):  # pragma: no cover - compiled
     return True
 
 
-@njit(cache=True, nogil=True)
+@helper
 def _nb_spd_solve(a, b):  # pragma: no cover - compiled
     """Solve ``a x = b`` in place (x into `b`) for a small symmetric positive definite
     `a` scaled to a unit diagonal: Gaussian elimination without pivoting, which is
@@ -270,7 +270,7 @@ def _nb_spd_solve(a, b):  # pragma: no cover - compiled
             b[r, j] = acc / a[r, r]
 
 
-@njit(cache=True, nogil=True)
+@kernel("void(f8[:, ::1], f8[::1], i8, f8, f8, f8[:, ::1], b1, f8[:, :, ::1])")
 def hermite_window(table, expo, m, h1, h2, y, solve, coef):  # pragma: no cover - compiled
     """Compiled core of the two-segment Hermite window (see
     `online.hermite_window._WindowTensors`):

@@ -15,7 +15,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import _kernels
 from .exceptions import InputError, TimeDomainError
 
 __all__ = [
@@ -87,6 +86,8 @@ def as_times(times: ArrayLike, name: str = "times", min_knots: int = 2) -> NDArr
     if t.size < min_knots:
         raise InputError(f"`{name}` must hold at least {min_knots} knots; got {t.size}")
     t = np.ascontiguousarray(t)
+    from . import _kernels  # compiled; loaded on first use, not by `fmt` users (the CLI)
+
     code = _kernels.first_bad_time(t)
     if code == 1:
         check_finite(t, name)
@@ -126,6 +127,8 @@ def as_knots(
         raise InputError(f"`{name}` must have at least one joint; got shape {q.shape}")
     scalar = q.ndim == 1
     q2 = np.ascontiguousarray(q.reshape(n_knots, -1))
+    from . import _kernels
+
     if not _kernels.all_finite(q2.reshape(-1)):
         check_finite(q, name)
     if copy:

@@ -15,7 +15,7 @@ from __future__ import annotations
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, cast
+from typing import TYPE_CHECKING, Any, cast
 
 import click
 import numpy as np
@@ -37,11 +37,14 @@ from ._cli_params import (
     POSITIVE,
     TRAJ_PATH,
     _check_suffix,
+    _load,
     _names,
     _per_joint,
     _progress_enabled,
+    _rest_step_note,
     _say,
     _unit,
+    _unit_for_plot,
     _write_trajectory_output,
 )
 from ._cli_robot import (
@@ -54,17 +57,10 @@ from ._cli_robot import (
 )
 from ._validation import fmt
 from .exceptions import SplinetrajError
-from .io import (
-    SavedTrajectory,
-    ViaPoints,
-    atomic_open,
-    load_trajectory,
-    read_via_points,
-    save_trajectory,
-    write_samples,
-)
-from .plotting import trajectory_figure
-from .trajectory import Trajectory
+
+if TYPE_CHECKING:  # the library is imported inside each command: `--help` starts at once
+    from .io import ViaPoints
+    from .trajectory import Trajectory
 
 __all__ = ["main", "cli"]
 
@@ -113,7 +109,7 @@ def _plan(vp: ViaPoints, method: str, opts: dict[str, Any]) -> Trajectory:
             acceleration_method=opts.get("acceleration_method") or "quintic_ends",
         )
     from .trig import trig_spline
-
+    from .trig.knots import DEFAULT_OPTIMIZE_WITH
     order = 3 if method == "trig3" else 4
     start = _end_derivatives(v0, a0, order, nj)
     end = _end_derivatives(vn, an, order, nj)
@@ -130,7 +126,7 @@ def _plan(vp: ViaPoints, method: str, opts: dict[str, Any]) -> Trajectory:
         vp.positions,
         order=order,
         derivatives=derivatives,
-        optimize_with=opts.get("optimize_with") or "equal",
+        optimize_with=opts.get("optimize_with") or DEFAULT_OPTIMIZE_WITH,
         start_derivatives=start,
         end_derivatives=end,
         optimize_order=opts.get("optimize_order"),
@@ -197,8 +193,8 @@ def cli(progress: bool) -> None:
     "--optimize-with",
     type=click.Choice(["equal", "actual"]),
     default=None,
-    help="trig: choose the knot derivatives (minimum jerk) as if the intervals were "
-    "equal (paper's Example II, default) or with the actual intervals (Example III).",
+    help="trig: minimum-jerk knot derivatives for the actual intervals (default, the true "
+    "optimum) or as if they were equal (less overshoot, more acceleration; docs/trig.md).",
 )
 @click.option(
     "--optimize-order",
@@ -268,6 +264,7 @@ def plan(
     Example:
       splinetraj plan examples/example1.csv --method cubic --out traj.json
     """
+    from .io import read_via_points
     _check_suffix(out, (".json", ".csv"))
     if rate is not None and out.suffix.lower() != ".csv":
         raise click.BadParameter("only used when --out is a .csv of samples", param_hint="--rate")
@@ -296,6 +293,8 @@ def plan(
     traj = (plan_fastest(vp, 3 if method == "trig3" else 4, limits, extra_knots) if fastest
             else _plan(vp, method, opts))
     _say(planned_line(traj, limits_file if fastest else None))
+    for note in _rest_step_note(traj, vp.unit):
+        _say(note)
     if limits is not None:
         _say(check_line(traj, limits))
     _write_trajectory_output(out, traj, names, vp.unit, rate)
@@ -317,8 +316,9 @@ def sample(traj_file: Path, rate: float, out: Path, from_time: float | None) -> 
     Floats are written exactly (shortest round-trip repr). With --from T: samples
     at T, T + 1/rate, ... (and the end), the time column measured from T.
     """
+    from .io import write_samples
     _check_suffix(out, (".csv", ".json"))
-    saved = load_trajectory(traj_file)
+    saved = _load(traj_file)
     start = from_time_option(from_time, saved.trajectory)
     n = write_samples(
         out, saved.trajectory, rate, joint_names=_names(saved, None), unit=saved.unit,
@@ -386,7 +386,7 @@ def export_ros(
     if out is not None:
         _check_suffix(out, (".yaml", ".yml", ".json"))
     check_bag_options(bag, topic, storage)
-    saved = load_trajectory(traj_file)
+    saved = _load(traj_file)
     names = _names(saved, joint_names)
     u = _unit(saved, unit)
     traj = saved.trajectory
@@ -438,7 +438,7 @@ def replan(
     _check_suffix(out, (".json", ".csv"))
     from .online import replace_via_point
 
-    saved = load_trajectory(traj_file)
+    saved = _load(traj_file)
     traj = saved.trajectory
     pos = cast(np.ndarray, _per_joint(position, traj.n_joints, "--position"))
     new = replace_via_point(
@@ -477,8 +477,9 @@ def plot(traj_files: tuple[Path, ...], out: Path, limits_file: str | Path | None
     Example:
       splinetraj plot out/traj.json --limits examples/limits.yaml --out out/traj.png
     """
+    from .plotting import trajectory_figure
     ext = _check_suffix(out, _FIGURE_TYPES)
-    saved = [load_trajectory(f) for f in traj_files]
+    saved = [_load(f) for f in traj_files]
     first = saved[0]
     for other in saved[1:]:
         if other.trajectory.n_joints != first.trajectory.n_joints:
@@ -507,15 +508,6 @@ def plot(traj_files: tuple[Path, ...], out: Path, limits_file: str | Path | None
     return 0
 
 
-def _unit_for_plot(saved: SavedTrajectory, unit: str | None) -> str | None:
-    if unit is not None and saved.unit is not None and unit != saved.unit:
-        raise click.BadParameter(
-            f"{saved.source} records unit {saved.unit!r}; nothing is converted",
-            param_hint="--unit",
-        )
-    return unit or saved.unit
-
-
 @cli.command()
 @click.argument("traj_file", metavar="TRAJ", type=TRAJ_PATH)
 @click.option("--limits", "limits_file", type=LIMITS_SOURCE, required=True,
@@ -525,8 +517,7 @@ def check(traj_file: Path, limits_file: str | Path) -> int:
     """Check TRAJ against actuator limits; exit 1 if any is exceeded (URDF and robot
     limits are converted to TRAJ's degrees, and this says so; unlimited is unchecked)."""
     from .limits import check_limits
-
-    saved = load_trajectory(traj_file)
+    saved = _load(traj_file)
     report = check_limits(saved.trajectory, load_limits(limits_file, saved, saved.unit))
     names = _names(saved, None)
     _say(f"joints: {', '.join(f'{j}={n}' for j, n in enumerate(names))}; "
@@ -542,7 +533,7 @@ cli.add_command(scale_command, "scale")
 @click.argument("traj_file", metavar="TRAJ", type=TRAJ_PATH)
 def info(traj_file: Path) -> int:
     """Print a summary of a saved trajectory TRAJ."""
-    saved = load_trajectory(traj_file)
+    saved = _load(traj_file)
     traj = saved.trajectory
     _say(repr(traj))
     _say(f"joints: {', '.join(_names(saved, None))}; unit: {saved.unit or 'not recorded'}")
@@ -563,7 +554,8 @@ def demo(out_dir: Path) -> int:
     velocities and accelerations), as in the paper's Figures 1-4.
     """
     from .cubic import cubic_spline
-
+    from .io import save_trajectory
+    from .plotting import trajectory_figure
     out_dir.mkdir(parents=True, exist_ok=True)
     t = np.array(EXAMPLE_I_TIMES)
     q = np.array(EXAMPLE_I_POSITIONS)[:, None]
@@ -653,6 +645,7 @@ def simulate_cmd(traj_file: Path | None, out_dir: Path, models: tuple[str, ...],
 
 
 def _save_figure(fig: Any, path: Path, ext: str) -> None:
+    from .io import atomic_open
     with atomic_open(path, "wb") as f:
         fig.savefig(f, format=ext[1:], dpi=110)
 

@@ -3,7 +3,8 @@
 Every error that a caller can provoke with bad input is a :class:`ValueError`
 subclass, so ``except ValueError`` keeps working, and a subclass of
 :class:`SplinetrajError`, so ``except SplinetrajError`` catches only ours.
-Messages name the argument, the index and the offending value.
+Messages name the argument, the index and the offending value. Warnings are
+:class:`SplinetrajWarning` subclasses.
 """
 
 from __future__ import annotations
@@ -17,6 +18,8 @@ __all__ = [
     "LimitsError",
     "InfeasibleLimitsError",
     "FileFormatError",
+    "SplinetrajWarning",
+    "CompiledKernelsWarning",
 ]
 
 
@@ -64,3 +67,12 @@ class InfeasibleLimitsError(SplinetrajError, RuntimeError):
 
 class FileFormatError(InputError):
     """A file is malformed; the message names the file, the line or field and the rule."""
+
+
+class SplinetrajWarning(UserWarning):
+    """Base class of the warnings splinetraj issues (filter them with this class)."""
+
+
+class CompiledKernelsWarning(SplinetrajWarning):
+    """The ahead-of-time compiled kernels cannot be used (built from other sources); numba
+    compiles the kernels on first use instead (slower first calls, same results)."""

@@ -1,5 +1,8 @@
 """The paper's Examples I-VIII and its conclusions, as data and functions (no plotting).
 
+The paper: A. Visioli, "Trajectory planning of robot manipulators by using algebraic
+and trigonometric splines", Robotica 18(6):611-631, 2000 (:data:`CITATION`).
+
 Section 3 of the paper compares cubic and trigonometric splines through the
 knots ``q = [120, 60, 80, 120, 0]`` degrees with four choices of the intervals
 (Examples I-IV); Section 5 replaces the third knot of a cubic spline during the
@@ -27,6 +30,7 @@ from .metrics import FIGURES_OF_MERIT, figures_of_merit
 from .trajectory import Trajectory
 
 __all__ = [
+    "CITATION",
     "KNOTS",
     "REPLAN_TIME",
     "EXAMPLES",
@@ -45,6 +49,12 @@ __all__ = [
     "example_table",
     "evaluate_claims",
 ]
+
+#: The paper, as the report and the docs cite it.
+CITATION = (
+    'A. Visioli, "Trajectory planning of robot manipulators by using algebraic and '
+    'trigonometric splines", *Robotica* 18(6):611-631, 2000'
+)
 
 #: Knot positions of every example, degrees (Section 3).
 KNOTS = (120.0, 60.0, 80.0, 120.0, 0.0)

@@ -11,7 +11,6 @@ they made, as in python-control.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -29,6 +28,7 @@ __all__ = [
     "derivative_figure",
     "trajectory_figure",
     "tracking_figure",
+    "LIMIT_KEYS",
 ]
 
 #: Name of derivative r, for labels.
@@ -81,6 +81,7 @@ def plot_derivative(
     mark_knots: bool = True,
     samples_per_segment: int = 200,
     title: str | None = None,
+    legend: bool = True,
 ) -> dict[str, list[Any]]:
     """Plot one derivative of several trajectories on one Axes, knots marked.
 
@@ -106,6 +107,8 @@ def plot_derivative(
         Points per segment; each segment is drawn on its closed interval with its
         own one-sided end values, so jumps appear as vertical steps.
     title : str, optional
+    legend : bool
+        Draw a legend in this Axes (figures of several Axes draw one for all).
 
     Returns
     -------
@@ -163,11 +166,13 @@ def plot_derivative(
     if mark_knots:
         for tk in curves[0][1].knot_times:
             ax.axvline(tk, color="0.85", linewidth=0.8, zorder=0)
-    ax.axhline(0.0, color="0.6", linewidth=0.6, zorder=0)
+    if d > 0:  # zero is a reference for derivatives, not for positions (keeps their scale)
+        ax.axhline(0.0, color="0.6", linewidth=0.6, zorder=0)
     ax.set_xlabel("time [s]")
     ax.set_ylabel(axis_label(d, unit))
     ax.grid(True, color="0.92", linewidth=0.6)
-    ax.legend(loc="best", fontsize="small", framealpha=0.9)
+    if legend:
+        ax.legend(loc="best", fontsize="small", framealpha=0.9)
     if title:
         ax.set_title(title, fontsize="medium")
     return {"lines": lines, "knots": knots, "axes": ax}
@@ -207,87 +212,6 @@ def derivative_figure(
     out = Path(path)
     fig.savefig(out, dpi=dpi, format=fmt)
     return out
-
-
-def trajectory_figure(
-    curves: Sequence[tuple[str, Trajectory]],
-    names: Sequence[str],
-    unit: str,
-    limits: Any = None,
-    title: str | None = None,
-) -> Any:
-    """Position to jerk (rows) of every joint (columns) of labelled trajectories.
-
-    Parameters
-    ----------
-    curves : sequence of (label, Trajectory)
-        Drawn together (same joints and unit), via points marked.
-    names : sequence of str
-        Joint names, one column each (the column titles).
-    unit : str
-        Position unit, for the axis labels.
-    limits : mapping or Limits, optional
-        ``max_velocity``, ``max_acceleration``, ``max_jerk`` (drawn at +-limit) and
-        ``min_position``/``max_position``, scalars or one per joint, drawn dashed.
-    title : str, optional
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-        On the Agg canvas (save it with ``fig.savefig``; nothing is shown).
-
-    Examples
-    --------
-    >>> from splinetraj import cubic_spline
-    >>> fig = trajectory_figure([("cubic", cubic_spline([0, 1, 2], [0, 1, 0]))], ["j1"], "rad",
-    ...                         {"max_velocity": 2.0})
-    >>> len(fig.axes)
-    4
-    """
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    nj = len(names)
-    fig = Figure(figsize=(5.2 * nj + 0.8, 10.0))
-    FigureCanvasAgg(fig)
-    axes = fig.subplots(4, nj, squeeze=False, sharex=True)
-    for j in range(nj):
-        for d in range(4):
-            ax = axes[d][j]
-            plot_derivative(
-                curves, d, ax=ax, joint=j, unit=unit, title=names[j] if d == 0 else None
-            )
-            if d < 3:
-                ax.set_xlabel("")
-            if limits is not None:
-                _draw_limits(ax, limits, d, j)
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
-    return fig
-
-
-def _draw_limits(ax: Any, limits: Any, d: int, j: int) -> None:
-    style = {"color": "tab:red", "linestyle": "--", "linewidth": 1.0}
-    if d == 0:
-        for key in ("min_position", "max_position"):
-            val = _limit_value(limits, key, j)
-            if val is not None and math.isfinite(val):  # +-inf: a joint without a range
-                ax.axhline(val, **style)
-        return
-    key = ("max_velocity", "max_acceleration", "max_jerk")[d - 1]
-    val = _limit_value(limits, key, j)
-    if val is not None and math.isfinite(val):
-        ax.axhline(val, **style)
-        ax.axhline(-val, **style)
-
-
-def _limit_value(limits: Any, key: str, j: int) -> float | None:
-    val = limits.get(key) if isinstance(limits, dict) else getattr(limits, key, None)
-    if val is None:
-        return None
-    arr = np.asarray(val, dtype=float)
-    return float(arr) if arr.ndim == 0 else float(arr[j])
 
 
 def tracking_figure(
@@ -330,3 +254,128 @@ def _new_axes(size: tuple[float, float] = (7.0, 4.2)) -> Any:
     fig = Figure(figsize=size)
     FigureCanvasAgg(fig)
     return fig.add_subplot(1, 1, 1)
+
+
+#: Limit names per derivative (position bounds, then velocity, acceleration, jerk).
+LIMIT_KEYS = (("min_position", "max_position"), ("max_velocity",), ("max_acceleration",),
+              ("max_jerk",))
+
+#: Figure width (inches) of `joints_figure` and height per joint row, at ``dpi=110``:
+#: 1430 px wide, about 230 px per joint (7 joints: 1750 px high).
+FIGURE_WIDTH = 13.0
+JOINT_ROW_HEIGHT = 2.1
+
+
+def trajectory_figure(
+    curves: Sequence[tuple[str, Trajectory]],
+    joint_names: Sequence[str],
+    unit: str = "deg",
+    limits: Any = None,
+    title: str | None = None,
+) -> Any:
+    """Position, velocity, acceleration and jerk of every joint: one row per joint.
+
+    Each Axes is scaled to its curves; limits (`limits`: ``min_position``,
+    ``max_position``, ``max_velocity``, ``max_acceleration``, ``max_jerk``, each a
+    scalar or one value per joint, None or inf for none) are drawn as dashed red lines
+    when they fall inside that range, and named in the Axes' corner when they do not
+    (so that a wide position range does not flatten the curves). A trajectory that
+    starts or ends at rest (zero velocity) with a non-zero acceleration (the clamped
+    cubic) has an acceleration step there: drawn as a dotted vertical line from 0 and
+    named in the legend (its jerk is an impulse, not drawn).
+
+    Returns the :class:`matplotlib.figure.Figure` (Agg canvas, constrained layout,
+    ``FIGURE_WIDTH`` x ``JOINT_ROW_HEIGHT`` per joint inches).
+
+    Examples
+    --------
+    >>> from splinetraj import cubic_spline
+    >>> fig = trajectory_figure([("cubic", cubic_spline([0, 1, 2], [[0, 1], [1, 0], [0, 2]]))],
+    ...                         ["a", "b"], limits={"max_position": 360.0, "max_velocity": 2.0})
+    >>> len(fig.axes), [round(v) for v in fig.get_size_inches() * 110]
+    (8, [1430, 572])
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    nj = len(joint_names)
+    fig = Figure(figsize=(FIGURE_WIDTH, JOINT_ROW_HEIGHT * nj + 1.0), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(nj, 4, squeeze=False, sharex=True)
+    steps = False
+    for j, name in enumerate(joint_names):
+        for d in range(4):
+            ax = axes[j][d]
+            plot_derivative(curves, d, ax=ax, joint=j, unit=unit, legend=False,
+                            title=DERIVATIVE_NAMES[d] if j == 0 else None)
+            ax.set_ylabel(f"{name}\n{axis_label(d, unit)}" if d == 0 else axis_label(d, unit),
+                          fontsize="small")
+            if j < nj - 1:
+                ax.set_xlabel("")
+            if d == 2:
+                steps |= _draw_rest_steps(ax, curves, j)
+            if limits is not None:
+                _draw_limits(ax, limits, d, j)
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    if steps:
+        from matplotlib.lines import Line2D
+
+        handles.append(Line2D([], [], color="0.3", linestyle=":", linewidth=1.4))
+        labels.append("acceleration step at a rest end (jerk impulse, not drawn)")
+    if limits is not None:
+        from matplotlib.lines import Line2D
+
+        handles.append(Line2D([], [], **_LIMIT_STYLE))
+        labels.append("limit")
+    fig.legend(handles, labels, loc="outside lower center", ncol=min(len(labels), 4),
+               fontsize="small", frameon=False)
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+_LIMIT_STYLE: dict[str, Any] = {"color": "tab:red", "linestyle": "--", "linewidth": 1.0}
+
+
+def _draw_rest_steps(ax: Any, curves: Sequence[tuple[str, Trajectory]], joint: int) -> bool:
+    """Dotted line from 0 to the acceleration at an end where the velocity is zero."""
+    drawn = False
+    for _, traj in curves:
+        for tk, side in ((traj.t_start, "right"), (traj.t_end, "left")):
+            v = np.ravel(traj.one_sided(tk, 1, side=side))[joint]
+            a = np.ravel(traj.one_sided(tk, 2, side=side))[joint]
+            if v == 0.0 and a != 0.0:
+                ax.plot([tk, tk], [0.0, a], color="0.3", linestyle=":", linewidth=1.4)
+                drawn = True
+    return drawn
+
+
+def _draw_limits(ax: Any, limits: Any, d: int, joint: int) -> None:
+    """Limit lines inside the Axes' data range; the others named in its corner."""
+    lo, hi = ax.get_ylim()
+    values = []
+    for key in LIMIT_KEYS[d]:
+        val = _limit_value(limits, key, joint)
+        if val is None or not np.isfinite(val):
+            continue
+        values += [val] if d == 0 else [val, -val]
+    off = []
+    for val in values:
+        if lo <= val <= hi:
+            ax.axhline(val, **_LIMIT_STYLE)
+        else:
+            off.append(val)
+    ax.set_ylim(lo, hi)  # the lines never widen the range
+    if off:
+        text = "limit " + ", ".join(f"{v:+.4g}" for v in sorted(set(off))) + " off scale"
+        ax.text(0.99, 0.98, text, transform=ax.transAxes, ha="right", va="top",
+                fontsize="x-small", color="tab:red",
+                bbox={"facecolor": "white", "alpha": 0.8, "edgecolor": "none", "pad": 1.0})
+
+
+def _limit_value(limits: Any, key: str, joint: int) -> float | None:
+    val = limits.get(key) if isinstance(limits, dict) else getattr(limits, key, None)
+    if val is None:
+        return None
+    arr = np.asarray(val, dtype=float)
+    return float(arr) if arr.ndim == 0 else float(arr[joint])

@@ -15,9 +15,11 @@ A progress bar (tqdm, on stderr) shows the steps.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -25,6 +27,7 @@ from . import __version__
 from ._validation import fmt
 from .exceptions import InputError
 from .paper import (
+    CITATION,
     EXAMPLE_NAMES,
     EXAMPLES,
     KNOTS,
@@ -102,25 +105,18 @@ def run_reproduce(
         raise InputError(f"`out_dir` must be a directory; {str(out)!r} is a file")
     out.mkdir(parents=True, exist_ok=True)
 
-    from tqdm.auto import tqdm
-
     n_fig = FIGURE_COUNT if figures else 0
     total = 2 * len(EXAMPLE_NAMES) + n_fig + 2
     files: list[str] = []
     results: dict[str, ExampleResult] = {}
     table: dict[str, dict[str, dict[str, float]]] = {}
-    with tqdm(
-        total=total, desc="reproduce", unit="step", disable=not progress, file=sys.stderr,
-        leave=True, dynamic_ncols=True,
-    ) as bar:
+    with _Progress(total, progress) as bar:
         for name in EXAMPLE_NAMES:
-            bar.set_postfix_str(f"Example {name}: trajectories")
+            bar.step(f"Example {name}: trajectories")
             results[name] = build_example(name)
-            bar.update(1)
         for name, res in results.items():
-            bar.set_postfix_str(f"Example {name}: figures of merit")
+            bar.step(f"Example {name}: figures of merit")
             table[name] = example_table(res)
-            bar.update(1)
         if figures:
             from .plotting import derivative_figure
 
@@ -130,7 +126,7 @@ def run_reproduce(
                 curves = [(ex.label(m), t) for m, t in trs.items()]
                 styles = {ex.label(m): _STYLES[m] for m in trs}
                 for d, fig_no in enumerate(ex.figures):
-                    bar.set_postfix_str(f"Fig. {fig_no}")
+                    bar.step(f"Fig. {fig_no}")
                     path = derivative_figure(
                         curves, d, out / f"fig{fig_no:02d}.png",
                         title=f"Fig. {fig_no}. {_DERIVATIVES[d]}, Example {name}\n"
@@ -138,24 +134,90 @@ def run_reproduce(
                         styles=styles,
                     )
                     files.append(str(path))
-                    bar.update(1)
-        bar.set_postfix_str("table.json")
+        bar.step("table.json")
         claims = evaluate_claims(table)
         table_path = out / "table.json"
         _write_text(table_path, json.dumps(table, indent=2) + "\n")
         files.append(str(table_path))
-        bar.update(1)
-        bar.set_postfix_str("report.md")
+        bar.step("report.md")
         report_path = out / "report.md"
         _write_text(report_path, _report(table, claims, figures))
         files.append(str(report_path))
-        bar.update(1)
     return {
         "out_dir": str(out),
         "table": table,
         "conclusions": [_claim_dict(c) for c in claims],
         "files": files,
     }
+
+
+# ----------------------------------------------------------------- progress
+class _Progress:
+    """The progress bar (tqdm, stderr): the current step and an estimate of the time left
+    from the steps' own durations. Kernel compilation (only when the compiled extension
+    is missing and numba compiles on first use, see splinetraj._compiled) is shown as
+    "compiling kernels" and left out of the estimate, so that a first step that compiles
+    for half a minute does not announce a half-hour run."""
+
+    def __init__(self, total: int, enabled: bool) -> None:
+        self.total = total
+        self.enabled = enabled
+        self.done = -1  # steps finished before the current one
+        self.label = ""
+        self.compiling = 0.0  # seconds spent compiling so far
+        self._compile_start: float | None = None
+
+    def __enter__(self) -> _Progress:
+        from tqdm.auto import tqdm
+
+        from ._compiled import watch_compilation
+
+        self._bar = tqdm(
+            total=self.total, desc="reproduce", unit="step", disable=not self.enabled,
+            file=sys.stderr, leave=True, dynamic_ncols=True,
+            bar_format="{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} "
+                       "[{elapsed}{postfix}]",
+        )
+        self._t0 = time.perf_counter()
+        self._watch = contextlib.ExitStack()
+        self._watch.enter_context(watch_compilation(self._compile_started, self._compile_ended))
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._watch.close()
+        if exc[0] is None:
+            self.step(None)
+        self._bar.close()
+
+    def step(self, label: str | None) -> None:
+        """Finish the current step (if any) and start `label` (None: the last is done)."""
+        if self.done >= 0:
+            self._bar.update(1)
+        self.done += 1
+        if label is not None:
+            self.label = label
+            self._show()
+
+    def _show(self, compiling: str | None = None) -> None:
+        if compiling is not None:
+            text = f"{self.label}: compiling kernels ({compiling}; first run only)"
+        elif self.done == 0:
+            text = self.label
+        else:
+            busy = time.perf_counter() - self._t0 - self.compiling
+            left = busy / self.done * (self.total - self.done)
+            text = f"{self.label}, about {left:.0f} s left"
+        self._bar.set_postfix_str(text, refresh=True)
+
+    def _compile_started(self, name: str) -> None:
+        if self._compile_start is None:
+            self._compile_start = time.perf_counter()
+        self._show(compiling=name)
+
+    def _compile_ended(self) -> None:
+        if self._compile_start is not None:
+            self.compiling += time.perf_counter() - self._compile_start
+            self._compile_start = None
 
 
 # ----------------------------------------------------------------- helpers
@@ -264,6 +326,7 @@ def _report(
     out: list[str] = []
     out.append("# Reproduction of *Trajectory planning of robot manipulators by using "
                "algebraic and trigonometric splines*\n")
+    out.append(f"The paper: {CITATION}.\n")
     out.append(f"Generated by `splinetraj reproduce` (splinetraj {__version__}). Every number "
                "and every verdict below is computed by this run; the verdicts apply the stated "
                "rule to the numbers of `table.json`.\n")

@@ -62,6 +62,9 @@ __all__ = [
     "to_joint_trajectory",
     "joint_trajectory_state",
     "reconstruction_error",
+    "reconstruction_report",
+    "off_grid_breakpoints",
+    "QUANTITIES",
     "write_joint_trajectory",
     "read_joint_trajectory",
     "check_joint_trajectory",
@@ -304,6 +307,33 @@ def joint_trajectory_state(
     return p, v, a, j
 
 
+#: Quantities compared by `reconstruction_error`, with their units (rad/s**k).
+QUANTITIES = (("position", "rad"), ("velocity", "rad/s"), ("acceleration", "rad/s^2"),
+              ("jerk", "rad/s^3"))
+
+
+def off_grid_breakpoints(trajectory: Trajectory, origin: float | None = None) -> FloatArray:
+    """Interior breakpoints after `origin` (default the start; an export's `from_time`) that
+    are not whole nanoseconds from it (s, absolute).
+
+    ``time_from_start`` cannot hold them: the exported point lies up to 0.5 ns away,
+    on one side of the knot, and the controller's quintic starting at a point placed
+    just before the knot follows the next segment already (see
+    :func:`reconstruction_error`).
+
+    Examples
+    --------
+    >>> from splinetraj import cubic_spline
+    >>> off_grid_breakpoints(cubic_spline([0.0, 0.5, 0.7123456784, 1.0], [0, 1, 0, 1])).tolist()
+    [0.7123456784]
+    """
+    t0 = trajectory.t_start if origin is None else origin
+    br = trajectory.breakpoints[1:-1]
+    br = br[br > t0]
+    rel = (br - t0) * 1e9
+    return np.asarray(br[np.abs(rel - np.rint(rel)) > 1e-3])
+
+
 def reconstruction_error(
     trajectory: Trajectory,
     message: Mapping[str, Any],
@@ -335,15 +365,31 @@ def reconstruction_error(
     dict
         ``'position'`` (rad), ``'velocity'`` (rad/s), ``'acceleration'`` (rad/s**2),
         ``'jerk'`` (rad/s**3): maximum absolute errors over all joints and times;
-        ``'n_points'``: number of message points, ``'n_checked'``: evaluation times.
+        ``'<quantity>_at_points'``: the same at the message points only (position,
+        velocity and acceleration are the trajectory's own values there, so these are
+        0; jerk is implied by the quintics); ``'<quantity>_off_grid'``: the largest
+        error within 1 ns of a knot that is not a whole nanosecond
+        (:func:`off_grid_breakpoints`; 0 if there is none) and
+        ``'<quantity>_elsewhere'`` everywhere else; ``'off_grid_knots'``: how many such
+        knots; ``'n_points'``: number of message points, ``'n_checked'``: evaluation
+        times.
+
+    Notes
+    -----
+    At a knot that falls between two nanoseconds the exported point is the rounded
+    time. When that is up to 0.5 ns *before* the knot, the quintic from that point
+    on is fitted to the next segment's data, so within those 0.5 ns the controller's
+    jerk is the next segment's: the error there is the jump of the jerk at the knot
+    (e.g. a cubic's). Position, velocity and acceleration stay continuous, so their
+    errors there are ~``jump * 0.5 ns`` and below.
 
     Examples
     --------
     >>> from splinetraj import cubic_spline
     >>> traj = cubic_spline([0.0, 1.0, 2.5], [[0.0], [30.0], [10.0]])  # degrees
     >>> err = reconstruction_error(traj, to_joint_trajectory(traj, 50, ["j1"], "deg"), "deg")
-    >>> err["position"] < 1e-12, int(err["n_points"])
-    (True, 126)
+    >>> err["position"] < 1e-12, int(err["n_points"]), err["position_at_points"]
+    (True, 126, 0.0)
     """
     if unit not in UNITS:
         raise InputError(f"`unit` must be one of {UNITS}; got {unit!r}")
@@ -360,11 +406,61 @@ def reconstruction_error(
     ref = [np.asarray(a).reshape(t_abs.size, -1) * scale
            for a in trajectory.evaluate_all(t_abs, 3)]
     rec = joint_trajectory_state(message, t_rel)
-    names = ("position", "velocity", "acceleration", "jerk")
-    out = {n: float(np.max(np.abs(r - e))) for n, r, e in zip(names, ref, rec, strict=True)}
+    at_point = np.zeros(t_rel.size, dtype=bool)
+    at_point[::oversample] = True
+    off_abs = off_grid_breakpoints(trajectory, t0)
+    off = off_abs - t0
+    near = np.zeros(t_rel.size, dtype=bool)
+    if off.size:  # within 1 ns of the nearest off-grid knot
+        k = np.searchsorted(off, t_rel)
+        below, above = off[np.maximum(k - 1, 0)], off[np.minimum(k, off.size - 1)]
+        near = np.minimum(np.abs(t_rel - below), np.abs(t_rel - above)) <= 1e-9
+    out: dict[str, float] = {}
+    for (name, _), r, e in zip(QUANTITIES, ref, rec, strict=True):
+        err = np.max(np.abs(r - e), axis=1)
+        out[name] = float(err.max())
+        out[f"{name}_at_points"] = float(err[at_point].max())
+        out[f"{name}_off_grid"] = float(err[near].max()) if near.any() else 0.0
+        out[f"{name}_elsewhere"] = float(err[~near].max())
+    out["off_grid_knots"] = float(off.size)
+    out["first_off_grid_knot"] = float(off_abs[0]) if off.size else math.nan
     out["n_points"] = float(tp.size)
     out["n_checked"] = float(t_rel.size)
     return out
+
+
+def reconstruction_report(
+    trajectory: Trajectory, err: Mapping[str, float], tolerance: float
+) -> list[str]:
+    """The lines ``splinetraj export-ros`` prints about `err` (:func:`reconstruction_error`):
+    the largest errors (away from knots between two nanoseconds), that the points are
+    exact, and what such a knot does (a jerk step up to 0.5 ns early: not an error of
+    the export, so that it does not read as one).
+    """
+    n_off = int(err["off_grid_knots"])
+    key = "_elsewhere" if n_off else ""
+    where = f"{int(err['n_checked'])} times" + (
+        f" (away from the {n_off} knot{'s' if n_off > 1 else ''} below)" if n_off else "")
+    worst = ", ".join(f"{name} {err[name + key]:.3g} {unit}" for name, unit in QUANTITIES)
+    at_points = ", ".join(f"{err[name + '_at_points']:.2g} {unit}" for name, unit in QUANTITIES[:3])
+    lines = [
+        f"controller-style quintic reconstruction, max error over {where}: {worst} "
+        f"(tolerance {tolerance:g} rad, on position)",
+        f"exact at the {int(err['n_points'])} points: positions, velocities and accelerations are "
+        f"the trajectory's own values (to rounding: {at_points}); between them the quintics "
+        "approximate it",
+    ]
+    if n_off:
+        first = err["first_off_grid_knot"]
+        lines.append(
+            f"{n_off} knot{'s lie' if n_off > 1 else ' lies'} between two nanoseconds "
+            f"(e.g. t = {first!r} s; time_from_start counts whole ns): from the rounded point "
+            "to the knot (< 0.5 ns) the controller already follows the next segment, so its "
+            f"jerk differs by up to {err['jerk_off_grid']:.3g} rad/s^3 there (position "
+            f"{err['position_off_grid']:.2g} rad): a jerk step up to 0.5 ns early, not an error "
+            "of the export"
+        )
+    return lines
 
 
 def _yaml_float(x: float) -> str:

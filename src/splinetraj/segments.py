@@ -198,7 +198,7 @@ class PolynomialBlock(SegmentBlock):
     """
 
     kind = "polynomial"
-    __slots__ = ("_c", "_derivatives")
+    __slots__ = ("_c", "_derivatives", "_stack_cache")
 
     def __init__(self, coefficients: FloatArray) -> None:
         c = np.asarray(coefficients, dtype=np.float64)
@@ -208,6 +208,7 @@ class PolynomialBlock(SegmentBlock):
             )
         self._c = readonly(c)
         self._derivatives: dict[int, FloatArray] = {}
+        self._stack_cache: FloatArray | None = None
 
     @property
     def coefficients(self) -> FloatArray:
@@ -229,10 +230,12 @@ class PolynomialBlock(SegmentBlock):
     def evaluate(
         self, seg: IntArray, x: FloatArray, derivatives: Sequence[int]
     ) -> list[FloatArray]:
-        crs = tuple(self._differentiated(r) for r in derivatives)
-        out = np.empty((len(crs), x.shape[0], self.n_joints))
+        derivs = np.asarray(derivatives, dtype=np.intp)
+        stack = self._stack(int(derivs.max()) if derivs.size else 0)
+        out = np.empty((derivs.size, x.shape[0], self.n_joints))
         _kernels.poly_eval_local(
-            crs, np.ascontiguousarray(seg, dtype=np.intp), np.ascontiguousarray(x), out
+            stack, derivs, np.ascontiguousarray(seg, dtype=np.intp),
+            np.ascontiguousarray(x, dtype=np.float64), out,
         )
         return list(out)
 
@@ -249,6 +252,21 @@ class PolynomialBlock(SegmentBlock):
             self._derivatives[r] = cr  # benign race: every thread computes the same
         return cr
 
+    def _stack(self, max_derivative: int) -> FloatArray:
+        """(R+1, n_segments, degree+1, n_joints): derivative r's coefficients
+        (`_differentiated`) zero-padded to the full degree, r = 0..R (R >= 3), cached."""
+        got = self._stack_cache
+        if got is not None and got.shape[0] > max_derivative:
+            return got
+        r_max = max(max_derivative, 3)
+        out = np.zeros((r_max + 1, *self._c.shape))
+        for r in range(r_max + 1):
+            cr = self._differentiated(r)
+            out[r, :, : cr.shape[1]] = cr
+        out = readonly(out)
+        self._stack_cache = out  # benign race: same value
+        return out
+
     def evaluate_times(
         self, breaks: FloatArray, t: FloatArray, derivatives: Sequence[int]
     ) -> tuple[list[FloatArray], int]:
@@ -257,9 +275,9 @@ class PolynomialBlock(SegmentBlock):
             out1 = np.empty((t.shape[0], self.n_joints))
             bad = _kernels.poly_eval_one(breaks, self._differentiated(derivatives[0]), t, out1)
             return [out1], int(bad)
-        crs = tuple(self._differentiated(r) for r in derivatives)
+        derivs = np.asarray(derivatives, dtype=np.intp)
         out = np.empty((n, t.shape[0], self.n_joints))
-        bad = _kernels.poly_eval_many(breaks, crs, t, out)
+        bad = _kernels.poly_eval_many(breaks, self._stack(int(derivs.max())), derivs, t, out)
         return list(out), int(bad)
 
     def state(self, seg: int, x: float, max_derivative: int) -> FloatArray:

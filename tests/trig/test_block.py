@@ -417,19 +417,13 @@ def test_theta_errors_name_segment_and_theta() -> None:
 
 def test_half_angle_sine_cosine_kernel_is_correct_to_about_an_ulp() -> None:
     """The evaluation kernel's sin/cos of the half angle (|x| <= pi/4: a degree-13
-    minimax polynomial and sqrt(1 - sin^2)) against 50-digit mpmath."""
-    from numba import njit
-
+    minimax polynomial and sqrt(1 - sin^2)) against 50-digit mpmath. Run as Python: the
+    same IEEE operations as the compiled kernels (no fast-math, so no fused multiply-add)."""
     from splinetraj.trig._kernels import _nb_sincos
 
-    @njit
-    def both(xs, s_out, c_out):
-        for i in range(xs.shape[0]):
-            s_out[i], c_out[i] = _nb_sincos(xs[i])
-
+    sincos = getattr(_nb_sincos, "py_func", _nb_sincos)  # numba's dispatcher or the function
     xs = np.r_[np.linspace(-np.pi / 4, np.pi / 4, 4001), np.pi / 4 * (1 + 4e-16), 1e-300, 0.0]
-    s_got, c_got = np.empty(xs.size), np.empty(xs.size)
-    both(xs, s_got, c_got)
+    s_got, c_got = np.array([sincos(float(x)) for x in xs]).T
     mpmath.mp.dps = 50
     s_ref = np.array([float(mpmath.sin(mpmath.mpf(float(x)))) for x in xs])
     c_ref = np.array([float(mpmath.cos(mpmath.mpf(float(x)))) for x in xs])

@@ -8,13 +8,13 @@ The kernels inline `_nb_zs` of ``trig._kernels`` and `_find` of ``splinetraj._ke
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from .._compiled import inline, kernel
 from .._kernels import _find
 from ._kernels import _nb_zs
 
 
-@njit(cache=True, nogil=True)
+@kernel("void(f8[:, :, ::1], f8[:, ::1], i8, f8[:, :, :, ::1])")
 def _nb_derivative_sets(c, par, max_r, out):  # pragma: no cover - compiled
     """``out[i, r]`` (2M+1, nj) = ``[E_0..E_M, O_0..O_{M-1}]`` of real-time derivative r.
 
@@ -54,7 +54,7 @@ def _nb_derivative_sets(c, par, max_r, out):  # pragma: no cover - compiled
                     f *= ri
 
 
-@njit(cache=True, nogil=True, inline="always")
+@inline
 def _nb_horner4(stack, i, r, top, big_m, z, sv, out, d, k, j0):  # pragma: no cover
     """`_nb_point`'s Horner chains for joints ``j0 .. j0+3``, in registers (the same
     operations as the one-joint loop, so every joint gets the same bits)."""
@@ -87,7 +87,7 @@ def _nb_horner4(stack, i, r, top, big_m, z, sv, out, d, k, j0):  # pragma: no co
     out[d, k, j0 + 3] = e3 + sv * o3
 
 
-@njit(cache=True, nogil=True, inline="always")
+@inline
 def _nb_horner1(stack, i, r, top, big_m, z, sv, out, d, k, j):  # pragma: no cover
     """`_nb_horner4` for one joint (the same operations)."""
     e0 = stack[i, r, top, j]
@@ -100,7 +100,7 @@ def _nb_horner1(stack, i, r, top, big_m, z, sv, out, d, k, j):  # pragma: no cov
     out[d, k, j] = e0 + sv * o0
 
 
-@njit(cache=True, nogil=True, inline="always")
+@inline
 def _nb_point(stack, s, par, back, i, x, derivs, out, k, big_m):  # pragma: no cover
     """``out[d, k, :]`` = derivative ``derivs[d]`` of segment i at local time x.
 
@@ -127,29 +127,38 @@ def _nb_point(stack, s, par, back, i, x, derivs, out, k, big_m):  # pragma: no c
             _nb_horner1(stack, i, r, top, big_m, z, sv, out, d, k, j)
 
 
-@njit(cache=True, nogil=True, inline="always")
+@inline
 def _evaluate_impl(stack, s, par, back, seg, x, derivs, out, big_m):  # pragma: no cover
     for k in range(x.shape[0]):
         _nb_point(stack, s, par, back, seg[k], x[k], derivs, out, k, big_m)
 
 
-@njit(cache=True, nogil=True)
+@kernel(
+    "void(f8[:, :, :, ::1], f8[::1], f8[:, ::1], b1[::1], i8[::1], f8[::1], i8[::1], "
+    "f8[:, :, ::1])"
+)
 def _nb_evaluate(stack, s, par, back, seg, x, derivs, out):  # pragma: no cover - compiled
     """``out[d, k, j]`` = derivative ``derivs[d]`` of segment ``seg[k]`` at local time x[k]."""
     _evaluate_impl(stack, s, par, back, seg, x, derivs, out, (stack.shape[2] - 1) // 2)
 
 
-@njit(cache=True, nogil=True)
+@kernel(
+    "void(f8[:, :, :, ::1], f8[::1], f8[:, ::1], b1[::1], i8[::1], f8[::1], i8[::1], "
+    "f8[:, :, ::1])"
+)
 def _nb_evaluate_m4(stack, s, par, back, seg, x, derivs, out):  # pragma: no cover
     _evaluate_impl(stack, s, par, back, seg, x, derivs, out, 4)
 
 
-@njit(cache=True, nogil=True)
+@kernel(
+    "void(f8[:, :, :, ::1], f8[::1], f8[:, ::1], b1[::1], i8[::1], f8[::1], i8[::1], "
+    "f8[:, :, ::1])"
+)
 def _nb_evaluate_m3(stack, s, par, back, seg, x, derivs, out):  # pragma: no cover
     _evaluate_impl(stack, s, par, back, seg, x, derivs, out, 3)
 
 
-@njit(cache=True, nogil=True, inline="always")
+@inline
 def _evaluate_times_impl(breaks, stack, s, par, back, t, derivs, out, big_m):  # pragma: no cover
     n_seg = breaks.shape[0] - 1
     t0 = breaks[0]
@@ -179,7 +188,10 @@ def _evaluate_times_impl(breaks, stack, s, par, back, t, derivs, out, big_m):  #
     return -1
 
 
-@njit(cache=True, nogil=True)
+@kernel(
+    "i8(f8[::1], f8[:, :, :, ::1], f8[::1], f8[:, ::1], b1[::1], f8[::1], i8[::1], f8[:, "
+    ":, ::1])"
+)
 def _nb_evaluate_times(breaks, stack, s, par, back, t, derivs, out):  # pragma: no cover
     """Locate and evaluate in one pass (block holds the whole trajectory, in order).
 
@@ -189,12 +201,18 @@ def _nb_evaluate_times(breaks, stack, s, par, back, t, derivs, out):  # pragma: 
     return _evaluate_times_impl(breaks, stack, s, par, back, t, derivs, out, big_m)
 
 
-@njit(cache=True, nogil=True)
+@kernel(
+    "i8(f8[::1], f8[:, :, :, ::1], f8[::1], f8[:, ::1], b1[::1], f8[::1], i8[::1], f8[:, "
+    ":, ::1])"
+)
 def _nb_evaluate_times_m4(breaks, stack, s, par, back, t, derivs, out):  # pragma: no cover
     return _evaluate_times_impl(breaks, stack, s, par, back, t, derivs, out, 4)
 
 
-@njit(cache=True, nogil=True)
+@kernel(
+    "i8(f8[::1], f8[:, :, :, ::1], f8[::1], f8[:, ::1], b1[::1], f8[::1], i8[::1], f8[:, "
+    ":, ::1])"
+)
 def _nb_evaluate_times_m3(breaks, stack, s, par, back, t, derivs, out):  # pragma: no cover
     return _evaluate_times_impl(breaks, stack, s, par, back, t, derivs, out, 3)
 
@@ -208,7 +226,7 @@ _EVALUATE_BY_ORDER = {
 }
 
 
-@njit(cache=True, nogil=True)
+@kernel("f8[:, ::1](f8[:, :, :, ::1], f8[::1], f8[:, ::1], b1[::1], i8, f8, i8)")
 def _nb_state(stack, s, par, back, i, x, max_r):  # pragma: no cover - compiled
     """Derivatives 0..max_r of segment i at local time x: (max_r + 1, nj), C-contiguous."""
     nj = stack.shape[3]
@@ -218,7 +236,7 @@ def _nb_state(stack, s, par, back, i, x, max_r):  # pragma: no cover - compiled
     return out.reshape((max_r + 1, nj))
 
 
-@njit(cache=True, nogil=True)
+@kernel("f8[:, ::1](f8[::1], f8[:, :, :, ::1], f8[::1], f8[:, ::1], b1[::1], f8, i8)")
 def _nb_state_at(breaks, stack, s, par, back, tk, max_r):  # pragma: no cover - compiled
     """`_nb_state` at trajectory time tk; (0, nj) when tk is outside the domain."""
     n_seg = breaks.shape[0] - 1

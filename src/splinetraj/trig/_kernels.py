@@ -16,8 +16,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from .._compiled import helper, inline, kernel
 from .._kernels import _nb_spd_solve
 
 #: Orders accepted by the producers (the accuracy table in docs/trig.md covers them).
@@ -25,7 +25,7 @@ MIN_ORDER = 2
 MAX_ORDER = 6
 
 
-@njit(cache=True, nogil=True, inline="always")
+@inline
 def _nb_dparams(eff):  # pragma: no cover - compiled
     """``A = (eff/2) cot(eff/4)``, ``B = (eff/2) / sin(eff/2)``, ``c = sin^2(eff/4)``."""
     q = 0.25 * eff
@@ -33,7 +33,7 @@ def _nb_dparams(eff):  # pragma: no cover - compiled
     return 2.0 * q * math.cos(q) / sq, 2.0 * q / math.sin(2.0 * q), sq * sq
 
 
-@njit(cache=True, nogil=True, inline="always")
+@inline
 def _nb_apply_d(p, q, a, b, c, new_p, new_q):  # pragma: no cover - compiled
     """``D (E(z) + S O(z))``: even coefficients `p` (M+1), odd `q` (M) -> new_p, new_q."""
     big_m = q.shape[0]
@@ -45,7 +45,7 @@ def _nb_apply_d(p, q, a, b, c, new_p, new_q):  # pragma: no cover - compiled
         new_p[k] = b * ((2.0 * k + 1.0) * qk - (2.0 * c) * k * qk1)
 
 
-@njit(cache=True, nogil=True)
+@helper
 def _nb_lu(a, piv):  # pragma: no cover - compiled
     """In-place LU factorisation with partial pivoting of a small square matrix."""
     m = a.shape[0]
@@ -70,7 +70,7 @@ def _nb_lu(a, piv):  # pragma: no cover - compiled
                 a[r, j] -= f * a[col, j]
 
 
-@njit(cache=True, nogil=True, inline="always")
+@inline
 def _nb_lu_solve(a, piv, x):  # pragma: no cover - compiled
     """Solve ``A x = b`` in place (``x`` holds b) with the factors of `_nb_lu`."""
     m = a.shape[0]
@@ -92,7 +92,7 @@ def _nb_lu_solve(a, piv, x):  # pragma: no cover - compiled
         x[r] = acc / a[r, r]
 
 
-@njit(cache=True, nogil=True)
+@helper
 def _nb_workspace(m):  # pragma: no cover - compiled
     """Scratch arrays for `_nb_factor` / `_nb_phi` (allocated once per kernel call), as
     views of two buffers: allocations dominate the online window's small kernels."""
@@ -154,7 +154,7 @@ def _end_tables(max_order: int) -> np.ndarray:
 _END_TABLE = _end_tables(MAX_ORDER)
 
 
-@njit(cache=True, nogil=True)
+@helper
 def _nb_factor(m, eff, ws):  # pragma: no cover - compiled
     """End-constraint matrices of length `eff`, LU-factorised in ``ws``.
 
@@ -181,7 +181,7 @@ def _nb_factor(m, eff, ws):  # pragma: no cover - compiled
     _nb_lu(mo, piv_o)
 
 
-@njit(cache=True, nogil=True, inline="always")
+@inline
 def _nb_inverse_column(m, col, me, mo, piv_e, piv_o, xe, xo):  # pragma: no cover
     """Column `col` of the inverses of the factorised even and odd end-constraint matrices
     (`_nb_factor`, the workspace's arrays), left in ``xe``, ``xo``. The arrays are
@@ -194,7 +194,7 @@ def _nb_inverse_column(m, col, me, mo, piv_e, piv_o, xe, xo):  # pragma: no cove
     _nb_lu_solve(mo, piv_o, xo)
 
 
-@njit(cache=True, nogil=True)
+@helper
 def _nb_phi(m, eff, phi, ws):  # pragma: no cover - compiled
     """Fill ``phi`` (2m, 2m): scaled end data -> (E, O) coefficients, for length `eff`.
 
@@ -219,7 +219,7 @@ def _nb_phi(m, eff, phi, ws):  # pragma: no cover - compiled
 _FACTOR_SLOTS = 64
 
 
-@njit(cache=True, nogil=True, inline="always")
+@inline
 def _coefficients_impl(m, big_m, theta, s, kd, out):  # pragma: no cover - compiled
     """(E, O) coefficients ``out`` (n, 2 big_m, nj) (zero-initialised) of every segment.
 
@@ -299,18 +299,18 @@ def _coefficients_impl(m, big_m, theta, s, kd, out):  # pragma: no cover - compi
                 out[i, big_m + r, j] = acc_o
 
 
-@njit(cache=True, nogil=True)
+@kernel("void(i8, i8, f8[::1], f8[::1], f8[:, :, ::1], f8[:, :, ::1])")
 def _nb_coefficients(m, big_m, theta, s, kd, out):  # pragma: no cover - compiled
     """`_coefficients_impl`, any order (the online window calls it from compiled code)."""
     _coefficients_impl(m, big_m, theta, s, kd, out)
 
 
-@njit(cache=True, nogil=True)
+@kernel("void(f8[::1], f8[::1], f8[:, :, ::1], f8[:, :, ::1])")
 def _nb_coefficients_m4(theta, s, kd, out):  # pragma: no cover - compiled
     _coefficients_impl(4, 4, theta, s, kd, out)
 
 
-@njit(cache=True, nogil=True)
+@kernel("void(f8[::1], f8[::1], f8[:, :, ::1], f8[:, :, ::1])")
 def _nb_coefficients_m3(theta, s, kd, out):  # pragma: no cover - compiled
     _coefficients_impl(3, 3, theta, s, kd, out)
 
@@ -324,7 +324,7 @@ _COEFFICIENTS_BY_ORDER = {4: _nb_coefficients_m4, 3: _nb_coefficients_m3}
 _SETUP_SLOTS = 16
 
 
-@njit(cache=True, nogil=True)
+@kernel("void(f8[::1], f8[::1], f8[:, ::1], b1[::1])")
 def _nb_setup(theta, s, par, back):  # pragma: no cover - compiled
     """Per-segment evaluation constants, ``par`` (7, n) and ``back`` (n,).
 
@@ -394,7 +394,7 @@ _SIN_C = (
 )
 
 
-@njit(cache=True, nogil=True, inline="always")
+@inline
 def _nb_sincos(x):  # pragma: no cover - compiled
     """``(sin x, cos x)`` for ``|x| <= pi/4`` (the half angles of front segments)."""
     x2 = x * x
@@ -405,7 +405,7 @@ def _nb_sincos(x):  # pragma: no cover - compiled
     return sx, math.sqrt(1.0 - sx * sx)
 
 
-@njit(cache=True, nogil=True, inline="always")
+@inline
 def _nb_form(th):  # pragma: no cover - compiled
     """``(back, eff, inv_c, inv_sh)`` of a segment of length `th` (see `_nb_zs`).
 
@@ -422,7 +422,7 @@ def _nb_form(th):  # pragma: no cover - compiled
     return back, th, 1.0 / (sq * sq), 1.0 / (2.0 * sq * cq)
 
 
-@njit(cache=True, nogil=True, inline="always")
+@inline
 def _nb_zs(u, back, inv_c, inv_sh):  # pragma: no cover - compiled
     """``z`` and ``S`` at centred angle `u`: one sine/cosine pair of ``u/2``.
 
@@ -439,7 +439,7 @@ def _nb_zs(u, back, inv_c, inv_sh):  # pragma: no cover - compiled
     return sh * sh * inv_c, 2.0 * sh * ch * inv_sh
 
 
-@njit(cache=True, nogil=True)
+@helper
 def _nb_nodes(th, glx, glw, u_w, zs, ss):  # pragma: no cover - compiled
     """Gauss-Legendre nodes on ``u in [0, th/2]``: weights (x2, symmetric half), z, S."""
     back, eff, inv_c, inv_sh = _nb_form(th)
@@ -450,7 +450,7 @@ def _nb_nodes(th, glx, glw, u_w, zs, ss):  # pragma: no cover - compiled
     return eff
 
 
-@njit(cache=True, nogil=True)
+@kernel("void(f8[:, :, :, ::1], i8, f8[::1], f8[::1], f8[::1], f8[::1], f8[:, ::1])")
 def _nb_cost(stack, r, theta, s, glx, glw, out):  # pragma: no cover - compiled
     """``out[i, j]`` = ``int (y^(r)(t))^2 dt`` over segment i (quadrature exact to rounding)."""
     n = stack.shape[0]
@@ -480,7 +480,7 @@ def _nb_cost(stack, r, theta, s, glx, glw, out):  # pragma: no cover - compiled
             out[i, j] = acc / s[i]
 
 
-@njit(cache=True, nogil=True)
+@kernel("void(i8, i8, f8[::1], f8[::1], f8[::1], f8[:, :, ::1])")
 def _nb_grams(m, p, theta, glx, glw, out):  # pragma: no cover - compiled
     """Dimensionless Gram matrices ``out[i]`` (2m, 2m) of ``D^p`` of the cardinal functions.
 
@@ -580,7 +580,11 @@ def _nb_grams(m, p, theta, glx, glw, out):  # pragma: no cover - compiled
                 out[i, b_, a_] = out[i, a_, b_]
 
 
-@njit(cache=True, nogil=True)
+@kernel(
+    "void(i8, f8[:, :, ::1], f8[:, :, ::1], f8[::1], f8[::1], f8, f8, f8[:, ::1], "
+    "f8[::1], f8[:, ::1], f8[:, ::1], f8[::1], f8[::1], f8[:, :, ::1], f8[:, :, ::1], "
+    "f8[:, ::1], b1[::1])"
+)
 def _nb_trig_window(
     mode, gram, gout, glx, glw, u1, u2, left, q, d, right, theta, s, kd, coef, par, back
 ):  # pragma: no cover - compiled
@@ -619,7 +623,7 @@ def _nb_trig_window(
     _nb_setup(theta, s, par, back)
 
 
-@njit(cache=True, nogil=True)
+@helper
 def _nb_pair(g1, g2, u1, u2, kd):  # pragma: no cover
     """Derivatives 1..m-1 at the junction of two trigonometric segments whose
     squared jerk is ``u**-5 x^T G x`` in scaled data ``x_r = u**r y^(r)`` (data

@@ -10,13 +10,14 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
+
+from .._compiled import helper, inline, kernel
 
 FloatArray = NDArray[np.float64]
 
 
-@njit(cache=True, nogil=True, inline="always")
+@inline
 def _nb_quadratic_form(q, ii, v, size):  # pragma: no cover - compiled
     """``v^T Q v`` for the symmetric ``Q = q[ii]`` (size x size), as
     ``2 sum_a v_a (Q_aa v_a / 2 + sum_{b>a} Q_ab v_b)``: exactly symmetric in rounding,
@@ -31,7 +32,7 @@ def _nb_quadratic_form(q, ii, v, size):  # pragma: no cover - compiled
     return 2.0 * acc
 
 
-@njit(cache=True, nogil=True, inline="always")
+@inline
 def _gram_cost_impl(m, p, theta, s, kd, keys, grams, out):  # pragma: no cover - compiled
     """``out[j]`` = sum over segments of ``(2s/eff)**(2p-1) x^T Q(theta_i) x`` (exact cost).
 
@@ -70,18 +71,18 @@ def _gram_cost_impl(m, p, theta, s, kd, keys, grams, out):  # pragma: no cover -
             out[j] += w * _nb_quadratic_form(grams, cur, x, size)
 
 
-@njit(cache=True, nogil=True)
+@kernel("void(i8, i8, f8[::1], f8[::1], f8[:, :, ::1], f8[::1], f8[:, :, ::1], f8[::1])")
 def _nb_gram_cost(m, p, theta, s, kd, keys, grams, out):  # pragma: no cover - compiled
     """`_gram_cost_impl`, any order."""
     _gram_cost_impl(m, p, theta, s, kd, keys, grams, out)
 
 
-@njit(cache=True, nogil=True)
+@kernel("void(i8, f8[::1], f8[::1], f8[:, :, ::1], f8[::1], f8[:, :, ::1], f8[::1])")
 def _nb_gram_cost_m4(p, theta, s, kd, keys, grams, out):  # pragma: no cover - compiled
     _gram_cost_impl(4, p, theta, s, kd, keys, grams, out)
 
 
-@njit(cache=True, nogil=True)
+@kernel("void(i8, f8[::1], f8[::1], f8[:, :, ::1], f8[::1], f8[:, :, ::1], f8[::1])")
 def _nb_gram_cost_m3(p, theta, s, kd, keys, grams, out):  # pragma: no cover - compiled
     _gram_cost_impl(3, p, theta, s, kd, keys, grams, out)
 
@@ -99,7 +100,7 @@ def gram_cost(
         _nb_gram_cost(m, p, theta, s, kd, keys, grams, out)
 
 
-@njit(cache=True, nogil=True)
+@kernel("i8(f8[::1], i8, f8[::1])")
 def _nb_distinct(theta, limit, keys):  # pragma: no cover - compiled
     """The distinct values of `theta` into ``keys`` (first occurrence first, ``limit + 1``
     entries); returns their number, or ``limit + 1`` as soon as it exceeds `limit`."""
@@ -123,7 +124,10 @@ def _nb_distinct(theta, limit, keys):  # pragma: no cover - compiled
     return used
 
 
-@njit(cache=True, nogil=True)
+@kernel(
+    "void(f8[:, :, ::1], f8[:, ::1], f8[::1], b1[:, ::1], f8[:, :, ::1], f8[:, ::1], "
+    "f8[:, ::1])"
+)
 def _nb_band(qhat, lam, weight, pinned, xk, ab, rhs):  # pragma: no cover - compiled
     """Assemble the lower band ``ab`` (nk*b, 2b) and ``rhs`` (nk*b, nj) of the SPD system.
 
@@ -172,7 +176,7 @@ def _nb_band(qhat, lam, weight, pinned, xk, ab, rhs):  # pragma: no cover - comp
                     rhs[g, j] = xk[k, r, j]
 
 
-@njit(cache=True, nogil=True)
+@kernel("void(f8[:, ::1], b1[:, ::1], f8[:, :, ::1], f8[:, ::1], f8[:, ::1])")
 def _nb_band_uniform(q, pinned, xk, ab, rhs):  # pragma: no cover - compiled
     """`_nb_band` for equal segments (one scaled Gram matrix ``q``, unit weights).
 
@@ -259,7 +263,10 @@ def _nb_band_uniform(q, pinned, xk, ab, rhs):  # pragma: no cover - compiled
                 rhs[g, j] = xk[k, r, j]
 
 
-@njit(cache=True, nogil=True)
+@kernel(
+    "void(f8[:, :, ::1], f8[:, ::1], f8[::1], f8[:, ::1], f8[:, :, ::1], b1[:, ::1], "
+    "f8[:, ::1], f8[:, :, ::1], i8[::1], f8[:, :, ::1], f8[::1])"
+)
 def _nb_finish(qhat, lam, weight, sol, xk, pinned, unit, values, joints, out, cost):
     """Unscale the solution into ``out[:, :, joints]`` and sum ``x^T Q_i x`` into ``cost``.
 
@@ -308,7 +315,7 @@ _STEADY_TOL = 4.0 * np.finfo(np.float64).eps
 _STEADY_CAP = 256
 
 
-@njit(cache=True, nogil=True)
+@helper
 def _nb_cholesky_small(a, g):  # pragma: no cover - compiled
     """Lower Cholesky factor ``g`` of the small SPD matrix ``a``; ``g[i, i]`` holds the
     reciprocal of the diagonal. Returns False when a pivot is not positive and finite."""
@@ -329,7 +336,7 @@ def _nb_cholesky_small(a, g):  # pragma: no cover - compiled
     return True
 
 
-@njit(cache=True, nogil=True, inline="always")
+@inline
 def _nb_cholesky_apply(g_all, idx, v, w):  # pragma: no cover - compiled
     """``w = (g g^T)^-1 v`` with ``g = g_all[idx]`` from `_nb_cholesky_small` (indexed,
     not sliced: a view per call would cost a reference count in the sweeps)."""
@@ -346,7 +353,7 @@ def _nb_cholesky_apply(g_all, idx, v, w):  # pragma: no cover - compiled
         w[i] = acc * g_all[idx, i, i]
 
 
-@njit(cache=True, nogil=True, inline="always")
+@inline
 def _toeplitz_impl(q, pos, ends, tau, out, cost, m):  # pragma: no cover - compiled
     """Equal segments, both end knots fully pinned, interior free: the whole optimum.
 
@@ -479,17 +486,17 @@ def _toeplitz_impl(q, pos, ends, tau, out, cost, m):  # pragma: no cover - compi
     return frozen
 
 
-@njit(cache=True, nogil=True)
+@kernel("i8(f8[:, ::1], f8[:, ::1], f8[:, :, ::1], f8, f8[:, :, ::1], f8[::1])")
 def _nb_toeplitz_m4(q, pos, ends, tau, out, cost):  # pragma: no cover - compiled
     return _toeplitz_impl(q, pos, ends, tau, out, cost, 4)
 
 
-@njit(cache=True, nogil=True)
+@kernel("i8(f8[:, ::1], f8[:, ::1], f8[:, :, ::1], f8, f8[:, :, ::1], f8[::1])")
 def _nb_toeplitz_m3(q, pos, ends, tau, out, cost):  # pragma: no cover - compiled
     return _toeplitz_impl(q, pos, ends, tau, out, cost, 3)
 
 
-@njit(cache=True, nogil=True)
+@kernel("i8(f8[:, ::1], f8[:, ::1], f8[:, :, ::1], f8, f8[:, :, ::1], f8[::1])")
 def _nb_toeplitz_any(q, pos, ends, tau, out, cost):  # pragma: no cover - compiled
     return _toeplitz_impl(q, pos, ends, tau, out, cost, ends.shape[1])
 

@@ -58,6 +58,12 @@ OBJECTIVES = {"min_jerk": 3, "min_acceleration": 2}
 #: Intervals used in the optimisation.
 OPTIMIZE_WITH = ("equal", "actual")
 
+#: Default intervals of the optimisation: the actual ones, i.e. the true minimum of the
+#: objective for the spline that is built (measured choice, docs/trig.md: on uneven
+#: intervals "equal" raised peak acceleration above twice the clamped cubic's in 20-91 %
+#: of random cases, "actual" never above 1.5 times; "actual" overshoots more).
+DEFAULT_OPTIMIZE_WITH = "actual"
+
 
 def min_jerk_derivatives(
     times: ArrayLike,
@@ -65,7 +71,7 @@ def min_jerk_derivatives(
     order: int = 4,
     *,
     objective: str = "min_jerk",
-    optimize_with: str = "equal",
+    optimize_with: str = DEFAULT_OPTIMIZE_WITH,
     fixed: tuple[ArrayLike, ArrayLike] | None = None,
     time_scale: float | None = None,
     optimize_order: int | None = None,

@@ -28,7 +28,13 @@ from ..limits.replan import register_replanner
 from ..trajectory import Trajectory
 from ._kernels import MAX_ORDER, MIN_ORDER
 from .block import TrigonometricBlock, build_block, default_scale
-from .knots import OBJECTIVES, OPTIMIZE_WITH, solve_knot_derivatives, spline_block
+from .knots import (
+    DEFAULT_OPTIMIZE_WITH,
+    OBJECTIVES,
+    OPTIMIZE_WITH,
+    solve_knot_derivatives,
+    spline_block,
+)
 
 __all__ = ["trig_segments", "trig_spline", "default_time_scale", "DEFAULT_OPTIMIZE_WITH"]
 
@@ -136,10 +142,6 @@ def trig_segments(
     return _trajectory(t, block, m, scalar, info)
 
 
-#: Default of ``trig_spline(optimize_with=...)`` (measured choice: docs/trig.md).
-DEFAULT_OPTIMIZE_WITH = "equal"
-
-
 def trig_spline(
     times: ArrayLike,
     positions: ArrayLike,
@@ -182,10 +184,15 @@ def trig_spline(
         Intervals used in the optimisation: ``'equal'`` treats every interval as
         ``T_tot / n`` (the paper's recommendation, Examples II and IV) and builds
         on the real intervals with those real-time derivative values;
-        ``'actual'`` optimises the real spline (Example III). Default
-        ``'equal'``: on the paper's examples it gives the smaller overshoot
-        (docs/trig.md has the measurements), while ``'actual'`` gives the smaller
-        jerk integral.
+        ``'actual'`` (default) optimises the spline that is built (Example III): the
+        true minimum of the objective. Measured (docs/trig.md, "Default"): on uneven
+        intervals ``'actual'`` keeps peak acceleration within 1.5x the clamped cubic's
+        and the jerk integral within 2x (median), while ``'equal'`` overshoots less but
+        raises peak acceleration up to 24x the cubic's (median jerk integral 6-97x the
+        cubic's for spreads max(h)/min(h) >= 1.5). ``'actual'`` can overshoot the via
+        points where a long interval follows short ones with large moves (Example
+        III: 500 deg); check with :func:`splinetraj.metrics.overshoot` or position
+        limits.
     start_derivatives, end_derivatives : (order-1,) or (order-1, n_joints) array_like, optional
         Derivatives ``1 .. order-1`` at ``t_0`` and ``t_n`` (per joint if 2-D).
         Default zeros (rest to rest). Only with an objective.
