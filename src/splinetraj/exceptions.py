@@ -3,7 +3,8 @@
 Every error that a caller can provoke with bad input is a :class:`ValueError`
 subclass, so ``except ValueError`` keeps working, and a subclass of
 :class:`SplinetrajError`, so ``except SplinetrajError`` catches only ours.
-Messages name the argument, the index and the offending value.
+Messages name the argument, the index and the offending value. Warnings are
+:class:`SplinetrajWarning` subclasses.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ __all__ = [
     "FileFormatError",
     "SplinetrajWarning",
     "UnlimitedQuantityWarning",
+    "CompiledKernelsWarning",
 ]
 
 
@@ -77,3 +79,8 @@ class UnlimitedQuantityWarning(SplinetrajWarning):
     """A derivative is left unlimited where the result may depend on it: e.g. time
     scaling against limits without an acceleration limit (the motion may get as
     violent as the remaining limits allow)."""
+
+
+class CompiledKernelsWarning(SplinetrajWarning):
+    """The ahead-of-time compiled kernels cannot be used (built from other sources); numba
+    compiles the kernels on first use instead (slower first calls, same results)."""
