@@ -114,12 +114,12 @@ def test_plan_rate_bound_and_simulate_nan(tmp_path: Path, capsys: pytest.Capture
 def test_unexpected_errors_print_one_line(monkeypatch: pytest.MonkeyPatch,
                                           capsys: pytest.CaptureFixture[str],
                                           tmp_path: Path) -> None:
-    import splinetraj.cli as cli
+    import splinetraj.io as io
 
     def boom(*args: object, **kwargs: object) -> None:
         raise KeyError("bug")
 
-    monkeypatch.setattr(cli, "load_trajectory", boom)
+    monkeypatch.setattr(io, "load_trajectory", boom)
     rc = main(["info", str(_traj_file(tmp_path))])
     err = capsys.readouterr().err
     assert rc == 1 and err.startswith("Error: internal error") and "Traceback" not in err

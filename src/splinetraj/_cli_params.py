@@ -162,12 +162,12 @@ def _unit(saved: SavedTrajectory, override: str | None) -> str:
 def _rest_step_note(traj: Trajectory, unit: str) -> list[str]:
     """The clamped cubic's acceleration step at an end where it is at rest, said aloud:
     the acceleration jumps from 0 (rest before the start) to a_0, and back at the end."""
+    from .plotting import rest_acceleration_steps
+
     parts = []
-    for label, tk, side in (("start", traj.t_start, "right"), ("end", traj.t_end, "left")):
-        v = np.ravel(traj.one_sided(tk, 1, side=side))
-        a = np.ravel(traj.one_sided(tk, 2, side=side))
-        if np.any((v == 0.0) & (a != 0.0)):
-            parts.append(f"{label} {fmt(a, 6)} {unit}/s^2")
+    for label, tk, _ in rest_acceleration_steps(traj):
+        a = np.ravel(traj.one_sided(tk, 2, side="right" if label == "start" else "left"))
+        parts.append(f"{label} {fmt(a, 6)} {unit}/s^2")
     if not parts:
         return []
     return [

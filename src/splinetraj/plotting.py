@@ -337,14 +337,35 @@ def trajectory_figure(
 _LIMIT_STYLE: dict[str, Any] = {"color": "tab:red", "linestyle": "--", "linewidth": 1.0}
 
 
+def rest_acceleration_steps(traj: Trajectory) -> list[tuple[str, float, np.ndarray]]:
+    """The ends where `traj` is at rest but its acceleration is not 0 (the clamped cubic's
+    step from rest, a jerk impulse): ``(label, time, mask per joint)``.
+
+    "At rest" and "not 0" are judged relative to the trajectory's own scale (its largest
+    |velocity| and |acceleration| at the knots), to 1e-9: the quintic ends' end
+    accelerations are 0 to rounding (about 1e-15 of that scale), not exactly.
+    """
+    knots = traj.knot_times
+    v_scale = float(np.max(np.abs(traj.evaluate(knots, 1)), initial=0.0))
+    a_scale = float(np.max(np.abs(traj.evaluate(knots, 2)), initial=0.0))
+    out = []
+    for label, tk, side in (("start", traj.t_start, "right"), ("end", traj.t_end, "left")):
+        v = np.ravel(traj.one_sided(tk, 1, side=side))
+        a = np.ravel(traj.one_sided(tk, 2, side=side))
+        mask = (np.abs(v) <= 1e-12 * v_scale) & (np.abs(a) > 1e-9 * a_scale)
+        if np.any(mask):
+            out.append((label, float(tk), mask))
+    return out
+
+
 def _draw_rest_steps(ax: Any, curves: Sequence[tuple[str, Trajectory]], joint: int) -> bool:
     """Dotted line from 0 to the acceleration at an end where the velocity is zero."""
     drawn = False
     for _, traj in curves:
-        for tk, side in ((traj.t_start, "right"), (traj.t_end, "left")):
-            v = np.ravel(traj.one_sided(tk, 1, side=side))[joint]
-            a = np.ravel(traj.one_sided(tk, 2, side=side))[joint]
-            if v == 0.0 and a != 0.0:
+        for label, tk, mask in rest_acceleration_steps(traj):
+            if mask[joint]:
+                side = "right" if label == "start" else "left"
+                a = np.ravel(traj.one_sided(tk, 2, side=side))[joint]
                 ax.plot([tk, tk], [0.0, a], color="0.3", linestyle=":", linewidth=1.4)
                 drawn = True
     return drawn
