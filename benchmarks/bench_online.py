@@ -1,28 +1,32 @@
-"""Online replanning: latency of ``replace_via_point``, per-tick cost of the stream, and
-ruckig's ``Ruckig.calculate`` on a comparable 7-joint state-to-state problem, in one run.
+"""Online replanning against ruckig, in one run: ``Replanner.replace``, the convenient
+``replace_via_point``, ``SetpointStream.request_replace`` and ``tick()``, each timed
+interleaved with ``ruckig.Ruckig(7).calculate`` on the same state and target.
 
-* Latency: many random requests on a random 8-knot cubic trajectory (random via
-  point, random new position, ``now`` either before ``t_{i-1}`` or between
-  ``t_{i-1}`` and ``t_i``), for 1 and 7 joints, orders 3 and 4, methods ``trig`` and
-  ``quintic``, ``equalize`` off and on. Every request starts from the same base
-  trajectory. Median and 99th percentile of single-call wall times.
-* End to end: ``SetpointStream.request_replace`` (plan, build the new blocks'
-  evaluation tables, publish), each request applied to the previous result.
-* Evaluation of a replanned trajectory (several blocks) at sorted times, against the
-  cubic it came from.
-* Per tick: ``SetpointStream.tick()`` at 1 kHz over a whole 7-joint trajectory,
-  before and after a replacement (the latter has polynomial and trigonometric blocks).
-* ruckig: ``Ruckig(7).calculate(input, trajectory)`` for random current states
-  (position, velocity, acceleration) to random target states with velocity,
-  acceleration and jerk limits, i.e. the state-to-state problem a replanner
-  solves when an obstacle appears.
+* The same problem: for every replacement request (random via point, random new
+  position, ``now`` before the window or inside it), ruckig gets the trajectory's state
+  at the window's start (position, velocity, acceleration) and, as its target, the new
+  knot's position, velocity and acceleration from our result, with velocity,
+  acceleration and jerk limits at twice the trajectory's peaks (so that its problems
+  are solvable; doubled until ruckig accepts the problem). Each request is timed right
+  after ruckig's call on it, so both see the same machine load; ratios are of medians
+  and of 99th percentiles (ours / ruckig; > 1: slower than ruckig).
+* ``Replanner.replace``: 7 joints, orders 3 and 4, methods trig and quintic, ``now``
+  before ``t_{i-1}`` and inside ``(t_{i-1}, t_i)``, one replanner made per case (ruckig's
+  ``Ruckig(dofs)`` pattern), on a 10-knot and a 500-knot cubic (length scaling);
+  then the same plus the first ``state()`` in the new window (what a control loop pays
+  before its first setpoint from it: a trigonometric block builds its derivative
+  tables on first use), and with limits that the window meets (the exact bound search
+  of every request, no stretch) and limits that force a stretch (the search).
+* ``replace_via_point``: the convenient call (a replanner made per call).
+* ``SetpointStream.request_replace`` end to end (plan, warm the new tables, publish;
+  successive replacements while the stream ticks), against bare ``Replanner.replace``
+  on the same requests and trajectories (by a replanner moved on to each trajectory,
+  as the stream's is: nothing cached for the new trajectory).
+* ``SetpointStream.tick()`` at 1 kHz over a 7-joint trajectory, plain and replanned.
+* Evaluation of a replanned trajectory at sorted times, against the cubic it came from.
 
-BLAS threads are pinned to 1 (env vars before numpy is imported, and threadpoolctl
-if present) so that no call on the measured path can wait for a thread pool. The
-garbage collector is disabled during timed loops (as a real-time loop would do).
-
-Run: ``python benchmarks/bench_online.py [--quick]``. Ratios are ours / ruckig
-(> 1: slower than ruckig).
+BLAS pools are pinned to one thread; the garbage collector is off in timed loops (as a
+real-time loop would do). Run: ``python benchmarks/bench_online.py [--quick]``.
 """
 
 from __future__ import annotations
@@ -35,158 +39,290 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 import argparse  # noqa: E402
 import gc  # noqa: E402
 import time  # noqa: E402
+from collections.abc import Callable  # noqa: E402
 from contextlib import nullcontext  # noqa: E402
+from typing import Any  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from splinetraj import SetpointStream, cubic_spline, replace_via_point  # noqa: E402
+from splinetraj import (  # noqa: E402
+    Limits,
+    Replanner,
+    SetpointStream,
+    cubic_spline,
+    replace_via_point,
+)
 
 try:  # optional: limit BLAS pools at run time too
     from threadpoolctl import threadpool_limits  # type: ignore[import-not-found]
 except ImportError:  # pragma: no cover - optional
     threadpool_limits = None
 
-
-def percentiles(samples_ns: list[int]) -> tuple[float, float]:
-    a = np.asarray(samples_ns, dtype=float) / 1e3
-    return float(np.median(a)), float(np.percentile(a, 99))
+NJ = 7
+CLOCK = time.perf_counter_ns
 
 
-def random_requests(n: int, nj: int, seed: int) -> tuple[object, list[tuple]]:
+def trajectory(n_knots: int, seed: int) -> Any:
     rng = np.random.default_rng(seed)
-    times = np.cumsum(np.r_[0.0, rng.uniform(0.5, 1.5, 7)])
-    traj = cubic_spline(times, rng.normal(size=(8, nj)))
-    reqs = []
+    times = np.cumsum(np.r_[0.0, rng.uniform(0.5, 1.5, n_knots - 1)])
+    return cubic_spline(times, rng.normal(size=(n_knots, NJ)))
+
+
+def requests(traj: Any, n: int, inside: bool, seed: int) -> list[tuple[int, Any, float]]:
+    """Random replacements: knot, new position, `now` before or inside the window."""
+    rng = np.random.default_rng(seed)
+    times = traj.knot_times
+    out = []
     for _ in range(n):
-        i = int(rng.integers(1, 8))
-        t_prev, t_i = times[i - 1], times[i]
-        if rng.random() < 0.5:
-            now = t_prev - 0.1
+        i = int(rng.integers(1, times.size))
+        if inside:
+            now = times[i - 1] + rng.uniform(0.05, 0.9) * (times[i] - times[i - 1])
         else:
-            now = t_prev + rng.uniform(0.0, 0.9) * (t_i - t_prev)
-        pos = rng.normal(size=nj) if nj > 1 else float(rng.normal())
-        reqs.append((i, pos, float(now)))
-    return traj, reqs
+            now = times[i - 1] - rng.uniform(0.0, 0.2)
+        out.append((i, rng.normal(size=NJ), float(now)))
+    return out
 
 
-def time_replace(nj: int, order: int, method: str, equalize: bool, n: int) -> tuple[float, float]:
-    traj, reqs = random_requests(n, nj, seed=nj * 100 + order)
-    for i, pos, now in reqs[:20]:  # warm caches and compiled kernels
-        replace_via_point(traj, i, pos, now=now, order=order, method=method, equalize=equalize)
-    out = []
-    clock = time.perf_counter_ns
+class Ruckig:
+    """``Ruckig(7).calculate`` on the problem of each of our replacements."""
+
+    def __init__(self, traj: Any) -> None:
+        import ruckig
+
+        self._mod = ruckig
+        self.version = ruckig.__version__
+        self.otg = ruckig.Ruckig(NJ)
+        self.out = ruckig.Trajectory(NJ)
+        t = np.linspace(traj.t_start, traj.t_end, 4001)
+        self.peaks = [np.abs(traj.evaluate(t, r)).max(axis=0) for r in (1, 2, 3)]
+        self.working = 0
+        self.total = 0
+
+    def problem(self, old: Any, new: Any) -> Any:
+        start = new.info["window"][0]
+        state = old.state(start, 2)
+        kd = new.info["knot_derivatives"]
+        inp = self._mod.InputParameter(NJ)
+        inp.current_position = state[0].tolist()
+        inp.current_velocity = state[1].tolist()
+        inp.current_acceleration = state[2].tolist()
+        inp.target_position = kd[0].tolist()
+        inp.target_velocity = kd[1].tolist()
+        inp.target_acceleration = kd[2].tolist()
+        vmax = 2.0 * np.maximum(self.peaks[0], np.maximum(np.abs(state[1]), np.abs(kd[1])))
+        amax = 2.0 * np.maximum(self.peaks[1], np.maximum(np.abs(state[2]), np.abs(kd[2])))
+        jmax = 2.0 * self.peaks[2]
+        for _ in range(20):  # widen the limits until ruckig accepts the problem
+            inp.max_velocity = vmax.tolist()
+            inp.max_acceleration = amax.tolist()
+            inp.max_jerk = jmax.tolist()
+            try:
+                self.otg.calculate(inp, self.out)
+                break
+            except self._mod.RuckigError:
+                vmax, amax, jmax = 2.0 * vmax, 2.0 * amax, 2.0 * jmax
+        return inp
+
+    def calculate(self, inp: Any) -> int:
+        return self.otg.calculate(inp, self.out)
+
+
+def paired(ours: Callable[[Any], Any], args: list[Any], rk: Ruckig, problems: list[Any]
+           ) -> tuple[np.ndarray, np.ndarray]:
+    """Each call of ours right after ruckig's on the same problem: (ours, ruckig) us."""
+    a = np.empty(len(args))
+    b = np.empty(len(args))
+    ok = rk._mod.Result.Working
     gc.disable()
     try:
-        for i, pos, now in reqs:
-            t0 = clock()
-            replace_via_point(traj, i, pos, now=now, order=order, method=method, equalize=equalize)
-            out.append(clock() - t0)
+        for k, (arg, inp) in enumerate(zip(args, problems, strict=True)):
+            t0 = CLOCK()
+            res = rk.calculate(inp)
+            t1 = CLOCK()
+            ours(arg)
+            t2 = CLOCK()
+            b[k] = (t1 - t0) / 1e3
+            a[k] = (t2 - t1) / 1e3
+            rk.working += res == ok
+            rk.total += 1
     finally:
         gc.enable()
-    return percentiles(out)
+    return a, b
 
 
-def time_requests(method: str, equalize: bool, n: int) -> tuple[float, float, int]:
-    """End-to-end ``SetpointStream.request_replace`` (plan + build evaluation tables +
-    publish), each request on the previous result (successive replacements), 7
-    joints, order 4; the stream is not ticking so every valid request is accepted."""
-    rng = np.random.default_rng(5)
-    times = np.cumsum(np.r_[0.0, rng.uniform(0.5, 1.5, 7)])
-    traj = cubic_spline(times, rng.normal(size=(8, 7)))
-    stream = SetpointStream(traj, rate=1000)
-    reqs = [(int(rng.integers(1, 8)), rng.normal(size=7)) for _ in range(n)]
-    for i, pos in reqs[:20]:
-        stream.request_replace(i, pos, method=method, equalize=equalize)
-    out = []
-    accepted = 0
-    clock = time.perf_counter_ns
-    gc.disable()
+def ratios(a: np.ndarray, b: np.ndarray) -> tuple[float, float, float, float, float, float]:
+    ma, pa = float(np.median(a)), float(np.percentile(a, 99))
+    mb, pb = float(np.median(b)), float(np.percentile(b, 99))
+    return ma, pa, mb, pb, ma / mb, pa / pb
+
+
+def row(label: str, a: np.ndarray, b: np.ndarray) -> str:
+    ma, pa, mb, pb, rm, rp = ratios(a, b)
+    return (f"{label:<44} {ma:>8.2f} {pa:>8.2f} {mb:>8.2f} {pb:>8.2f} {rm:>7.2f} {rp:>7.2f}")
+
+
+HEAD = (f"{'':<44} {'median':>8} {'p99':>8} {'ruckig':>8} {'r. p99':>8} {'med/r':>7} "
+        f"{'p99/r':>7}")
+
+
+def bench_replace(n_req: int) -> None:
+    print("\n# Replanner.replace, 7 joints (us; ruckig: its calculate on the same problems)")
+    print(HEAD)
+    medians: dict[tuple[Any, ...], float] = {}
+    for n_knots in (10, 500):
+        base = trajectory(n_knots, seed=n_knots)
+        rk = Ruckig(base)
+        for method in ("trig", "quintic"):
+            for order in (3, 4):
+                for inside in (False, True):
+                    planner = Replanner(base, order=order, method=method)
+                    reqs = requests(base, n_req, inside, seed=order + 10 * inside)
+                    results = [planner.replace(i, p, now=t) for i, p, t in reqs]  # warm
+                    problems = [rk.problem(base, new) for new in results]
+                    a, b = paired(lambda r, pl=planner: pl.replace(r[0], r[1], now=r[2]), reqs,
+                                  rk, problems)
+                    where = "inside" if inside else "before"
+                    print(row(f"{n_knots:>3} knots {method:>7} m={order} now {where}", a, b))
+                    medians[(n_knots, method, order, inside)] = float(np.median(a))
+        print(f"  (ruckig {rk.version}: {rk.working}/{rk.total} Working)")
+    print("\n# Length scaling: median(500 knots) / median(10 knots), Replanner.replace")
+    for method in ("trig", "quintic"):
+        for order in (3, 4):
+            for inside in (False, True):
+                r = medians[(500, method, order, inside)] / medians[(10, method, order, inside)]
+                where = "inside" if inside else "before"
+                print(f"  {method:>7} m={order} now {where}: {r:.2f}")
+
+
+def bench_variants(n_req: int) -> None:
+    base = trajectory(10, seed=3)
+    rk = Ruckig(base)
+    print("\n# Variants, 7 joints, order 4, now inside the window (us)")
+    print(HEAD)
+    peaks = rk.peaks
+    loose = Limits(max_velocity=20.0 * peaks[0], max_acceleration=20.0 * peaks[1],
+                   max_jerk=20.0 * peaks[2])
+    for method in ("trig", "quintic"):
+        reqs = requests(base, n_req, True, seed=21)
+        planner = Replanner(base, method=method)
+        results = [planner.replace(i, p, now=t) for i, p, t in reqs]
+        problems = [rk.problem(base, new) for new in results]
+
+        def first_state(r: Any, pl: Replanner = planner) -> None:
+            new = pl.replace(r[0], r[1], now=r[2])
+            new.state(r[2], 3)
+
+        a, b = paired(first_state, reqs, rk, problems)
+        print(row(f"{method:>7}: replace + first state() in the window", a, b))
+        a, b = paired(lambda r, m=method: replace_via_point(base, r[0], r[1], now=r[2], method=m),
+                      reqs, rk, problems)
+        print(row(f"{method:>7}: replace_via_point (convenient call)", a, b))
+        lim_planner = Replanner(base, method=method, limits=loose)
+        keep = [k for k, r in enumerate(reqs) if _fits(lim_planner, r)
+                and lim_planner.replace(r[0], r[1], now=r[2]).info["added_time"] == 0]
+        a, b = paired(lambda r, pl=lim_planner: pl.replace(r[0], r[1], now=r[2]),
+                      [reqs[k] for k in keep], rk, [problems[k] for k in keep])
+        print(row(f"{method:>7}: limits met, no stretch ({len(keep)} req.)", a, b))
+    tight = Limits(max_velocity=0.5 * peaks[0], max_acceleration=0.3 * peaks[1],
+                   max_jerk=0.3 * peaks[2])
+    slow = trajectory(10, seed=3).time_scaled(4.0)  # within `tight` before the request
+    rk_slow = Ruckig(slow)
+    for method in ("trig", "quintic"):
+        planner = Replanner(slow, method=method, limits=tight)
+        reqs = [r for r in requests(slow, max(n_req // 10, 30), True, seed=5)
+                if _fits(planner, r)]
+        results = [planner.replace(i, p, now=t) for i, p, t in reqs]
+        problems = [rk_slow.problem(slow, new) for new in results]
+        stretched = sum(new.info["added_time"] > 0 for new in results)
+        a, b = paired(lambda r, pl=planner: pl.replace(r[0], r[1], now=r[2]), reqs, rk_slow,
+                      problems)
+        print(row(f"{method:>7}: tight limits ({stretched}/{len(reqs)} stretched)", a, b))
+
+
+def _fits(planner: Replanner, r: Any) -> bool:
     try:
-        for i, pos in reqs:
-            t0 = clock()
-            res = stream.request_replace(i, pos, method=method, equalize=equalize)
-            out.append(clock() - t0)
-            accepted += res.accepted
-    finally:
-        gc.enable()
-    med, p99 = percentiles(out)
-    return med, p99, accepted
+        planner.replace(r[0], r[1], now=r[2])
+    except ValueError:
+        return False
+    except RuntimeError:  # InfeasibleLimitsError
+        return False
+    return True
 
 
-def time_ticks(replanned: bool) -> tuple[float, float, int]:
-    rng = np.random.default_rng(7)
-    times = np.cumsum(np.r_[0.0, rng.uniform(0.5, 1.5, 7)])
-    traj = cubic_spline(times, rng.normal(size=(8, 7)))
-    if replanned:
-        traj = replace_via_point(traj, 3, np.zeros(7), now=0.0, method="trig")
-        traj = replace_via_point(traj, 5, np.ones(7), now=0.0, method="quintic")
-    stream = SetpointStream(traj, rate=1000)
-    out = []
-    clock = time.perf_counter_ns
-    tick = stream.tick
-    gc.disable()
-    try:
-        for _ in range(stream.n_ticks):
-            t0 = clock()
-            tick()
-            out.append(clock() - t0)
-    finally:
-        gc.enable()
-    med, p99 = percentiles(out)
-    return med, p99, len(out)
+def bench_stream(n_req: int) -> None:
+    """Successive requests while the stream ticks (10 ticks between requests)."""
+    base = trajectory(10, seed=5)
+    rk = Ruckig(base)
+    print("\n# SetpointStream.request_replace end to end vs bare Replanner.replace "
+          "(successive, 7 joints, order 4, us)")
+    print(HEAD)
+    for method in ("trig", "quintic"):
+        rng = np.random.default_rng(9)
+        stream = SetpointStream(base, rate=1000)
+        log = []
+        stream_t = []
+        gc.disable()
+        try:
+            while len(log) < n_req and not stream.finished:
+                for _ in range(10):
+                    stream.tick()
+                    if stream.finished:
+                        break
+                before = stream.trajectory
+                i = int(rng.integers(1, 10))
+                pos = rng.normal(size=NJ)
+                now = stream.next_time
+                t0 = CLOCK()
+                res = stream.request_replace(i, pos, method=method)
+                stream_t.append((CLOCK() - t0) / 1e3)
+                if res.accepted:
+                    log.append((before, i, pos, now, res.trajectory, stream_t[-1]))
+                else:
+                    stream_t.pop()
+        finally:
+            gc.enable()
+        a = np.array([entry[5] for entry in log])
+        problems = [rk.problem(entry[0], entry[4]) for entry in log]
+        first = Replanner(base, method=method)  # as the stream's: moved on to each revision
+        planners = [first.with_trajectory(entry[0]) for entry in log]
+        bare, rb = paired(lambda k, pls=planners, lg=log: pls[k].replace(
+            lg[k][1], lg[k][2], now=lg[k][3]), list(range(len(log))), rk, problems)
+        ma, mb = float(np.median(a)), float(np.median(bare))
+        print(row(f"{method:>7}: request_replace ({len(log)} accepted)", a, rb))
+        print(row(f"{method:>7}: bare replace, same requests", bare, rb))
+        print(f"  {method:>7}: end to end / bare = {ma / mb:.2f} (median), "
+              f"{np.percentile(a, 99) / np.percentile(bare, 99):.2f} (p99)")
 
 
-def time_ruckig(n: int) -> tuple[float, float, int]:
-    from ruckig import InputParameter, Result, Ruckig, Trajectory
-
-    dofs = 7
-    rng = np.random.default_rng(11)
-    otg = Ruckig(dofs)
-    out_traj = Trajectory(dofs)
-    vmax, amax, jmax = np.full(dofs, 2.0), np.full(dofs, 5.0), np.full(dofs, 50.0)
-    problems = []
-    for _ in range(n):
-        inp = InputParameter(dofs)
-        inp.current_position = rng.uniform(-1, 1, dofs).tolist()
-        inp.current_velocity = rng.uniform(-1, 1, dofs).tolist()
-        inp.current_acceleration = rng.uniform(-2, 2, dofs).tolist()
-        inp.target_position = rng.uniform(-1, 1, dofs).tolist()
-        inp.target_velocity = rng.uniform(-0.5, 0.5, dofs).tolist()
-        inp.target_acceleration = rng.uniform(-1, 1, dofs).tolist()
-        inp.max_velocity = vmax.tolist()
-        inp.max_acceleration = amax.tolist()
-        inp.max_jerk = jmax.tolist()
-        problems.append(inp)
-    for inp in problems[:20]:
-        otg.calculate(inp, out_traj)
-    out = []
-    ok = 0
-    clock = time.perf_counter_ns
-    gc.disable()
-    try:
-        for inp in problems:
-            t0 = clock()
-            res = otg.calculate(inp, out_traj)
-            out.append(clock() - t0)
-            ok += res == Result.Working
-    finally:
-        gc.enable()
-    med, p99 = percentiles(out)
-    return med, p99, ok
+def bench_ticks() -> None:
+    print("\n# SetpointStream.tick() at 1 kHz, 7 joints, each tick after a ruckig calculate "
+          "(us)")
+    print(HEAD)
+    base = trajectory(8, seed=7)
+    rk = Ruckig(base)
+    planner = Replanner(base, method="trig")
+    replanned = planner.replace(3, np.zeros(NJ), now=0.0)
+    replanned = Replanner(replanned, method="quintic").replace(5, np.ones(NJ), now=0.0)
+    new = planner.replace(4, np.ones(NJ), now=2.0)
+    inp = rk.problem(base, new)
+    for name, traj in (("cubic", base), ("cubic + trig + quintic windows", replanned)):
+        stream = SetpointStream(traj, rate=1000)
+        n = stream.n_ticks
+        a, b = paired(lambda _, st=stream: st.tick(), list(range(n)), rk, [inp] * n)
+        print(row(f"{name} ({n} ticks)", a, b))
 
 
-def time_replanned_evaluation() -> list[tuple[str, float, float]]:
-    """ns per sample of ``evaluate`` and ``evaluate_all(t, 3)`` at 1e5 sorted times: an
-    8-knot 7-joint cubic, and the same replanned twice (a trig and a quintic window)."""
+def bench_evaluation() -> None:
+    """ns per sample of ``evaluate`` and ``evaluate_all(t, 3)`` at 1e5 sorted times."""
     rng = np.random.default_rng(0)
-    cubic = cubic_spline(np.linspace(0.0, 7.0, 8), rng.normal(size=(8, 7)))
-    once = replace_via_point(cubic, 3, rng.normal(size=7), now=1.0, method="trig", order=4)
-    twice = replace_via_point(once, 5, rng.normal(size=7), now=3.5, method="quintic", order=4)
+    cubic = cubic_spline(np.linspace(0.0, 7.0, 8), rng.normal(size=(8, NJ)))
+    once = replace_via_point(cubic, 3, rng.normal(size=NJ), now=1.0, method="trig", order=4)
+    twice = replace_via_point(once, 5, rng.normal(size=NJ), now=3.5, method="quintic", order=4)
     t = np.linspace(0.0, 7.0, 100000)
-    rows = []
+    print("\n# Evaluating a replanned trajectory, 7 joints, 1e5 sorted samples (ns/sample)")
     for name, traj in (("cubic", cubic), ("replanned twice", twice)):
         per = []
-        for fn in (lambda traj=traj: traj.evaluate(t), lambda traj=traj: traj.evaluate_all(t, 3)):
+        for fn in (lambda tr=traj: tr.evaluate(t), lambda tr=traj: tr.evaluate_all(t, 3)):
             fn()
             ts = []
             for _ in range(15):
@@ -194,51 +330,21 @@ def time_replanned_evaluation() -> list[tuple[str, float, float]]:
                 fn()
                 ts.append(time.perf_counter() - t0)
             per.append(float(np.median(ts)) / t.size * 1e9)
-        rows.append((name, per[0], per[1]))
-    return rows
+        print(f"{name:>16}: position {per[0]:.1f}, evaluate_all(3) {per[1]:.1f}")
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer requests (smoke run)")
     args = parser.parse_args(argv)
-    n_fast = 300 if args.quick else 3000
-    n_slow = 60 if args.quick else 400  # the trig method without equalize (see below)
+    n_req = 300 if args.quick else 3000
     limits = threadpool_limits(1) if threadpool_limits is not None else nullcontext()
     with limits:
-        rk_med, rk_p99, rk_ok = time_ruckig(n_fast)
-        print(f"# ruckig {__import__('ruckig').__version__}: Ruckig(7).calculate, "
-              f"{n_fast} random state-to-state problems ({rk_ok} Working): "
-              f"median {rk_med:.1f} us, p99 {rk_p99:.1f} us")
-        print("\n# replace_via_point latency (us), random requests")
-        head = (f"{'joints':>6} {'order':>5} {'method':>8} {'equalize':>8} {'n':>5} "
-                f"{'median':>9} {'p99':>9} {'med/ruckig':>10} {'p99/ruckig':>10}")
-        print(head)
-        for nj in (1, 7):
-            for order in (3, 4):
-                for method in ("quintic", "trig"):
-                    for equalize in (False, True):
-                        n = n_slow if (method == "trig" and not equalize) else n_fast
-                        med, p99 = time_replace(nj, order, method, equalize, n)
-                        print(f"{nj:>6} {order:>5} {method:>8} {str(equalize):>8} {n:>5} "
-                              f"{med:>9.1f} {p99:>9.1f} {med / rk_med:>10.2f} "
-                              f"{p99 / rk_p99:>10.2f}")
-        print("\n# SetpointStream.request_replace end to end, successive, 7 joints, order 4 (us)")
-        for method in ("quintic", "trig"):
-            for equalize in (False, True):
-                n = n_slow if (method == "trig" and not equalize) else n_fast // 3
-                med, p99, acc = time_requests(method, equalize, n)
-                print(f"{method:>8} equalize={str(equalize):<5}: {n} requests ({acc} accepted), "
-                      f"median {med:.1f} us, p99 {p99:.1f} us, median/ruckig {med / rk_med:.2f}")
-        print("\n# Evaluating a replanned trajectory, 7 joints, 1e5 sorted samples (ns/sample)")
-        for name, pos, allv in time_replanned_evaluation():
-            print(f"{name:>16}: position {pos:.1f}, evaluate_all(3) {allv:.1f}")
-        print("\n# SetpointStream.tick() at 1 kHz, 7 joints (us)")
-        for replanned in (False, True):
-            med, p99, n = time_ticks(replanned)
-            what = "cubic + trig + quintic windows" if replanned else "cubic"
-            print(f"{what:>32}: {n} ticks, median {med:.2f} us, p99 {p99:.2f} us, "
-                  f"median/ruckig-calculate {med / rk_med:.2f}")
+        bench_replace(n_req)
+        bench_variants(n_req // 3)
+        bench_stream(60 if args.quick else 300)
+        bench_ticks()
+        bench_evaluation()
     return 0
 
 

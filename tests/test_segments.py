@@ -1,5 +1,5 @@
 """The segment-block protocol: every family answers evaluate, derivative_bound,
-extremes and cost; the block tables of Trajectory.splice (splice_tables, compact_blocks)."""
+extremes and cost; the block tables of a spliced trajectory (compact_blocks)."""
 
 from __future__ import annotations
 
@@ -9,14 +9,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import quad
 
-from splinetraj import cubic_spline, trig_spline
+from splinetraj import Trajectory, cubic_spline, trig_spline
 from splinetraj.exceptions import InputError
 from splinetraj.segments import (
     MAX_BLOCKS,
     PolynomialBlock,
     SegmentBlock,
     compact_blocks,
-    splice_tables,
 )
 
 DENSE = 20001
@@ -100,24 +99,28 @@ def test_a_family_without_exact_cost_says_so() -> None:
         Bare(np.zeros((1, 2, 1))).cost(3)
 
 
-def test_splice_tables_and_compaction_keep_every_row() -> None:
-    """Blocks no segment uses are dropped; beyond MAX_BLOCKS one block per family and
-    layout is kept, with the rows in use copied unchanged (same bits)."""
+def test_splice_and_compaction_keep_every_row() -> None:
+    """A spliced trajectory's flat table: blocks no segment uses are dropped; beyond
+    MAX_BLOCKS one block per family and layout is kept, with the rows in use copied
+    unchanged (same bits)."""
     rng = np.random.default_rng(0)
     blocks = [PolynomialBlock(rng.standard_normal((3, 4, 1))) for _ in range(MAX_BLOCKS)]
     sb = [k // 2 for k in range(2 * MAX_BLOCKS)]
     si = [k % 2 for k in range(2 * MAX_BLOCKS)]
-    new = PolynomialBlock(rng.standard_normal((2, 6, 1)))
-    out, sb2, si2 = splice_tables(blocks, sb, si, 3, 4, new)  # segment 3 replaced by 2 new
-    assert len(out) == 2 and len(sb2) == 2 * MAX_BLOCKS + 1
+    breaks = np.arange(2.0 * MAX_BLOCKS + 1)
+    old = Trajectory(breaks, blocks, sb, si)
+    new_block = PolynomialBlock(rng.standard_normal((2, 6, 1)))
+    new = old.splice(new_block, [3.0, 3.5, 4.0])  # segment 3 replaced by 2 new
+    assert len(new.blocks) == 2 and new.n_segments == 2 * MAX_BLOCKS + 1
     x = np.array([0.3])
     expected = [(blocks[b], i) for b, i in zip(sb[:3], si[:3], strict=True)]
-    expected += [(new, 0), (new, 1)] + [(blocks[b], i) for b, i in zip(sb[4:], si[4:], strict=True)]
-    for (blk, row), b, i in zip(expected, sb2, si2, strict=True):
-        assert np.array_equal(out[b].evaluate(np.array([i]), x, (0, 3))[1],
-                              blk.evaluate(np.array([row]), x, (0, 3))[1])
+    expected += [(new_block, 0), (new_block, 1)]
+    expected += [(blocks[b], i) for b, i in zip(sb[4:], si[4:], strict=True)]
+    for seg, (blk, row) in enumerate(expected):
+        assert np.array_equal(new.evaluate_segment(seg, x, 3)[0],
+                              blk.evaluate(np.array([row]), x, (3,))[0][0])
     # the cubic blocks (degree 3) and the quintic block are not padded into one
-    assert sorted(b.degree for b in out) == [3, 5]
+    assert sorted(b.degree for b in new.blocks) == [3, 5]
     kept, sb3, si3 = compact_blocks(blocks[:2], [0, 1], [2, 0])
     assert [b.n_segments for b in kept] == [2] and sb3 == [0, 0] and si3 == [0, 1]
 

@@ -29,6 +29,7 @@ _WHERE = {
     "trig_segments": "trig",
     "min_jerk_derivatives": "trig",
     "replace_via_point": "online",
+    "Replanner": "online",
     "Limits": "limits",
     "LimitsCheck": "limits",
     "check_limits": "limits",
@@ -47,6 +48,7 @@ __all__ = [
     "trig_segments",
     "min_jerk_derivatives",
     "replace_via_point",
+    "Replanner",
     "Limits",
     "LimitsCheck",
     "check_limits",
@@ -63,7 +65,7 @@ if TYPE_CHECKING:  # the names as static tools see them
     from .cubic import cubic_spline
     from .limits import Limits, LimitsCheck, check_limits, scale_to_limits
     from .limits.min_time import min_time_spline
-    from .online import replace_via_point
+    from .online import Replanner, replace_via_point
     from .online.stream import ReplaceResult, Setpoint, SetpointStream
     from .trajectory import Samples, Trajectory
     from .trig import min_jerk_derivatives, trig_segments, trig_spline

@@ -98,6 +98,28 @@ def plan_fastest(vp: ViaPoints, order: int, limits: Any, extra_knots: int | None
                            times=vp.times)
 
 
+def replanned_lines(new: Trajectory, index: int, pos: Any, now: float, order: int,
+                    equalize: bool, limited: bool) -> list[str]:
+    """What ``replan`` says about its result: the replacement (and the knot's move, with
+    equalize or a stretch), and with --limits the added time."""
+    info = new.info
+    moved = ""
+    if info["knot_time"] != info["original_knot_time"]:
+        moved = (f"; the knot moved from t={fmt(info['original_knot_time'], 6)} to "
+                 f"{fmt(info['knot_time'], 6)} s")
+    lines = [f"replaced via point {index} by {fmt(pos, 6)} at now = {now:g} s (order {order}, "
+             f"{'equalized' if equalize else 'times kept'}): {new.n_segments} segments{moved}"]
+    if limited:
+        added = info["added_time"]
+        lines.append(
+            "within limits: the window meets them on its own times" if added == 0.0 else
+            f"within limits: window stretched x{fmt(info['window_stretch'], 6)}, "
+            f"+{fmt(added, 6)} s (the rest follows that much later; ends at "
+            f"{fmt(new.t_end, 6)} s)"
+        )
+    return lines
+
+
 def check_line(traj: Trajectory, limits: Any) -> str:
     """The first line of the exact check's summary."""
     from .limits import check_limits

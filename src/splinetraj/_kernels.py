@@ -8,10 +8,10 @@ clamped cubic's system and Hermite coefficients, the online Hermite window
 (:mod:`splinetraj.online.hermite_window`) and its small SPD solve; and the
 validation gate's scans.
 
-Kernels are compiled on first use and cached on disk (``cache=True``). Two of them
+Kernels are compiled on first use and cached on disk (``cache=True``). Three of them
 are inlined by kernels of other files, and numba's disk cache is keyed per file:
-`_find` (the half-open segment rule, by ``trig._eval_kernels``) and `_nb_spd_solve`
-(by ``trig._kernels``' window). After editing either, delete the ``__pycache__``
+`_find` (the half-open segment rule, by ``trig._eval_kernels``), `_nb_spd_solve` and
+`_poly_state_impl` (by ``trig._kernels``' window). After editing either, delete the ``__pycache__``
 folders of ``splinetraj/trig`` (docs/architecture.md, "Compiled kernels").
 """
 
@@ -22,9 +22,12 @@ import numpy as np
 from ._compiled import helper, inline, kernel
 
 __all__ = [
-    "hermite_window",
+    "HERMITE_WINDOW_BY_ORDER",
+    "hermite_workspace_size",
+    "polynomial_limits",
     "locate",
     "locate_one",
+    "locate_shifted",
     "poly_eval_local",
     "poly_eval_many",
     "poly_eval_one",
@@ -149,24 +152,29 @@ def _horner_into(stack, r, i, x, out, a, k):  # pragma: no cover - compiled
         out[a, k, j] = acc
 
 
-@kernel("f8[:, ::1](f8[::1], f8[:, :, ::1], f8, i8)")
-def poly_state(breaks, c, tk, m):  # pragma: no cover - compiled
-    """Derivatives 0..m at one time: (m+1, nj); a (0, nj) array if `tk` is outside
-    the domain or NaN. The control-loop path (no per-call Python work)."""
+@kernel("b1(f8[::1], f8[:, :, ::1], f8, f8[:, ::1])")
+def poly_state(breaks, c, tk, out):  # pragma: no cover - compiled
+    """Derivatives 0..R at one time into `out` (R+1, nj); False (out untouched) if
+    `tk` is outside the domain or NaN. The control-loop path."""
     n_seg = c.shape[0]
     if not (tk >= breaks[0] and tk <= breaks[n_seg]):
-        return np.empty((0, c.shape[2]))
+        return False
     i = _find(breaks, n_seg, tk, 0)
-    return poly_state_local(c, i, tk - breaks[i], m)
+    _poly_state_impl(c, i, tk - breaks[i], out)
+    return True
 
 
-@kernel("f8[:, ::1](f8[:, :, ::1], i8, f8, i8)")
-def poly_state_local(c, i, x, m):  # pragma: no cover - compiled
-    """Derivatives 0..m of segment `i` at local time `x`: (m+1, nj)."""
+@kernel("void(f8[:, :, ::1], i8, f8, f8[:, ::1])")
+def poly_state_local(c, i, x, out):  # pragma: no cover - compiled
+    """Derivatives 0..R of segment `i` at local time `x` into `out` (R+1, nj)."""
+    _poly_state_impl(c, i, x, out)
+
+
+@inline
+def _poly_state_impl(c, i, x, out):  # pragma: no cover - compiled
     deg = c.shape[1] - 1
     nj = c.shape[2]
-    out = np.empty((m + 1, nj))
-    for r in range(m + 1):
+    for r in range(out.shape[0]):
         for j in range(nj):
             acc = 0.0
             for p in range(deg, r - 1, -1):
@@ -175,7 +183,6 @@ def poly_state_local(c, i, x, m):  # pragma: no cover - compiled
                     f *= p - q
                 acc = acc * x + c[i, p, j] * f
             out[r, j] = acc
-    return out
 
 
 @kernel("void(f8[::1], f8[:, ::1], f8[::1], f8[::1], f8[::1], f8[::1], f8[:, :])")
@@ -270,59 +277,320 @@ def _nb_spd_solve(a, b):  # pragma: no cover - compiled
             b[r, j] = acc / a[r, r]
 
 
-@kernel("void(f8[:, ::1], f8[::1], i8, f8, f8, f8[:, ::1], b1, f8[:, :, ::1])")
-def hermite_window(table, expo, m, h1, h2, y, solve, coef):  # pragma: no cover - compiled
-    """Compiled core of the two-segment Hermite window (see
-    `online.hermite_window._WindowTensors`):
-    ``flat = table @ powers``; if `solve`, the knot derivatives
-    ``d = -H^-1 M z`` (Jacobi-scaled Gaussian elimination of the SPD system,
-    written into ``y[2m+1:]``); then both segments' coefficients ``A @ y``."""
-    ne = expo.shape[0]
-    pw = np.empty(2 * ne)
-    for k in range(ne):
-        pw[k] = h1 ** expo[k]
-        pw[ne + k] = h2 ** expo[k]
-    nrow = table.shape[0]
-    flat = np.zeros(nrow)
-    for i in range(nrow):
-        acc = 0.0
-        for k in range(2 * ne):
-            acc += table[i, k] * pw[k]
-        flat[i] = acc
-    nu = m - 1
+@inline
+def _hermite_map(cmat, h, m, amap):  # pragma: no cover - compiled
+    """``amap[p, col] = C[p, col] h**(r_col - p)``: the real-time Hermite data of a
+    segment of length h (derivatives 0..m-1 at both ends) -> coefficient p."""
     size = 2 * m
-    nz = size + 1
-    nj = y.shape[1]
-    nh = nu * nu
-    nm = nu * nz
-    if solve:
-        a = np.empty((nu, nu))
-        sc = np.empty(nu)
+    inv = 1.0 / h
+    for col in range(size):
+        f = 1.0
+        for _ in range(col % m):
+            f *= h
+        for p in range(size):
+            amap[p, col] = cmat[p, col] * f
+            f *= inv
+
+
+@inline
+def _hermite_workspace_layout(m, nj):  # pragma: no cover - compiled
+    """Offsets in the Hermite window's workspace: the unit coefficient map and the
+    unit jerk Gram matrix (2m, 2m each), then scratch: the data ``y`` (3m, nj), one
+    coefficient map (2m, 2m), the normal equations (m-1)(m-1+nj+1) and the interval
+    powers 2(2m+1); and the size."""
+    size = 2 * m
+    o_y = 2 * size * size
+    o_map = o_y + 3 * m * nj
+    o_eq = o_map + size * size
+    o_pw = o_eq + (m - 1) * (m - 1 + nj + 1)
+    return o_y, o_map, o_eq, o_pw, o_pw + 2 * (size + 1)
+
+
+@inline
+def hermite_workspace_size(m, nj):  # pragma: no cover - compiled
+    """Size of the Hermite window's workspace (`_hermite_workspace_layout`)."""
+    return _hermite_workspace_layout(m, nj)[-1]
+
+
+@inline
+def _hermite_window_impl(m, ws, data, q, out, mode, t0, t1, t2, pc, prow, px):  # pragma: no cover
+    """The online window of Hermite polynomials of degree 2m-1, in one call; returns
+    0, or 1 (data not finite) or 2 (times not increasing): `out` is then undefined.
+
+    ``ws``: the workspace (`_hermite_workspace_layout`), whose head holds the unit
+    Hermite coefficient map and the exact jerk Gram matrix of the unit segment.
+    ``data`` (3m, nj): rows ``[L_0..L_{m-1}, -, R_0..R_{m-1}, d_1..d_{m-1}]`` and `q`
+    (the new position) as for the trigonometric window
+    (``trig._kernels._window_impl``, also for `pc`, `prow`, `px`: the window start's
+    state from an old polynomial segment), the same modes (0: the
+    knot's derivatives minimise the squared jerk, 1: given, 2: the final knot). The
+    squared jerk of a segment of length h is ``sum_ab G[a, b] h**(r_a + r_b - 5) x_a
+    x_b`` in real-time data, so the normal equations of the knot's derivatives are a
+    2x2 or 3x3 SPD system (Jacobi-scaled elimination). ``out``: breakpoints (n+1),
+    coefficients (n, 2m, nj) ascending in local time, the knot's derivatives 0..m-1
+    (m, nj). Allocates nothing.
+    """
+    size = 2 * m
+    nj = data.shape[1]
+    n = 1 if mode == 2 else 2
+    if px >= 0.0:
+        _poly_state_impl(pc, prow, px, data[0:m])
+    for j in range(nj):
+        if not (q[j] - q[j] == 0.0):
+            return 1
+    for i in range(data.shape[0]):
+        if i == m or (mode == 0 and i > 2 * m) or (mode == 2 and m < i <= 2 * m):
+            continue
+        for j in range(nj):
+            if not (data[i, j] - data[i, j] == 0.0):
+                return 1
+    if not (t0 < t1 and t1 < t2) and not (mode == 2 and t0 < t2):
+        return 2
+    o_y, o_map, o_eq, o_pw, _ = _hermite_workspace_layout(m, nj)
+    cmat = ws[0 : size * size].reshape((size, size))
+    gmat = ws[size * size : o_y].reshape((size, size))
+    y = ws[o_y:o_map].reshape((3 * m, nj))  # [L, q, R, d]
+    amap = ws[o_map:o_eq].reshape((size, size))
+    nu = m - 1
+    a = ws[o_eq : o_eq + nu * nu].reshape((nu, nu))
+    b = ws[o_eq + nu * nu : o_eq + nu * (nu + nj)].reshape((nu, nj))
+    sc = ws[o_eq + nu * (nu + nj) : o_pw]
+    p1 = ws[o_pw : o_pw + size + 1]  # h**e for e = -5 .. 2m - 4, at index e + 5
+    p2 = ws[o_pw + size + 1 : o_pw + 2 * (size + 1)]
+    breaks = out[0 : n + 1]
+    o_kd = n + 1 + n * size * nj
+    coef = out[n + 1 : o_kd].reshape((n, size, nj))
+    kdo = out[o_kd : o_kd + m * nj].reshape((m, nj))
+    breaks[0] = t0
+    breaks[n] = t2
+    if n == 1:
+        # one segment from [L, q, d]: data rows 0..m-1, q, then rows 2m+1..3m-1
+        _hermite_map(cmat, t2 - t0, m, amap)
+        for p in range(size):
+            for j in range(nj):
+                acc = 0.0
+                for col in range(size):
+                    if col == m:
+                        acc += amap[p, col] * q[j]
+                    else:
+                        acc += amap[p, col] * data[col if col < m else m + col, j]
+                coef[0, p, j] = acc
+        for j in range(nj):
+            kdo[0, j] = q[j]
+            for r in range(1, m):
+                kdo[r, j] = data[2 * m + r, j]
+        return 0
+    breaks[1] = t1
+    h1 = t1 - t0
+    h2 = t2 - t1
+    for i in range(3 * m):
+        if mode == 0 and i > 2 * m:
+            break
+        for j in range(nj):
+            y[i, j] = data[i, j]
+    for j in range(nj):
+        y[m, j] = q[j]
+    if mode == 0:
+        i1 = 1.0 / h1
+        i2 = 1.0 / h2
+        p1[0] = i1 * i1 * i1 * i1 * i1
+        p2[0] = i2 * i2 * i2 * i2 * i2
+        for e in range(1, size + 1):
+            p1[e] = p1[e - 1] * h1
+            p2[e] = p2[e - 1] * h2
+        # segment 1 data: [L, q, d]; segment 2 data: [q, d, R]; unknowns d_1..d_{m-1}
+        for u in range(nu):
+            ru = u + 1
+            for j in range(nj):
+                b[u, j] = 0.0
+            for v in range(nu):
+                rv = v + 1
+                a[u, v] = gmat[m + ru, m + rv] * p1[ru + rv] + gmat[ru, rv] * p2[ru + rv]
+            for col in range(m + 1):
+                w = gmat[m + ru, col] * p1[ru + col % m]
+                for j in range(nj):
+                    b[u, j] -= w * y[col, j]
+            for col in range(size):
+                if 0 < col < m:
+                    continue
+                w = gmat[ru, col] * p2[ru + col % m]
+                for j in range(nj):
+                    b[u, j] -= w * y[m if col == 0 else col + 1, j]
         for i in range(nu):
-            sc[i] = 1.0 / np.sqrt(flat[i * nu + i])
+            sc[i] = 1.0 / np.sqrt(a[i, i])
         for i in range(nu):
-            for j in range(nu):
-                a[i, j] = flat[i * nu + j] * sc[i] * sc[j]
-        b = np.zeros((nu, nj))
-        for i in range(nu):
-            for k in range(nz):
-                w = flat[nh + i * nz + k] * sc[i]
-                if w != 0.0:
-                    for j in range(nj):
-                        b[i, j] -= w * y[k, j]
+            for k in range(nu):
+                a[i, k] *= sc[i] * sc[k]
+            for j in range(nj):
+                b[i, j] *= sc[i]
         _nb_spd_solve(a, b)
         for i in range(nu):
             for j in range(nj):
-                y[nz + i, j] = b[i, j] * sc[i]
-    ny = 3 * m
-    base = nh + nm
-    for sgm in range(2):
+                y[2 * m + 1 + i, j] = b[i, j] * sc[i]
+    for sg in range(2):
+        _hermite_map(cmat, h1 if sg == 0 else h2, m, amap)
         for p in range(size):
-            row = base + (sgm * size + p) * ny
             for j in range(nj):
-                coef[sgm, p, j] = 0.0
-            for k in range(ny):
-                w = flat[row + k]
+                coef[sg, p, j] = 0.0
+            for col in range(size):
+                if sg == 0:
+                    row = col if col <= m else m + col
+                else:
+                    row = m if col == 0 else (2 * m + col if col < m else col + 1)
+                w = amap[p, col]
                 if w != 0.0:
                     for j in range(nj):
-                        coef[sgm, p, j] += w * y[k, j]
+                        coef[sg, p, j] += w * y[row, j]
+    for j in range(nj):
+        kdo[0, j] = y[m, j]
+        for r in range(1, m):
+            kdo[r, j] = y[2 * m + r, j]
+    return 0
+
+
+@kernel("i8(f8[::1], f8[:, ::1], f8[::1], f8[::1], i8, f8, f8, f8, i8, f8[:, :, ::1], i8, f8)")
+def hermite_window_m4(ws, data, q, out, mode, t0, t1, t2, r_max, pc, prow, px):  # pragma: no cover
+    """`_hermite_window_impl` for m = 4 (`r_max` is the trigonometric window's
+    derivative-table depth, unused here: one signature for both windows)."""
+    return _hermite_window_impl(4, ws, data, q, out, mode, t0, t1, t2, pc, prow, px)
+
+
+@kernel("i8(f8[::1], f8[:, ::1], f8[::1], f8[::1], i8, f8, f8, f8, i8, f8[:, :, ::1], i8, f8)")
+def hermite_window_m3(ws, data, q, out, mode, t0, t1, t2, r_max, pc, prow, px):  # pragma: no cover
+    return _hermite_window_impl(3, ws, data, q, out, mode, t0, t1, t2, pc, prow, px)
+
+
+#: The Hermite window with the order a compile-time constant (its loops unroll).
+HERMITE_WINDOW_BY_ORDER = {3: hermite_window_m3, 4: hermite_window_m4}
+
+
+#: Halvings of a segment the polynomial limit check may make (down to 2**-44 of it;
+#: a bound unresolved there counts as a violation, conservatively).
+_BERNSTEIN_DEPTH = 44
+
+
+@kernel("i8(f8[:, :, ::1], f8[::1], f8[:, :, ::1], b1[::1], f8, f8[::1])")
+def polynomial_limits(coef, breaks, lim, active, rtol, rep):  # pragma: no cover - compiled
+    """0 if every limited derivative of the polynomial segments ``coef`` (n, d+1, nj)
+    (ascending in local time, over `breaks`) stays within its limits, else 1 with
+    ``rep`` = (kind, derivative, joint, segment, time, value, limit) (kind 1: a value
+    beyond the limit; 2: a bound not resolved down to 2**-44 of the segment).
+
+    ``lim`` (4, 2, nj): lower and upper limits of derivatives 0..3 (+-inf: none),
+    ``active`` (4,) which are limited; a value may exceed a limit by `rtol` of it (of
+    the half range for positions). Exact in the sense of ``check_limits``: the range
+    of a polynomial on an interval lies within its Bernstein coefficients, whose end
+    coefficients are its end values; an interval whose coefficients cross a limit is
+    halved (de Casteljau), which converges quadratically to the true extremes.
+    """
+    n = coef.shape[0]
+    deg = coef.shape[1] - 1
+    nj = coef.shape[2]
+    bern = np.empty((_BERNSTEIN_DEPTH + 2, deg + 1))
+    span = np.empty((_BERNSTEIN_DEPTH + 2, 2))
+    tmp = np.empty(deg + 1)
+    for i in range(n):
+        h = breaks[i + 1] - breaks[i]
+        for r in range(4):
+            if not active[r] or r > deg:
+                continue
+            d = deg - r
+            scale = 1.0
+            for _ in range(r):
+                scale /= h
+            for j in range(nj):
+                lo = lim[r, 0, j]
+                hi = lim[r, 1, j]
+                slack = rtol * 0.5 * (hi - lo) if r == 0 else rtol * max(abs(lo), abs(hi))
+                if not slack < np.inf:
+                    slack = 0.0
+                hi_t = hi + slack
+                lo_t = lo - slack
+                # derivative r in unit time s = x / h: a_k = c_{k+r} (k+r)!/k! h**(k+r)
+                hp = 1.0
+                for _ in range(r):
+                    hp *= h
+                for k in range(d + 1):
+                    f = 1.0
+                    for q in range(k + 1, k + r + 1):
+                        f *= q
+                    tmp[k] = coef[i, k + r, j] * f * hp
+                    hp *= h
+                # Bernstein coefficients on [0, 1]: b_l = sum_k C(l, k) / C(d, k) a_k
+                for ll in range(d + 1):
+                    acc = 0.0
+                    cl = 1.0
+                    cd = 1.0
+                    for k in range(ll + 1):
+                        acc += (cl / cd) * tmp[k]
+                        cl = cl * (ll - k) / (k + 1)
+                        cd = cd * (d - k) / (k + 1)
+                    bern[0, ll] = acc
+                span[0, 0] = 0.0
+                span[0, 1] = 1.0
+                top = 1
+                while top > 0:
+                    top -= 1
+                    bmax = -np.inf
+                    bmin = np.inf
+                    for ll in range(d + 1):
+                        v = bern[top, ll] * scale
+                        bmax = max(bmax, v)
+                        bmin = min(bmin, v)
+                    if bmax <= hi_t and bmin >= lo_t:
+                        continue
+                    s0 = span[top, 0]
+                    s1 = span[top, 1]
+                    for e in (0, d):
+                        v = bern[top, e] * scale
+                        if v > hi_t or v < lo_t:
+                            _report(rep, 1.0, r, j, i, breaks[i] + (s0 if e == 0 else s1) * h,
+                                    v, hi if v > hi_t else lo)
+                            return 1
+                    if top + 2 > bern.shape[0] or s1 - s0 <= 2.0**-_BERNSTEIN_DEPTH:
+                        high = bmax > hi_t
+                        _report(rep, 2.0, r, j, i, breaks[i] + 0.5 * (s0 + s1) * h,
+                                bmax if high else bmin, hi if high else lo)
+                        return 1
+                    # de Casteljau at 1/2: left half into `top`, right half into `top + 1`
+                    for ll in range(d + 1):
+                        tmp[ll] = bern[top, ll]
+                    bern[top + 1, d] = tmp[d]
+                    for k in range(1, d + 1):
+                        for ll in range(d, k - 1, -1):
+                            tmp[ll] = 0.5 * (tmp[ll - 1] + tmp[ll])
+                        bern[top, k] = tmp[k]
+                        bern[top + 1, d - k] = tmp[d]
+                    mid = 0.5 * (s0 + s1)
+                    span[top + 1, 0] = mid
+                    span[top + 1, 1] = s1
+                    span[top, 1] = mid
+                    top += 2
+    return 0
+
+
+@inline
+def _report(rep, kind, r, j, i, t, v, limit):  # pragma: no cover - compiled
+    rep[0] = kind
+    rep[1] = r
+    rep[2] = j
+    rep[3] = i
+    rep[4] = t
+    rep[5] = v
+    rep[6] = limit
+
+
+@kernel("i8(f8[::1], f8, i8, i8, f8)")
+def locate_shifted(breaks, shift, lo, hi, tk):  # pragma: no cover - compiled
+    """Segment ``i`` in ``lo..hi-1`` with ``breaks[i] + shift <= tk < breaks[i+1] + shift``
+    (the shifted breakpoints computed as a flattened table stores them; the last
+    segment takes everything from its start on)."""
+    a = lo
+    b = hi - 1
+    while a < b:
+        mid = (a + b + 1) // 2
+        if breaks[mid] + shift <= tk:
+            a = mid
+        else:
+            b = mid - 1
+    return a

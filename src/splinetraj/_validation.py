@@ -7,7 +7,6 @@ downstream ever sees a NaN, a repeated time or a mismatched shape.
 
 from __future__ import annotations
 
-import bisect
 import re
 import reprlib
 from collections.abc import Iterable
@@ -361,10 +360,10 @@ def as_segment_times(
     return seg, np.ascontiguousarray(x), scalar
 
 
-def as_splice_times(times: Any, n_new: int, breaks: list[float]) -> tuple[list[float], int]:
+def as_splice_times(times: Any, n_new: int, t_start: float, t_end: float) -> list[float]:
     """Validate the breakpoints of ``Trajectory.splice``: `n_new` + 1 strictly increasing
-    times, the first in ``[breaks[0], breaks[-1])``, the last a breakpoint. Returns them
-    as floats and the index of the last one in `breaks`."""
+    times, the first in ``[t_start, t_end)`` (the trajectory's domain); returns them as
+    floats (the caller checks that the last one is a, possibly shifted, breakpoint)."""
     t_new = [float(x) for x in times]
     if len(t_new) != n_new + 1:
         raise InputError(
@@ -377,15 +376,25 @@ def as_splice_times(times: Any, n_new: int, breaks: list[float]) -> tuple[list[f
                 f"`times` must be strictly increasing; times[{i + 1}]={fmt(t_new[i + 1])} "
                 f"<= times[{i}]={fmt(t_new[i])}"
             )
-    t0, t1 = t_new[0], t_new[-1]
-    if not breaks[0] <= t0 < breaks[-1]:
+    if not t_start <= t_new[0] < t_end:
         raise TimeDomainError(
-            f"`times[0]` must lie in [{fmt(breaks[0])}, {fmt(breaks[-1])}) s; got {fmt(t0)}"
+            f"`times[0]` must lie in [{fmt(t_start)}, {fmt(t_end)}) s; got {fmt(t_new[0])}"
         )
-    c = bisect.bisect_left(breaks, t1)
-    if c == len(breaks) or breaks[c] != t1:
-        raise InputError(f"`times[-1]`={fmt(t1)} s must be a breakpoint of the trajectory")
-    return t_new, c
+    return t_new
+
+
+def as_state_out(out: Any, max_derivative: int, n_joints: int) -> None:
+    """Check the `out` array of ``Trajectory.state``: C-contiguous, writable, float64,
+    ``(max_derivative + 1, n_joints)``."""
+    shape = (max_derivative + 1, n_joints)
+    if not (
+        isinstance(out, np.ndarray) and out.shape == shape and out.dtype == np.float64
+        and out.flags.c_contiguous and out.flags.writeable
+    ):
+        got = (out.shape, str(out.dtype)) if isinstance(out, np.ndarray) else type(out).__name__
+        raise InputError(
+            f"`out` must be a writable C-contiguous float64 array of shape {shape}; got {got}"
+        )
 
 
 def as_time_in_domain(value: Any, name: str, t_start: float, t_end: float) -> float:

@@ -29,6 +29,7 @@ from ._cli_limits import (
     plan_fastest,
     planned_line,
     read_limits_for,
+    replanned_lines,
     scale_command,
 )
 from ._cli_params import (
@@ -402,6 +403,11 @@ def export_ros(
     help="New segments: trigonometric (the paper) or quintic polynomials (for comparison).",
 )
 @click.option(
+    "--limits", "limits_file", type=LIMITS_SOURCE, default=None,
+    help="Limits (as for check: a file, a URDF, panda, ur5e) the new window must meet; if "
+    "its times cannot, it is stretched by the least factor that works.",
+)
+@click.option(
     "--out", type=OUT_PATH, required=True, help="FILE.json (saved) or FILE.csv (samples)."
 )
 @click.option("--rate", type=POSITIVE, default=None, help="Sample rate for a .csv --out [100].")
@@ -413,13 +419,18 @@ def replan(
     order: int,
     equalize: bool,
     method: str,
+    limits_file: str | Path | None,
     out: Path,
     rate: float | None,
 ) -> int:
     """Replace via point --index of TRAJ by --position while the robot moves (at --now).
 
     The paper's combined method (Sections 4-5): the two segments around the knot
-    become trigonometric; everything outside them is kept bit for bit.
+    become trigonometric; everything outside them is kept bit for bit. With --limits
+    the new window meets the limits (exactly, as check judges): if its times cannot,
+    its intervals after --now are stretched by the least common factor that works and
+    the rest of TRAJ follows that much later; a request no stretch can fix (e.g. the
+    state at --now already violates them) fails (exit code 1) and writes nothing.
     """
     _check_suffix(out, (".json", ".csv"))
     from .online import replace_via_point
@@ -428,14 +439,13 @@ def replan(
     traj = saved.trajectory
     _check_via_index(traj, index)
     pos = cast(np.ndarray, _per_joint(position, traj.n_joints, "--position"))
+    limits = None if limits_file is None else load_limits(limits_file, saved, saved.unit)
     new = replace_via_point(
         traj, index, pos if not traj.scalar_joint else float(pos[0]), now=now, order=order,
-        equalize=equalize, method=method,
+        equalize=equalize, method=method, limits=limits,
     )
-    _say(
-        f"replaced via point {index} by {fmt(pos, 6)} at now = {now:g} s (order {order}, "
-        f"{'equalized' if equalize else 'times kept'}): {new.n_segments} segments"
-    )
+    for line in replanned_lines(new, index, pos, now, order, equalize, limits is not None):
+        _say(line)
     _write_trajectory_output(out, new, _names(saved, None), saved.unit, rate)
     return 0
 

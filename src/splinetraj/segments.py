@@ -110,10 +110,13 @@ class SegmentBlock(ABC):
         """
         return None
 
-    def state_at(self, breaks: FloatArray, t: float, max_derivative: int) -> FloatArray | None:
+    def state_at(
+        self, breaks: FloatArray, t: float, max_derivative: int, out: FloatArray | None = None
+    ) -> FloatArray | None:
         """Optional fast path of :meth:`state` when this block holds every segment
-        of a trajectory in order: ``(max_derivative+1, n_joints)``, or an empty
-        ``(0, n_joints)`` array when `t` is outside the domain. None: no fast path."""
+        of a trajectory in order: ``(max_derivative+1, n_joints)`` (into `out` if
+        given), or an empty ``(0, n_joints)`` array when `t` is outside the domain.
+        None: no fast path."""
         return None
 
     def derivative_bound(self, rows: IntArray, derivative: int) -> FloatArray | None:
@@ -149,10 +152,13 @@ class SegmentBlock(ABC):
         raise NotImplementedError(f"the {self.kind!r} family has no exact cost")
 
     @abstractmethod
-    def state(self, seg: int, x: float, max_derivative: int) -> FloatArray:
+    def state(
+        self, seg: int, x: float, max_derivative: int, out: FloatArray | None = None
+    ) -> FloatArray:
         """Derivatives ``0..max_derivative`` of one segment at one local time.
 
-        The control-loop path: returns ``(max_derivative + 1, n_joints)``.
+        The control-loop path: returns ``(max_derivative + 1, n_joints)``, written
+        into `out` (C-contiguous float64 of that shape) if given.
         """
 
     @abstractmethod
@@ -210,6 +216,16 @@ class PolynomialBlock(SegmentBlock):
         self._c = readonly(c)
         self._derivatives: dict[int, FloatArray] = {}
         self._stack_cache: FloatArray | None = None
+
+    @classmethod
+    def _trusted(cls, coefficients: FloatArray) -> PolynomialBlock:
+        """Build from a read-only (n_segments, degree + 1, n_joints) float64 array that
+        the block may own (e.g. a view of a producer's read-only buffer); unchecked."""
+        obj = cls.__new__(cls)
+        obj._c = coefficients
+        obj._derivatives = {}
+        obj._stack_cache = None
+        return obj
 
     @property
     def coefficients(self) -> FloatArray:
@@ -281,15 +297,26 @@ class PolynomialBlock(SegmentBlock):
         bad = _kernels.poly_eval_many(breaks, self._stack(int(derivs.max())), derivs, t, out)
         return list(out), int(bad)
 
-    def state(self, seg: int, x: float, max_derivative: int) -> FloatArray:
-        return _kernels.poly_state_local(self._c, seg, x, max_derivative)
+    def state(
+        self, seg: int, x: float, max_derivative: int, out: FloatArray | None = None
+    ) -> FloatArray:
+        if out is None:
+            out = np.empty((max_derivative + 1, self._c.shape[2]))
+        _kernels.poly_state_local(self._c, seg, x, out)
+        return out
 
     def scale_time(self, factor: float) -> PolynomialBlock:
         powers = float(factor) ** -np.arange(self.degree + 1, dtype=float)
         return PolynomialBlock(self._c * powers[None, :, None])
 
-    def state_at(self, breaks: FloatArray, t: float, max_derivative: int) -> FloatArray:
-        return _kernels.poly_state(breaks, self._c, t, max_derivative)
+    def state_at(
+        self, breaks: FloatArray, t: float, max_derivative: int, out: FloatArray | None = None
+    ) -> FloatArray:
+        if out is None:
+            out = np.empty((max_derivative + 1, self._c.shape[2]))
+        if _kernels.poly_state(breaks, self._c, t, out):
+            return out
+        return out[:0]
 
     def take(self, indices: Sequence[int] | IntArray) -> PolynomialBlock:
         return PolynomialBlock(self._c[np.asarray(indices, dtype=np.intp)])
@@ -421,38 +448,6 @@ def evaluate_blocks(
         for o, v in zip(out, vals, strict=True):
             o[mask] = v
     return out
-
-
-def splice_tables(
-    blocks: Sequence[SegmentBlock],
-    seg_block: list[int],
-    seg_index: list[int],
-    keep: int,
-    stop: int,
-    block: SegmentBlock,
-) -> tuple[tuple[SegmentBlock, ...], list[int], list[int]]:
-    """The block tables of :meth:`~splinetraj.Trajectory.splice`: segments ``0..keep-1``,
-    the rows of `block` (appended as one more block), segments ``stop..``. Blocks no
-    segment uses any more are dropped; beyond `MAX_BLOCKS` blocks, `compact_blocks`."""
-    new_blocks = list(blocks)
-    pos = len(new_blocks)
-    new_blocks.append(block)
-    n_new = block.n_segments
-    sb = seg_block[:keep] + [pos] * n_new + seg_block[stop:]
-    si = seg_index[:keep] + list(range(n_new)) + seg_index[stop:]
-    present = set(sb)
-    if len(present) < len(new_blocks):  # drop blocks that no segment uses any more
-        remap: dict[int, int] = {}
-        kept: list[SegmentBlock] = []
-        for i, b in enumerate(new_blocks):
-            if i in present:
-                remap[i] = len(kept)
-                kept.append(b)
-        new_blocks = kept
-        sb = [remap[b] for b in sb]
-    if len(new_blocks) > MAX_BLOCKS:
-        new_blocks, sb, si = compact_blocks(new_blocks, sb, si)
-    return tuple(new_blocks), sb, si
 
 
 # ------------------------------------------------------------------ extremes

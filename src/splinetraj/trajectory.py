@@ -15,16 +15,17 @@ Arrays are time-major: evaluating at ``n_samples`` times gives
 
 from __future__ import annotations
 
-import bisect
 from collections.abc import Mapping, Sequence
 from types import MappingProxyType
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _kernels
 from ._outputs import Samples, TrajectoryOutputs
+from ._pieces import Flat, Pieces, flatten, knot_window, splice_end
+from ._pieces import splice as splice_pieces
 from ._validation import (
     as_choice,
     as_derivative_order,
@@ -35,17 +36,12 @@ from ._validation import (
     as_segment_tables,
     as_segment_times,
     as_splice_times,
+    as_state_out,
     as_time,
     fmt,
 )
 from .exceptions import InputError, TimeDomainError
-from .segments import (
-    PolynomialBlock,
-    SegmentBlock,
-    evaluate_blocks,
-    readonly,
-    splice_tables,
-)
+from .segments import PolynomialBlock, SegmentBlock, evaluate_blocks, readonly
 
 __all__ = ["Trajectory", "Samples"]
 
@@ -98,18 +94,7 @@ class Trajectory(TrajectoryOutputs):
     (2,)
     """
 
-    __slots__ = (
-        "_breaks",
-        "_blocks",
-        "_seg_block",
-        "_seg_index",
-        "_single",
-        "_via",
-        "_method",
-        "_info",
-        "_scalar_joint",
-        "_n_joints",
-    )
+    __slots__ = ("_flat_", "_pieces_", "_method", "_info", "_scalar_joint", "_n_joints")
 
     def __init__(
         self,
@@ -142,21 +127,33 @@ class Trajectory(TrajectoryOutputs):
         scalar_joint: bool,
         single: bool | None = None,
     ) -> None:
-        self._breaks = breaks
-        self._blocks = blocks
-        self._seg_block = seg_block
-        self._seg_index = seg_index
-        if single is None:  # one block holding every segment, in order?
-            n_seg = breaks.shape[0] - 1
-            single = len(blocks) == 1 and blocks[0].n_segments == n_seg and bool(
-                np.array_equal(seg_index, np.arange(n_seg))
-            )
-        self._single = single
-        self._via = via
+        self._flat_: Flat | None = Flat(breaks, blocks, seg_block, seg_index, via, single)
+        self._pieces_: Pieces | None = None
         self._method = str(method)
         self._info = MappingProxyType(dict(info or {}))
         self._scalar_joint = bool(scalar_joint)
         self._n_joints = blocks[0].n_joints
+
+    # A flat segment table, or (made by `splice`) pieces of the tables of others,
+    # flattened on first use by evaluation (see `_pieces`).
+    def _flat(self) -> Flat:
+        flat = self._flat_
+        if flat is None:  # then pieces are set; two threads may both flatten: same table
+            flat = self._flat_ = flatten(cast(Pieces, self._pieces_))
+        return flat
+
+    def _pieces(self) -> Pieces:
+        pieces = self._pieces_
+        if pieces is None:
+            pieces = self._pieces_ = Pieces.whole(self._flat())
+        return pieces
+
+    _breaks = property(lambda self: self._flat().breaks)
+    _blocks = property(lambda self: self._flat().blocks)
+    _seg_block = property(lambda self: self._flat().seg_block)
+    _seg_index = property(lambda self: self._flat().seg_index)
+    _via = property(lambda self: self._flat().via)
+    _single = property(lambda self: self._flat().single)
 
     @classmethod
     def _trusted(
@@ -256,16 +253,17 @@ class Trajectory(TrajectoryOutputs):
 
     @property
     def t_start(self) -> float:
-        return float(self._breaks[0])
+        return self._pieces().t0
 
     @property
     def t_end(self) -> float:
-        return float(self._breaks[-1])
+        return self._pieces().tn
 
     @property
     def duration(self) -> float:
         """``t_n - t_0`` in seconds."""
-        return float(self._breaks[-1] - self._breaks[0])
+        pieces = self._pieces()
+        return pieces.tn - pieces.t0
 
     @property
     def n_joints(self) -> int:
@@ -273,7 +271,29 @@ class Trajectory(TrajectoryOutputs):
 
     @property
     def n_segments(self) -> int:
-        return self._breaks.shape[0] - 1
+        return self._pieces().n_seg
+
+    @property
+    def n_knots(self) -> int:
+        """Number of via points (``knot_times.size``)."""
+        return self._pieces().n_knots
+
+    def knot_breakpoint(self, index: int) -> int:
+        """Breakpoint index of via point `index` (negative: from the end), O(log n)."""
+        n = self._pieces().n_knots
+        k = as_integer(index, "index", -n, n - 1)
+        return self._pieces().knot_breakpoint(k + n if k < 0 else k)
+
+    def breakpoint_time(self, index: int) -> float:
+        """Time of breakpoint `index` (``0 .. n_segments``), seconds, O(log n)."""
+        pieces = self._pieces()
+        return pieces.breakpoint_time(as_integer(index, "index", 0, pieces.n_seg))
+
+    def segment(self, index: int) -> tuple[SegmentBlock, int, float]:
+        """Block, row and start time (s) of segment `index`, O(log n): its derivatives
+        at time ``t`` are ``block.state(row, t - start, r)``."""
+        pieces = self._pieces()
+        return pieces.segment(as_integer(index, "index", 0, pieces.n_seg - 1))
 
     @property
     def scalar_joint(self) -> bool:
@@ -422,45 +442,53 @@ class Trajectory(TrajectoryOutputs):
         vals, scalar = self._evaluate(t, tuple(range(m + 1)))
         return tuple(self._shape(v, scalar) for v in vals)
 
-    def state(self, t: float, max_derivative: int = 3) -> FloatArray:
+    def state(
+        self, t: float, max_derivative: int = 3, *, side: str = "right",
+        out: FloatArray | None = None,
+    ) -> FloatArray:
         """Position and derivatives at one time: the control-loop call.
 
-        Parameters
-        ----------
-        t : float
-            Time in seconds, inside the domain.
-        max_derivative : int
-            Highest derivative returned (3 = up to jerk).
-
-        Returns
-        -------
-        (max_derivative + 1, n_joints) array (``(max_derivative + 1,)`` for 1-D knots).
-        Row ``r`` is derivative ``r``. A new writable array.
+        Returns derivatives ``0..max_derivative`` at time `t` (s, in the domain) as
+        rows of a new ``(max_derivative + 1, n_joints)`` array (``(max_derivative + 1,)``
+        for 1-D knots), or in `out` (a C-contiguous writable float64 array of that shape,
+        joint axis kept). At a breakpoint ``side='right'`` (default, as :meth:`evaluate`)
+        takes the segment starting there, ``'left'`` the one ending there.
 
         Examples
         --------
         >>> from splinetraj import cubic_spline
-        >>> cubic_spline([0, 1, 2], [0, 1, 0]).state(1.0).round(6).tolist()
+        >>> traj = cubic_spline([0, 1, 2], [0, 1, 0])
+        >>> traj.state(1.0).round(6).tolist()
         [1.0, 0.0, -6.0, 12.0]
+        >>> float(traj.state(1.0, side="left")[3])  # the jerk just before t = 1
+        -12.0
         """
         tf = as_time(t)
         if type(max_derivative) is not int or max_derivative < 0:
             max_derivative = as_derivative_order(max_derivative, "max_derivative")
-        if self._single:
-            out = self._blocks[0].state_at(self._breaks, tf, max_derivative)
-            if out is not None and out.shape[0]:
-                return out[:, 0] if self._scalar_joint else out
-        b = self._breaks
-        i = _kernels.locate_one(b, tf)
-        if i < 0:
+        if out is not None:
+            as_state_out(out, max_derivative, self._n_joints)
+        flat = self._flat_
+        if side == "right" and flat is not None:
+            if flat.single:
+                got = flat.blocks[0].state_at(flat.breaks, tf, max_derivative, out)
+                if got is not None and got.shape[0]:
+                    return got[:, 0] if self._scalar_joint else got
+            else:
+                i = _kernels.locate_one(flat.breaks, tf)
+                if i >= 0:
+                    block, row = flat.row(i)
+                    got = block.state(row, tf - flat.bl[i], max_derivative, out)
+                    return got[:, 0] if self._scalar_joint else got
+        pieces = self._pieces()
+        if not pieces.t0 <= tf <= pieces.tn:
             raise TimeDomainError(
-                f"`t` must lie in the trajectory's domain [{fmt(b[0])}, {fmt(b[-1])}] s; "
-                f"t={fmt(tf)}"
+                f"`t` must lie in the trajectory's domain [{fmt(pieces.t0)}, {fmt(pieces.tn)}] "
+                f"s; t={fmt(tf)}"
             )
-        out = self._blocks[self._seg_block[i]].state(
-            int(self._seg_index[i]), tf - float(b[i]), max_derivative
-        )
-        return out[:, 0] if self._scalar_joint else out
+        side = as_choice(side, "side", ("left", "right"))
+        got = pieces.state(tf, max_derivative, out, side == "left")
+        return got[:, 0] if self._scalar_joint else got
 
     def one_sided(self, t: ArrayLike, derivative: int = 0, side: str = "right") -> FloatArray:
         """One-sided limits of a derivative at times `t` (e.g. at knots).
@@ -536,16 +564,13 @@ class Trajectory(TrajectoryOutputs):
 
         Returns ``(max_derivative + 1, n_joints)`` (joint axis kept).
         """
-        n = self.n_segments
+        pieces = self._pieces()
+        n = pieces.n_seg
         side = as_choice(side, "side", ("left", "right"))
         m = as_derivative_order(max_derivative, "max_derivative")
         if side == "left":
-            index = as_integer(index, "index", 1, n)
-            seg, x = index - 1, float(self._breaks[index] - self._breaks[index - 1])
-        else:
-            index = as_integer(index, "index", 0, n - 1)
-            seg, x = index, 0.0
-        return self._blocks[self._seg_block[seg]].state(int(self._seg_index[seg]), x, m)
+            return pieces.segment_state(as_integer(index, "index", 1, n) - 1, None, m)
+        return pieces.segment_state(as_integer(index, "index", 0, n - 1), 0.0, m)
 
     # ------------------------------------------------------------ conversion
     def time_scaled(self, factor: float) -> Trajectory:
@@ -596,39 +621,26 @@ class Trajectory(TrajectoryOutputs):
         block: SegmentBlock,
         times: Sequence[float],
         *,
+        shift: float = 0.0,
         method: str = "replanned",
         info: Mapping[str, Any] | None = None,
     ) -> Trajectory:
-        """This trajectory with the segments over ``[times[0], times[-1]]`` replaced by
-        the segments of `block`: the one way to replace a run of segments.
+        """This trajectory with the segments over ``[times[0], times[-1] - shift]``
+        replaced by the segments of `block`: the one way to replace a run of segments.
 
-        Parameters
-        ----------
-        block : SegmentBlock
-            The new segments, ``len(times) - 1`` of them, in local time of their own
-            starts ``times[i]``, with this trajectory's number of joints.
-        times : sequence of float
-            Strictly increasing breakpoints of the new segments, seconds. ``times[0]``
-            lies in ``[t_0, t_n)``: if it is not a breakpoint, the segment containing it
-            is kept up to it (cut short: it evaluates bit for bit as before) and it
-            becomes a breakpoint that is not a via point. ``times[-1]`` must be a
-            breakpoint. The interior times are via points.
-        method, info
-            Of the new trajectory.
-
-        Returns
-        -------
-        Trajectory
-            Shares this one's blocks and appends `block`; unused blocks are dropped and
-            beyond ``MAX_BLOCKS`` blocks one per family and layout is kept
-            (:func:`~splinetraj.segments.splice_tables`). Every kept segment evaluates
-            bit for bit as before.
-
-        Raises
-        ------
-        InputError
-            `times` not increasing, outside the domain, not ending at a breakpoint, or
-            not one more than the block's segments; a block with other joints.
+        `block` holds ``len(times) - 1`` new segments (this trajectory's joints) in
+        local time of their starts `times` (strictly increasing, seconds). ``times[0]``
+        lies in ``[t_0, t_n)``; if it is not a breakpoint, the segment containing it is
+        kept up to it (cut short: bit for bit as before) and it becomes a breakpoint
+        that is not a via point. ``times[-1]`` is ``t_c + shift`` (so computed) for a
+        breakpoint ``t_c``: the segments from ``t_c`` on follow unchanged, `shift` >= 0
+        s later. The interior times are via points. The result is a few pieces of this
+        one's tables and the new block (`_pieces`): O(pieces), not O(segments);
+        evaluation flattens it once, dropping unused blocks and, beyond ``MAX_BLOCKS``,
+        keeping one per family and layout (:func:`~splinetraj.segments.compact_blocks`).
+        Raises InputError for `times` not increasing, outside the domain, not ending at
+        a (shifted) breakpoint or not one more than the block's segments, a block with
+        other joints, a negative or non-finite `shift`.
 
         Examples
         --------
@@ -646,55 +658,39 @@ class Trajectory(TrajectoryOutputs):
             raise InputError(
                 f"`block` has {block.n_joints} joints but the trajectory has {self._n_joints}"
             )
-        bl = self._breaks.tolist()
-        t_new, c = as_splice_times(times, block.n_segments, bl)
-        t0 = t_new[0]
-        n_new = block.n_segments
-        via = self._via.tolist()
-        keep = bisect.bisect_left(bl, t0)  # old segments 0..keep-1 stay (the last cut at t0)
-        if bl[keep] == t0:
-            head, head_via = bl[: keep + 1], via[: keep + 1]
-        else:
-            head, head_via = bl[:keep] + [t0], via[:keep] + [False]
-        blocks, seg_block, seg_index = splice_tables(
-            self._blocks, self._seg_block.tolist(), self._seg_index.tolist(), keep, c, block
-        )
-        return Trajectory._from_parts(
-            np.array(head + t_new[1:-1] + bl[c:]),
-            blocks,
-            np.array(seg_block, dtype=np.intp),
-            np.array(seg_index, dtype=np.intp),
-            via=np.array(head_via + [True] * (n_new - 1) + via[c:], dtype=bool),
-            method=method,
-            info=info or {},
-            scalar_joint=self._scalar_joint,
+        pieces = self._pieces()
+        t_new = as_splice_times(times, block.n_segments, pieces.t0, pieces.tn)
+        sh = as_finite_scalar(shift, "shift")
+        if sh < 0.0:
+            raise InputError(f"`shift` must be >= 0 s; got {shift!r}")
+        start, start_via, end = splice_end(pieces, t_new, sh)
+        return self._splice_window(
+            block, readonly(np.array(t_new)), t_new, start, start_via, end, sh, str(method),
+            dict(info or {}),
         )
 
-    @classmethod
-    def _from_parts(
-        cls,
-        breakpoints: FloatArray,
-        blocks: tuple[SegmentBlock, ...],
-        segment_block: NDArray[np.intp],
-        segment_index: NDArray[np.intp],
-        *,
-        via: NDArray[np.bool_],
-        method: str,
-        info: Mapping[str, Any],
-        scalar_joint: bool,
+    def _splice_window(
+        self, block: SegmentBlock, breaks: FloatArray, times: list[float], start: int,
+        start_via: bool, end: int, shift: float, method: str, info: dict[str, Any],
     ) -> Trajectory:
-        """Unchecked constructor of :meth:`splice` (a hot path of online replanning):
-        the arrays must be new, consistent and not shared with the caller; they are
-        flagged read-only, not copied or validated."""
-        self = object.__new__(cls)
-        self._set(
-            readonly(np.asarray(breakpoints, dtype=np.float64)),
-            blocks,
-            readonly(np.asarray(segment_block, dtype=np.intp)),
-            readonly(np.asarray(segment_index, dtype=np.intp)),
-            readonly(np.asarray(via, dtype=bool)),
-            method,
-            info,
-            scalar_joint,
+        """`splice` with the window located (the online replanner's path, which found it
+        once per via point): old segments ``0..start-1`` (the last cut at ``times[0]``
+        unless that is breakpoint `start`, whose via flag is `start_via`), the block
+        over `times` (also the read-only array `breaks`, kept), the old segments from
+        breakpoint `end` on, `shift` s later. Unchecked; `info` is kept, not copied."""
+        new, flat = splice_pieces(
+            self._pieces(), block, breaks, times, start, start_via, end, shift
         )
-        return self
+        obj = object.__new__(Trajectory)
+        obj._flat_ = flat
+        obj._pieces_ = new
+        obj._method = method
+        obj._info = MappingProxyType(info)
+        obj._scalar_joint = self._scalar_joint
+        obj._n_joints = self._n_joints
+        return obj
+
+    def _knot_window(self, k: int, m: int) -> tuple[Any, ...]:
+        """What replacing via point `k` (1..n_knots-1, checked by the caller) needs, in
+        one pass (the online replanner's path): see `_pieces.knot_window`."""
+        return knot_window(self._pieces(), k, m)

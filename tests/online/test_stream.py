@@ -156,22 +156,22 @@ def test_tick_overtaking_the_planner_forces_a_replan(retries: int,
                                                     monkeypatch: pytest.MonkeyPatch) -> None:
     """If a tick at or after the window start is reserved while the planner computes,
     the plan is stale: it is not published; the planner retries from the new state."""
-    import splinetraj.online.stream as stream_mod
+    from splinetraj.online import Replanner
 
     traj = seven_joints(6)
     stream = SetpointStream(traj, period=0.01, max_retries=retries)
     for _ in range(45):
         stream.tick()  # next tick 0.45 s, inside (t_1, t_2) = (0.4, 0.7): window starts at now
-    real = stream_mod.replace_via_point
+    real = Replanner.replace
     calls = []
 
-    def planner_interrupted(*args, **kwargs):
+    def planner_interrupted(self, *args, **kwargs):
         calls.append(kwargs["now"])
         if len(calls) == 1:
             stream.tick()  # the control thread overtakes the first attempt
-        return real(*args, **kwargs)
+        return real(self, *args, **kwargs)
 
-    monkeypatch.setattr(stream_mod, "replace_via_point", planner_interrupted)
+    monkeypatch.setattr(Replanner, "replace", planner_interrupted)
     res = stream.request_replace(2, np.zeros(7), method="quintic")
     if retries == 0:
         assert not res.accepted and "advanced past `now`=0.45" in res.reason

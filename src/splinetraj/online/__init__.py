@@ -1,7 +1,9 @@
 """The combined method online: replace a via point of a running trajectory.
 
 * :mod:`~splinetraj.online.replace`: :func:`replace_via_point` (the paper's
-  Sections 4-5): the window's end states, the new segments, the splice;
+  Sections 4-5), the convenient call;
+* :mod:`~splinetraj.online.replanner`: :class:`Replanner`, the real-time path (made
+  once per trajectory; within actuator limits on request);
 * :mod:`~splinetraj.online.hermite_window` and
   :mod:`~splinetraj.online.trig_window`: the window's two families of new segments;
 * :mod:`~splinetraj.online.stream`: :class:`SetpointStream`, a thread-safe fixed-rate
@@ -12,5 +14,6 @@
 from __future__ import annotations
 
 from .replace import REPLACE_METHODS, replace_via_point
+from .replanner import Replanner
 
-__all__ = ["replace_via_point", "REPLACE_METHODS"]
+__all__ = ["replace_via_point", "Replanner", "REPLACE_METHODS"]

@@ -1,10 +1,11 @@
-"""The online window of algebraic Hermite segments (``replace_via_point(method='quintic')``).
+"""The online window of algebraic Hermite segments (``method='quintic'``).
 
 Two polynomial segments of degree ``2m - 1`` over the window, fixed by the
 derivatives ``0..m-1`` at the window ends and at the new knot; the knot's free
-derivatives minimise the squared jerk. Everything is a product of constant tensors
-with powers of the two interval lengths (:class:`_WindowTensors`), evaluated in one
-compiled call (``splinetraj._kernels.hermite_window``).
+derivatives minimise the squared jerk, a 2x2 or 3x3 system whose entries are the
+exact Gram matrix of the unit Hermite basis times powers of the two intervals. One
+compiled call (``splinetraj._kernels.hermite_window``) fills one buffer; the block's
+coefficients are a read-only view of it.
 """
 
 from __future__ import annotations
@@ -16,11 +17,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._hermite import hermite_inverse_exact, hermite_unit
-from .._kernels import hermite_window
-from ..exceptions import ReplanError
+from .._kernels import HERMITE_WINDOW_BY_ORDER, hermite_workspace_size, polynomial_limits
 from ..segments import PolynomialBlock
+from ._calls import compiled_entry, no_polynomial
 
-__all__ = ["polynomial_window"]
+__all__ = ["HermiteWindow"]
 
 FloatArray = NDArray[np.float64]
 
@@ -53,119 +54,66 @@ def _hermite_gram(m: int) -> list[list[Fraction]]:
     ]
 
 
-class _WindowTensors:
-    """The two-segment Hermite window as constant tensors acting on the vector of
-    powers ``[h1**e for e in E] + [h2**e for e in E]``.
-
-    With ``z = [L_0..L_{m-1}, q, R_0..R_{m-1}]`` (known data, real-time derivatives)
-    and the unknown knot derivatives ``d_1..d_{m-1}``:
-
-    * the squared jerk of a Hermite segment of length h is
-      ``sum_ab G[a, b] h**(r_a + r_b - 5) x_a x_b`` (``r_a``: derivative order of
-      datum a, ``G`` exact), so the normal equations ``H d = -M z`` have entries
-      that are monomials in h1 and h2 (sums of two where the segments share data);
-    * coefficient p of a segment is ``sum_col C[p, col] h**(r_col - p) x_col``.
-
-    So one matrix-vector product ``table @ powers`` gives H, M and both segments'
-    coefficient maps: no per-call Python loops over entries.
-    """
-
-    def __init__(self, m: int) -> None:
-        size = 2 * m
-        g = [[float(x) for x in row] for row in _hermite_gram(m)]
-        coef = hermite_unit(m)[0]
-        expo = list(range(-(size - 1), m))
-        e0 = expo[0]
-        ne = len(expo)
-        nu = m - 1
-        th = np.zeros((nu, nu, 2 * ne))
-        tm = np.zeros((nu, size + 1, 2 * ne))
-        ta = np.zeros((2, size, 3 * m, 2 * ne))
-        tf = np.zeros((size, size, ne))
-
-        def seg_map(seg: int, col: int) -> tuple[str, int]:
-            """Local Hermite datum -> ('z', row of z) or ('d', unknown index)."""
-            if seg == 0:
-                if col <= m:
-                    return "z", col
-                return "d", col - m - 1
-            if col == 0:
-                return "z", m
-            if col < m:
-                return "d", col - 1
-            return "z", col + 1
-
-        for seg in (0, 1):
-            base = seg * ne - e0
-            for a_col in range(size):
-                kind_a, u = seg_map(seg, a_col)
-                if kind_a != "d":
-                    continue
-                for b_col in range(size):
-                    e = a_col % m + b_col % m - 5
-                    kind, idx = seg_map(seg, b_col)
-                    target = th if kind == "d" else tm
-                    target[u, idx, base + e] += g[a_col][b_col]
-            # Y = [z, d] = [L, q, R, d]: the coefficient maps act on all of Y.
-            for p in range(size):
-                for col in range(size):
-                    kind, idx = seg_map(seg, col)
-                    row = idx if kind == "z" else size + 1 + idx
-                    ta[seg, p, row, base + col % m - p] += coef[p, col]
-        for p in range(size):
-            for col in range(size):
-                tf[p, col, col % m - p - e0] = coef[p, col]
-        self.expo = np.array(expo, dtype=float)
-        self.table = np.concatenate(
-            (th.reshape(-1, 2 * ne), tm.reshape(-1, 2 * ne), ta.reshape(-1, 2 * ne))
-        )
-        self.final = tf.reshape(-1, ne)
-        self.size = size
-        self.kd_rows = np.array([m] + list(range(size + 1, 3 * m)), dtype=np.intp)
-        for arr in (self.expo, self.table, self.final):
-            arr.setflags(write=False)
-
-
 @cache
-def _tensors(m: int) -> _WindowTensors:
-    return _WindowTensors(m)
+def _constants(m: int) -> tuple[FloatArray, FloatArray]:
+    """The unit Hermite coefficient map and the exact jerk Gram matrix, (2m, 2m) each."""
+    cmat = np.ascontiguousarray(hermite_unit(m)[0])
+    gram = np.array([[float(x) for x in row] for row in _hermite_gram(m)])
+    cmat.setflags(write=False)
+    gram.setflags(write=False)
+    return cmat, gram
 
 
-def polynomial_window(
-    times: tuple[float, ...],
-    left: FloatArray,
-    q: FloatArray,
-    d: FloatArray | None,
-    right: FloatArray | None,
-    m: int,
-) -> tuple[PolynomialBlock, FloatArray]:
-    """Hermite segments of degree 2m-1 over the window; returns (block, knot data).
+class HermiteWindow:
+    """The polynomial window (degree 2m-1) for one order and number of joints."""
 
-    `d` (derivatives 1..m-1 at the new knot) is the min-jerk choice when None.
-    For the final knot (`right` None), `d` holds the end derivatives.
-    """
-    tz = _tensors(m)
-    if right is None:  # final knot: one segment, fully determined by 2m conditions
-        pw = (times[1] - times[0]) ** tz.expo
-        amat = (tz.final @ pw).reshape(tz.size, tz.size)
-        if d is None:  # the caller always passes the end derivatives here
-            raise ReplanError("internal error: final-knot window without end derivatives")
-        kd = np.concatenate((q[None], d))
-        coef = amat @ np.concatenate((left, kd))
-        return PolynomialBlock(coef[None]), _ro(kd)
-    size = tz.size
-    y = np.empty((3 * m, q.shape[0]))  # [L, q, R, d]
-    y[:m] = left
-    y[m] = q
-    y[m + 1 : size + 1] = right
-    if d is not None:
-        y[size + 1 :] = d
-    coef = np.empty((2, size, q.shape[0]))
-    h1, h2 = times[1] - times[0], times[2] - times[1]
-    hermite_window(tz.table, tz.expo, m, h1, h2, y, d is None, coef)
-    return PolynomialBlock(coef), _ro(y[tz.kd_rows])
+    kind = "polynomial"
 
+    def __init__(self, m: int, nj: int, r_max: int = 3) -> None:
+        self.m = m
+        self.nj = nj
+        self.r_max = 3  # unused: polynomial blocks differentiate on demand
+        self.compute = HERMITE_WINDOW_BY_ORDER[m]
+        """``compute(ws, data, q, out, mode, t0, t1, t2, r_max, pc, prow, px)``: fill
+        `out` (``size[n]``); returns 0, or 1 (data not finite), 2 (times not
+        increasing)."""
+        self.size = {n: n + 1 + n * 2 * m * nj + m * nj for n in (1, 2)}
+        self._ws_size = int(hermite_workspace_size(m, nj))
+        self.entry = compiled_entry(
+            self.compute, self.workspace(), np.zeros((3 * m, nj)), np.zeros(nj),
+            np.empty(self.size[2]), 1, 0.0, 0.5, 1.0, self.r_max, no_polynomial(nj), 0, -1.0,
+        )
+        """`compute` through its compiled entry point (exactly these argument types)."""
 
-def _ro(a: FloatArray) -> FloatArray:
-    a.setflags(write=False)
-    return a
+    def workspace(self) -> FloatArray:
+        """A new workspace for `compute` (one per thread): constants, then scratch."""
+        ws = np.zeros(self._ws_size)
+        cmat, gram = _constants(self.m)
+        size = 4 * self.m * self.m
+        ws[:size] = cmat.ravel()
+        ws[size : 2 * size] = gram.ravel()
+        return ws
+
+    def parts(self, out: FloatArray, n: int) -> tuple[FloatArray, ...]:
+        """Views of `out`: breaks, coefficients, knot data."""
+        m, nj = self.m, self.nj
+        o_kd = n + 1 + n * 2 * m * nj
+        return (
+            out[: n + 1],
+            out[n + 1 : o_kd].reshape(n, 2 * m, nj),
+            out[o_kd : o_kd + m * nj].reshape(m, nj),
+        )
+
+    def block(self, out: FloatArray, n: int) -> tuple[PolynomialBlock, FloatArray, FloatArray]:
+        """The new block from a filled, read-only `out`; and the breakpoints and the
+        knot's derivatives (views)."""
+        breaks, coef, kd = self.parts(out, n)
+        return PolynomialBlock._trusted(coef), breaks, kd
+
+    def within(
+        self, parts: tuple[FloatArray, ...], lim: FloatArray, active: NDArray[np.bool_],
+        rtol: float, rep: FloatArray,
+    ) -> int:
+        """0 if the window in `parts` meets the limits, else 1 (`rep`)."""
+        breaks, coef, _ = parts
+        return int(polynomial_limits(coef, breaks, lim, active, rtol, rep))

@@ -16,27 +16,13 @@ requests while a control loop runs is in :mod:`splinetraj.stream`.
 
 from __future__ import annotations
 
-import bisect
-from typing import Any
+from numpy.typing import ArrayLike
 
-import numpy as np
-from numpy.typing import ArrayLike, NDArray
-
-from .._validation import as_choice, as_float_array, check_finite
-from ..exceptions import InputError, ReplanError
-from ..segments import SegmentBlock
+from ..limits.spec import Limits
 from ..trajectory import Trajectory
-from .hermite_window import polynomial_window
-from .trig_window import ORDERS, trig_window
+from .replanner import REPLACE_METHODS, replace_once
 
 __all__ = ["replace_via_point", "REPLACE_METHODS"]
-
-FloatArray = NDArray[np.float64]
-
-#: Values accepted by ``replace_via_point(method=...)``.
-REPLACE_METHODS = ("trig", "quintic")
-
-_INF = float("inf")
 
 
 def replace_via_point(
@@ -49,6 +35,7 @@ def replace_via_point(
     equalize: bool = False,
     method: str = "trig",
     derivatives: ArrayLike | None = None,
+    limits: Limits | None = None,
 ) -> Trajectory:
     """Replace via point `index` of a (running) trajectory by a new position.
 
@@ -85,6 +72,12 @@ def replace_via_point(
         unit/s**3). Default: the values minimising the integral of the squared jerk
         over the two new segments. For the final knot: the new end derivatives
         (default: the old trajectory's, i.e. its end conditions are kept).
+    limits : Limits, optional
+        Actuator limits the new window must meet, exactly as
+        :func:`~splinetraj.check_limits` judges: if its times cannot, the window's
+        intervals (after `now`) are stretched by the least common factor that works
+        and the rest of the trajectory follows that much later
+        (``info['added_time']``); see :class:`~splinetraj.online.Replanner`.
 
     Returns
     -------
@@ -92,13 +85,21 @@ def replace_via_point(
         ``method='replanned'``. Bit-for-bit the old trajectory before the window's
         start and after ``t_{i+1}`` (it reuses the old segment blocks). ``info``
         holds ``'base_method'``, ``'replaced_index'``, ``'replace_method'``,
-        ``'order'``, ``'window'`` ((start, end) s), ``'knot_time'`` and
-        ``'knot_derivatives'`` ((m, n_joints): derivatives 0..m-1 at the new knot).
+        ``'order'``, ``'window'`` ((start, end) s), ``'knot_time'`` (the new knot's
+        time: with `equalize` it moves) and ``'original_knot_time'``,
+        ``'knot_derivatives'`` ((m, n_joints): derivatives 0..m-1 at the new knot),
+        ``'added_time'`` (s the window was stretched by to meet `limits`; 0 otherwise)
+        and ``'window_stretch'`` (the factor).
 
     Raises
     ------
     ReplanError
         The knot is already passed (``now >= t_i``); nothing is changed.
+    InfeasibleLimitsError
+        With `limits`: the state at the window's start or end, or the new position,
+        already violates them, or no stretch up to ``MAX_WINDOW_STRETCH`` works.
+    LimitsError
+        `limits` is not a :class:`~splinetraj.Limits` or is for other joints.
     IllConditionedError
         A trigonometric segment whose normalised length is unusable (method 'trig').
     InputError
@@ -152,137 +153,6 @@ def replace_via_point(
     >>> new.breakpoints.tolist()  # the window [t_1, t_3] = [2, 5] is new
     [0.0, 2.0, 3.0, 5.0, 8.0]
     """
-    if not isinstance(trajectory, Trajectory):
-        raise InputError(f"`trajectory` must be a splinetraj Trajectory; got {type(trajectory)!r}")
-    if method != "trig" and method != "quintic":
-        as_choice(method, "method", REPLACE_METHODS)
-    if isinstance(order, bool) or order not in ORDERS or not isinstance(order, (int, np.integer)):
-        raise InputError(f"`order` must be 3 or 4; got {order!r}")
-    if not isinstance(equalize, (bool, np.bool_)):
-        raise InputError(f"`equalize` must be True or False; got {equalize!r}")
-    m = int(order)
-    traj = trajectory
-    bl = traj.breakpoints.tolist()
-    via = traj.via_mask.tolist()
-    vi = [i for i, v in enumerate(via) if v]
-    n_knots = len(vi)
-    k = _knot_index(index, n_knots)
-    nj = traj.n_joints
-    q_new = _as_position(position, nj)
-    t_now = _as_now(now)
-    final = k == n_knots - 1
-    a = vi[k - 1]  # breakpoint of t_{i-1}
-    b = vi[k]  # breakpoint of t_i
-    t_prev, t_knot = bl[a], bl[b]
-    if t_now >= t_knot:
-        raise ReplanError(
-            f"cannot replace via point `index`={index}: it is already passed "
-            f"(t_{k}={t_knot!r} s <= `now`={t_now!r} s); the trajectory is unchanged"
-        )
-    # ---- left end of the window: t_{i-1} (left limit) or `now` (state there)
-    if t_now <= t_prev:
-        t_start = t_prev
-        left = traj.knot_state(a, "left" if a > 0 else "right", m - 1)
-    else:
-        t_start = t_now
-        j = bisect.bisect_left(bl, t_now)  # bl[j - 1] < now <= bl[j]
-        if bl[j] == t_now:  # a breakpoint that is not a via point: its left limit
-            left = traj.knot_state(j, "left", m - 1)
-        else:
-            left = np.reshape(traj.state(t_now, m - 1), (m, nj))
-    d_given = None if derivatives is None else _as_derivatives(derivatives, m, nj)
-    # ---- right end and the new knot time
-    if final:
-        t_end = t_knot
-        if d_given is None:
-            d_given = traj.knot_state(b, "left", m - 1)[1:]  # keep the end conditions
-        right = None
-        times: tuple[float, ...] = (t_start, t_end)
-    else:
-        c = vi[k + 1]
-        t_end = bl[c]
-        right = traj.knot_state(c, "right" if c < len(bl) - 1 else "left", m - 1)
-        if equalize:
-            t_knot = 0.5 * (t_start + t_end)
-        times = (t_start, t_knot, t_end)
-    # ---- the new segments
-    block: SegmentBlock
-    if method == "quintic":
-        block, kd = polynomial_window(times, left, q_new, d_given, right, m)
-    else:
-        block, kd = trig_window(times, left, q_new, d_given, right, m)
-    info: dict[str, Any] = {
-        "producer": "replace_via_point",
-        "base_method": traj.info.get("base_method", traj.method),
-        "replaced_index": k,
-        "replace_method": method,
-        "order": m,
-        "equalize": bool(equalize) and not final,
-        "window": (t_start, t_end),
-        "knot_time": times[-1] if final else t_knot,
-        "knot_derivatives": kd,
-    }
-    return traj.splice(block, times, method="replanned", info=info)
-
-
-# ---------------------------------------------------------------- validation
-def _knot_index(index: Any, n_knots: int) -> int:
-    if isinstance(index, bool) or not isinstance(index, (int, np.integer)):
-        raise InputError(f"`index` must be an integer via-point index; got {index!r}")
-    k = int(index)
-    if k < 0:
-        k += n_knots
-    if not 1 <= k <= n_knots - 1:
-        if k == 0:
-            raise InputError(
-                f"`index`={index} is the start knot t_0: the start of the motion cannot be "
-                f"replaced (valid: 1..{n_knots - 1}, or -1 for the final knot)"
-            )
-        raise InputError(
-            f"`index` must be in 1..{n_knots - 1} (via points of the trajectory, "
-            f"counting knot_times) or -{n_knots - 1}..-1; got {index}"
-        )
-    return k
-
-
-def _as_position(position: ArrayLike, nj: int) -> FloatArray:
-    try:
-        p = np.asarray(position, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"`position` must be numeric; got {position!r} ({exc})") from None
-    if p.ndim == 0 and nj == 1:
-        p = p.reshape(1)
-    if p.shape != (nj,):
-        raise InputError(
-            f"`position` must have shape ({nj},) (one new position per joint"
-            f"{'; a float is accepted for one joint' if nj == 1 else ''}); got shape {p.shape}"
-        )
-    for i, v in enumerate(p.tolist()):
-        if not -_INF < v < _INF:
-            raise InputError(f"`position` must be finite; position[{i}]={v!r}")
-    if not p.flags.writeable:  # read-only input: copy (kernels see one array type)
-        p = p.copy()
-    return p
-
-
-def _as_now(now: Any) -> float:
-    try:
-        t = float(now)
-    except (TypeError, ValueError):
-        raise InputError(f"`now` must be a finite time in seconds; got {now!r}") from None
-    if not -_INF < t < _INF:
-        raise InputError(f"`now` must be a finite time in seconds; got {t!r}")
-    return t
-
-
-def _as_derivatives(derivatives: ArrayLike, m: int, nj: int) -> FloatArray:
-    d = as_float_array(derivatives, "derivatives")
-    if d.ndim == 1 and nj == 1 and d.shape == (m - 1,):
-        d = d.reshape(m - 1, 1)
-    if d.shape != (m - 1, nj):
-        raise InputError(
-            f"`derivatives` must have shape ({m - 1}, {nj}) (derivatives 1..{m - 1} at the "
-            f"new knot, one column per joint); got shape {d.shape}"
-        )
-    check_finite(d, "derivatives")
-    return d
+    return replace_once(
+        trajectory, index, position, now, order, equalize, method, limits, derivatives
+    )

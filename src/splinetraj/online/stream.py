@@ -4,12 +4,13 @@ from another thread (the paper's combined method, Sections 4-5, in a control loo
 The control thread calls :meth:`SetpointStream.tick` (or iterates the stream) once
 per period and sends each :class:`Setpoint` to the drives. A planning thread calls
 :meth:`SetpointStream.request_replace` whenever a via point must move; the new
-trajectory is computed *in the calling thread* by
-:func:`~splinetraj.replace_via_point` with ``now`` = the time of the next tick, and
-then published by swapping one reference to an immutable
-:class:`~splinetraj.Trajectory`. The control thread never waits for a computation,
-only (for well under a microsecond) for the lock that guards that reference and
-the tick counter, so every setpoint comes from exactly one complete trajectory.
+trajectory is computed *in the calling thread* by a
+:class:`~splinetraj.online.Replanner` (within the stream's limits, if given) with
+``now`` = the time of the next tick, and then published by swapping one reference to
+an immutable :class:`~splinetraj.Trajectory`. The control thread never waits for a
+computation, only (for well under a microsecond) for the lock that guards that
+reference and the tick counter, so every setpoint comes from exactly one complete
+trajectory.
 """
 
 from __future__ import annotations
@@ -23,9 +24,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._validation import as_finite_scalar
 from ..exceptions import InputError, ReplanError, SplinetrajError
+from ..limits.spec import Limits
 from ..trajectory import Trajectory
-from .replace import replace_via_point
-from .trig_window import warm_caches
+from .replanner import Replanner
 
 __all__ = ["SetpointStream", "Setpoint", "ReplaceResult", "warm_up"]
 
@@ -39,15 +40,6 @@ def warm_up(trajectory: Trajectory, max_derivative: int = 3) -> None:
     """
     for block in trajectory.blocks:
         block.state(0, 0.0, max_derivative)
-
-
-def _warm_new_blocks(new: Trajectory, base: Trajectory, max_derivative: int = 3) -> None:
-    """`warm_up` for the blocks of `new` that `base` does not already hold (a
-    replacement shares the old blocks, whose tables the stream built before)."""
-    old = {id(b) for b in base.blocks}
-    for block in new.blocks:
-        if id(block) not in old:
-            block.state(0, 0.0, max_derivative)
 
 
 class Setpoint(NamedTuple):
@@ -97,7 +89,13 @@ class ReplaceResult:
     error : SplinetrajError or None
         The exception behind a rejection (e.g. :class:`~splinetraj.exceptions.ReplanError`
         for a knot already passed, :class:`~splinetraj.exceptions.InputError` for a
-        malformed request); :meth:`unwrap` raises it.
+        malformed request, :class:`~splinetraj.exceptions.InfeasibleLimitsError` when no
+        window meets the stream's limits); :meth:`unwrap` raises it.
+    added_time : float
+        Seconds the stream's limits added (the window was stretched; everything after
+        it follows that much later); 0 otherwise and when rejected.
+    knot_time : float
+        The new knot's time (it moves with ``equalize`` or a stretch); NaN when rejected.
     """
 
     accepted: bool
@@ -107,6 +105,8 @@ class ReplaceResult:
     effective_time: float = float("nan")
     reason: str = ""
     error: SplinetrajError | None = None
+    added_time: float = 0.0
+    knot_time: float = float("nan")
 
     def unwrap(self) -> Trajectory:
         """The new trajectory if accepted; otherwise raise the rejection's error."""
@@ -139,14 +139,21 @@ class SetpointStream:
         Run one throw-away replacement per method and order at construction, so that
         the first real request does not pay for loading compiled kernels and filling
         caches (milliseconds once per process). Default True.
+    limits : Limits, optional
+        Actuator limits every replacement must meet (as
+        :class:`~splinetraj.online.Replanner` meets them: the window is stretched by
+        the least factor that works, or the request is rejected). They are not checked
+        against the given trajectory itself (use :func:`~splinetraj.check_limits`).
 
     Notes
     -----
     Consistency: :meth:`tick` reads the trajectory reference and reserves its tick
     index under one lock, and :meth:`request_replace` swaps the reference under the
     same lock only if no tick at or after the window's start (``now``, or
-    ``t_{i-1}`` when that is later) has been reserved and no other replacement was
-    published meanwhile; otherwise it plans again from the new state. Because
+    ``t_{i-1}`` when that is later) has been reserved; otherwise it plans again from
+    the new state. Requests are planned one at a time (a second lock, which the
+    control thread never takes: each replanner serves one thread). A stretch for the
+    limits moves the end of the stream (`n_ticks`) with the trajectory. Because
     :func:`~splinetraj.replace_via_point` keeps everything before the window bit for
     bit, every setpoint, before or after a swap, is exactly a sample of the
     trajectory of its ``revision``, and consecutive revisions join with continuous
@@ -181,6 +188,7 @@ class SetpointStream:
         start_time: float | None = None,
         max_retries: int = 3,
         warm_planner: bool = True,
+        limits: Limits | None = None,
     ) -> None:
         if not isinstance(trajectory, Trajectory):
             raise InputError(
@@ -203,28 +211,49 @@ class SetpointStream:
             )
         if isinstance(max_retries, bool) or not isinstance(max_retries, int) or max_retries < 0:
             raise InputError(f"`max_retries` must be a non-negative integer; got {max_retries!r}")
+        self._limits = limits
+        self._planners: dict[tuple[str, int, bool], Replanner] = {}
+        if limits is not None:  # validated (type, joints) once, here
+            self._planner(trajectory, "trig", 4, False)
         self._lock = threading.Lock()
+        self._plan_lock = threading.Lock()
         self._traj = trajectory
         self._revision = 0
         self._k = 0
         self._t0 = t0
         self._dt = dt
-        self._t_end = trajectory.t_end
-        # Last tick: the largest k with t0 + k dt <= t_end (tolerant to rounding).
-        self._n_ticks = int(np.floor((self._t_end - t0) / dt * (1.0 + 1e-12) + 1e-9)) + 1
+        self._set_end(trajectory.t_end)
         self._max_retries = max_retries
         warm_up(trajectory)  # compile/build evaluation tables off the control loop
         trajectory.state(t0, 3)
         if warm_planner:
-            warm_caches()
             knot = trajectory.knot_positions[1]
             for method in ("quintic", "trig"):
                 for order in (3, 4):
                     try:
-                        warm_up(replace_via_point(trajectory, 1, knot, now=trajectory.t_start,
-                                                  method=method, order=order))
+                        warm_up(self._planner(trajectory, method, order, False).replace(
+                            1, knot, now=trajectory.t_start))
                     except SplinetrajError:  # pragma: no cover - nothing to warm then
                         pass
+
+    def _set_end(self, t_end: float) -> None:
+        self._t_end = t_end
+        # Last tick: the largest k with t0 + k dt <= t_end (tolerant to rounding).
+        self._n_ticks = int(np.floor((t_end - self._t0) / self._dt * (1.0 + 1e-12) + 1e-9)) + 1
+
+    def _planner(self, base: Trajectory, method: str, order: int, equalize: bool) -> Replanner:
+        """The replanner of these options for `base` (made once, then moved on to each
+        published trajectory; only under the planning lock or at construction)."""
+        key = (method, order, equalize)
+        planner = self._planners.get(key)
+        if planner is None:
+            planner = Replanner(
+                base, order=order, equalize=equalize, method=method, limits=self._limits
+            )
+            self._planners[key] = planner
+        elif planner.trajectory is not base:
+            planner = self._planners[key] = planner.with_trajectory(base)
+        return planner
 
     # ------------------------------------------------------------ properties
     @property
@@ -284,8 +313,9 @@ class SetpointStream:
             self._k = k + 1
             traj = self._traj
             rev = self._revision
+            t_end = self._t_end
         t = self._t0 + k * self._dt
-        s = traj.state(t if t <= self._t_end else self._t_end, 3)
+        s = traj.state(t if t <= t_end else t_end, 3)
         return Setpoint(t, s[0], s[1], s[2], s[3], rev, k)
 
     def __iter__(self) -> SetpointStream:
@@ -308,51 +338,58 @@ class SetpointStream:
         """Replace via point `index` of the streamed trajectory from the next tick on.
 
         Safe to call from any thread at any time; call it from a planning thread, not
-        the control thread (it computes the new trajectory, tens of microseconds).
+        the control thread (it computes the new trajectory, a few microseconds).
         Arguments are those of :func:`~splinetraj.replace_via_point`; ``now`` is the
-        time of the next tick.
+        time of the next tick; the stream's `limits` apply.
 
         Returns
         -------
         ReplaceResult
             Accepted: the stream follows the new trajectory from
-            ``effective_tick`` on. Rejected (the knot is passed, bad input, the stream
-            is finished, or ticks kept overtaking the planning): the stream is
-            unchanged, ``reason``/``error`` say why; :meth:`ReplaceResult.unwrap`
-            raises the error. Errors other than splinetraj's own propagate.
+            ``effective_tick`` on. Rejected (the knot is passed, bad input, no window
+            meets the limits, the stream is finished, or ticks kept overtaking the
+            planning): the stream is unchanged, ``reason``/``error`` say why;
+            :meth:`ReplaceResult.unwrap` raises the error. Errors other than
+            splinetraj's own propagate.
         """
         error: SplinetrajError = ReplanError("no attempt was made (max_retries < 0)")
-        for _ in range(self._max_retries + 1):
-            with self._lock:
-                base = self._traj
-                k = self._k
-                rev = self._revision
-            if k >= self._n_ticks:
-                error = ReplanError("the stream is finished; nothing left to replan")
-                break
-            now = self._t0 + k * self._dt
-            try:
-                new = replace_via_point(
-                    base, index, position, now=now, order=order, equalize=equalize,
-                    method=method, derivatives=derivatives,
+        with self._plan_lock:
+            for _ in range(self._max_retries + 1):
+                with self._lock:
+                    base = self._traj
+                    k = self._k
+                    rev = self._revision
+                if k >= self._n_ticks:
+                    error = ReplanError("the stream is finished; nothing left to replan")
+                    break
+                now = self._t0 + k * self._dt
+                try:
+                    key = (method, order, equalize)
+                    planner = self._planners.get(key)
+                    if planner is None or planner.trajectory is not base:
+                        planner = self._planner(base, method, order, equalize)
+                    new = planner.replace(index, position, now=now, derivatives=derivatives)
+                except SplinetrajError as exc:
+                    error = exc
+                    break
+                info = new.info
+                start = info["window"][0]
+                new.state(start, 3)  # build the new tables here, not in the control loop
+                with self._lock:
+                    k_now = self._k
+                    if k_now == 0 or self._t0 + (k_now - 1) * self._dt < start:
+                        if info["added_time"]:
+                            self._set_end(new.t_end)
+                        self._traj = new
+                        self._revision = rev + 1
+                        return ReplaceResult(
+                            True, new, rev + 1, k_now, self._t0 + k_now * self._dt,
+                            added_time=info["added_time"], knot_time=info["knot_time"],
+                        )
+                error = ReplanError(
+                    f"the stream advanced past `now`={now!r} s while planning, "
+                    f"{self._max_retries + 1} times"
                 )
-            except SplinetrajError as exc:
-                error = exc
-                break
-            start = new.info["window"][0]
-            _warm_new_blocks(new, base)
-            with self._lock:
-                k_now = self._k
-                if self._traj is base and (k_now == 0 or self._t0 + (k_now - 1) * self._dt < start):
-                    self._traj = new
-                    self._revision = rev + 1
-                    return ReplaceResult(
-                        True, new, rev + 1, k_now, self._t0 + k_now * self._dt
-                    )
-            error = ReplanError(
-                f"the stream advanced past `now`={now!r} s (or another replacement was "
-                f"published) while planning, {self._max_retries + 1} times"
-            )
         with self._lock:
             traj, rev = self._traj, self._revision
         return ReplaceResult(False, traj, rev, reason=str(error), error=error)

@@ -1,9 +1,20 @@
-"""The online window of trigonometric segments (``replace_via_point(method='trig')``).
+"""The online window of trigonometric segments (``method='trig'``).
 
 One or two trigonometric segments of order m over the window, normalised by eq (7)
-as a trajectory of their own; the knot's free derivatives minimise the squared jerk
-with the segments' exact Gram matrices. The knot derivatives, the segments and their
-evaluation constants come from one compiled call (``trig._kernels._nb_trig_window``).
+as a trajectory of their own (``s = n pi / (m T_w)``, so ``theta_1 + theta_2 = 2 pi /
+m``); the knot's free derivatives minimise the squared jerk. Everything, the Gram
+matrices, the min-jerk solve, the segments' (E, O) coefficients, their evaluation
+constants and derivative tables, comes from one compiled call
+(``trig._kernels.WINDOW_BY_ORDER``) writing into one buffer, from which the block is
+a set of read-only views.
+
+The jerk Gram matrix ``G(theta)`` of a segment (in scaled data ``(h/2)**r y^(r)``) and
+the inverses of its even and odd Hermite matrices are analytic functions of
+``theta**2``; on the window's range ``0 < theta < 2 pi / m`` Chebyshev series of
+`N_CHEBYSHEV` terms reproduce the quadrature (``trig.block._segment_grams``) and the
+factorisations (``trig._kernels._nb_factor``) to about 1e-14 relative (tested), so
+neither runs per request: a window costs two series evaluations, a 2x2 or 3x3 solve
+and two small matrix products per joint.
 """
 
 from __future__ import annotations
@@ -14,147 +25,153 @@ from functools import cache
 import numpy as np
 from numpy.typing import NDArray
 
-from .._quadrature import gauss_legendre
-from ..trig._kernels import _nb_trig_window
-from ..trig.block import (
-    _THETA_MAX,
-    TrigonometricBlock,
-    _quadrature_size,
-    _unit_gram,
-    check_theta,
-    order_array,
+from ..trig._eval_kernels import window_limits
+from ..trig._kernels import (
+    N_CHEBYSHEV,
+    WINDOW_BY_ORDER,
+    hermite_inverses,
+    window_layout,
+    window_workspace_size,
 )
+from ..trig.block import TrigonometricBlock, _segment_grams, order_array
+from ._calls import compiled_entry, no_polynomial
 
-__all__ = ["trig_window", "warm_caches"]
+__all__ = ["TrigWindow", "N_CHEBYSHEV", "gram_chebyshev", "inverse_chebyshev"]
 
 FloatArray = NDArray[np.float64]
 
-#: Orders of the online window.
-ORDERS = (3, 4)
+def _chebyshev(values: FloatArray) -> FloatArray:
+    """Chebyshev coefficients (terms first) of samples at the first-kind nodes."""
+    n = values.shape[0]
+    k = np.arange(n)
+    t = np.cos(np.outer(np.arange(n), np.pi * (k + 0.5) / n))  # T_j(node_k)
+    coef = (2.0 / n) * np.tensordot(t, values, axes=(1, 0))
+    coef[0] *= 0.5
+    return coef
 
 
-def trig_window(
-    times: tuple[float, ...],
-    left: FloatArray,
-    q: FloatArray,
-    d: FloatArray | None,
-    right: FloatArray | None,
-    m: int,
-) -> tuple[TrigonometricBlock, FloatArray]:
-    """Trigonometric segments of order m over the window, normalised by eq (7) as a
-    trajectory of their own: ``s = n pi / (m T_w)`` with n = 1 or 2 new segments
-    and ``T_w`` the window length, so ``theta_1 + theta_2 = 2 pi / m``.
-
-    Uses the trigonometric module's jerk Gram matrix ``Q(theta)`` (cached there per
-    theta) in scaled data ``(h/2)**r y^(r)``, with which the squared jerk of a
-    segment is ``(2/h)**5 x^T Q x``: the same structure as the polynomial (Hermite) window, so the
-    min-jerk knot derivatives are the same small closed-form solve. The knot
-    derivatives, the segments (the trigonometric family's coefficient kernel) and their
-    evaluation constants are computed in one compiled call; the block is built
-    without re-validation.
-    """
-    n = len(times) - 1
-    s = n * math.pi / (m * (times[-1] - times[0]))
-    hs = [times[i + 1] - times[i] for i in range(n)]
-    theta_l = [s * h for h in hs]
-    lim = _THETA_MAX[m]
-    for th in theta_l:
-        if not 0.0 < th <= lim:
-            check_theta(np.array(theta_l), m, s)  # raises the producers' error
-    nj = q.shape[0]
-    # one compiled signature: C-contiguous, writable float64 arrays
-    left = _plain(left)
-    q = _plain(q)
-    mode = 0  # 0: derivatives given; 1: min jerk, Gram matrices known; 2: computed here
-    u1 = u2 = 1.0
-    gram = gout = _DUMMY3
-    if right is None:
-        right = _DUMMY2
-    elif d is None:
-        right = _plain(right)
-        u1, u2 = 0.5 * hs[0], 0.5 * hs[1]
-        if abs(hs[0] - hs[1]) <= 1e-12 * (hs[0] + hs[1]):  # equalised: one cached matrix
-            gram = _window_constants(m)[0]
-            mode = 1
-        else:
-            key = (m, theta_l[0], theta_l[1])
-            got = _GRAM_PAIRS.get(key)
-            if got is not None:
-                gram = got
-                mode = 1
-            else:
-                gout = np.empty((2, 2 * m, 2 * m))
-                mode = 2
-    else:
-        right = _plain(right)
-    d = _DUMMY2 if d is None else _plain(d)
-    _, glx, glw = _window_constants(m)
-    theta = np.array(theta_l)
-    scale = np.array([s] * n)
-    kd = np.empty((n + 1, m, nj))
-    coef = np.zeros((n, 2 * m, nj))
-    par = np.empty((7, n))
-    back = np.empty(n, dtype=np.bool_)
-    _nb_trig_window(
-        mode, gram, gout, glx, glw, u1, u2, left, q, d, right, theta, scale, kd, coef, par, back
-    )
-    if mode == 2:
-        _remember(key, gout)
-    block = TrigonometricBlock._from_kernel(theta, scale, order_array(n, m), coef, par, back)
-    kd.setflags(write=False)
-    return block, kd[1]  # a read-only view
-
-
-#: Jerk Gram matrices of the two window segments, per (m, theta_1, theta_2) (exact
-#: floats): a request on the same knots (``now`` before the window) reuses them.
-#: Bounded (oldest dropped); dict operations are atomic, so threads may share it.
-_GRAM_PAIRS: dict[tuple[int, float, float], FloatArray] = {}
-_GRAM_PAIRS_MAX = 1024
-
-def _remember(key: tuple[int, float, float], gram: FloatArray) -> None:
-    """Store a new Gram pair (read-only), dropping the oldest entry when full."""
-    gram.setflags(write=False)
-    if len(_GRAM_PAIRS) >= _GRAM_PAIRS_MAX:
-        try:
-            _GRAM_PAIRS.pop(next(iter(_GRAM_PAIRS)), None)
-        except (RuntimeError, StopIteration):  # another thread changed it meanwhile
-            pass
-    _GRAM_PAIRS[key] = gram
-
-
-def _plain(a: FloatArray) -> FloatArray:
-    """`a` as a C-contiguous writable float64 array (copied only if needed)."""
-    f = a.flags
-    if f.c_contiguous and f.writeable and a.dtype == np.float64:
-        return a
-    return np.array(a, dtype=np.float64, order="C")
-
-
-#: Typed placeholders for the compiled window's unused array arguments.
-_DUMMY2 = np.zeros((1, 1))
-_DUMMY3 = np.zeros((1, 1, 1))
+def _nodes(m: int) -> FloatArray:
+    """Segment lengths at the Chebyshev nodes of ``x = 2 (theta / theta_w)**2 - 1``."""
+    k = np.arange(N_CHEBYSHEV)
+    x = np.cos(np.pi * (k + 0.5) / N_CHEBYSHEV)
+    return (2.0 * math.pi / m) * np.sqrt(0.5 * (x + 1.0))
 
 
 @cache
-def _window_constants(m: int) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Per order: the jerk Gram matrices of two segments of length ``pi/m`` (the
-    halves of an equalised window), (2, 2m, 2m), and a Gauss-Legendre rule exact
-    for any window segment (``theta < 2 pi / m``), read-only."""
-    g = np.asarray(_unit_gram(m, 3, math.pi / m))
-    pair = np.ascontiguousarray(np.stack((g, g)))
-    pair.setflags(write=False)
-    glx, glw = gauss_legendre(_quadrature_size(m, 2.0 * math.pi / m))
-    return pair, glx, glw
+def gram_chebyshev(m: int) -> FloatArray:
+    """Chebyshev coefficients (N_CHEBYSHEV, 2m, 2m) of ``G(theta)`` (the jerk Gram
+    matrix in scaled data) in ``x = 2 (theta / theta_w)**2 - 1``, ``theta_w = 2 pi /
+    m``, from the quadrature at the nodes (read-only)."""
+    coef = _chebyshev(_segment_grams(m, 3, _nodes(m)))
+    coef.setflags(write=False)
+    return coef
 
 
-def warm_caches() -> None:
-    """Fill the process-wide caches the trig window uses (Gram matrix of the
-    equalised halves, quadrature rule) and load its compiled kernel for every
-    mode: call once at start-up, off the control loop."""
-    for m in ORDERS:
-        left = np.zeros((m, 1))
-        right = np.zeros((m, 1))
-        q = np.zeros(1)
-        for times in ((0.0, 0.5, 1.0), (0.0, 0.3, 1.0)):
-            trig_window(times, left, q, None, right, m)
-        trig_window((0.0, 1.0), left, q, np.zeros((m - 1, 1)), None, m)
+@cache
+def inverse_chebyshev(m: int) -> FloatArray:
+    """The same for the inverses of the even and odd Hermite matrices, (N, 2, m, m)."""
+    theta = _nodes(m)
+    inv = np.empty((theta.size, 2, m, m))
+    for i, th in enumerate(theta.tolist()):
+        hermite_inverses(m, th, inv[i])
+    coef = _chebyshev(inv)
+    coef.setflags(write=False)
+    return coef
+
+
+@cache
+def _series(m: int) -> FloatArray:
+    """The window kernel's series: Gram rows 1..m-1, then both inverses, (N, ne)."""
+    rows = gram_chebyshev(m)[:, 1:m, :].reshape(N_CHEBYSHEV, -1)
+    inv = inverse_chebyshev(m).reshape(N_CHEBYSHEV, -1)
+    table = np.ascontiguousarray(np.concatenate((rows, inv), axis=1))
+    table.setflags(write=False)
+    return table
+
+
+@cache
+def _front(n: int) -> NDArray[np.bool_]:
+    """The window's segments are shorter than pi: none is a "back" segment."""
+    back = np.zeros(n, dtype=bool)
+    back.setflags(write=False)
+    return back
+
+
+class TrigWindow:
+    """The trigonometric window for one order and number of joints.
+
+    `r_max`: the derivative tables computed with the segments (the limit check needs
+    three more than the highest limited derivative); -1: none (the block builds its
+    evaluation tables on first use).
+    """
+
+    kind = "trigonometric"
+
+    def __init__(self, m: int, nj: int, r_max: int = 3) -> None:
+        self.m = m
+        self.nj = nj
+        self.r_max = r = max(3, r_max) if r_max >= 0 else -1
+        self.compute = WINDOW_BY_ORDER[m]
+        """``compute(ws, data, q, out, mode, t0, t1, t2, r_max, pc, prow, px)``: fill
+        `out` (``size[n]``); returns 0, or 1 (data not finite), 2 (times not
+        increasing)."""
+        self._layout = {n: window_layout(m, nj, n, r) for n in (1, 2)}
+        self.size = {n: lay[-1] for n, lay in self._layout.items()}
+        self._orders = {n: order_array(n, m) for n in (1, 2)}
+        self._views = {}
+        for n, (o_s, o_b, o_c, o_p, o_st, o_kd, end) in self._layout.items():
+            self._views[n] = (
+                slice(0, o_s), slice(o_s, o_b), slice(o_b, o_c),
+                slice(o_c, o_p), (n, 2 * m, nj), slice(o_p, o_st), (7, n),
+                slice(o_st, o_kd), (n, r + 1, 2 * m + 1, nj) if r >= 0 else None,
+                slice(o_kd, end), (m, nj),
+            )
+        self._ws_size = int(window_workspace_size(m, nj))
+        self.entry = compiled_entry(
+            self.compute, self.workspace(), np.zeros((3 * m, nj)), np.zeros(nj),
+            np.empty(self.size[2]), 1, 0.0, 0.5, 1.0, r, no_polynomial(nj), 0, -1.0,
+        )
+        """`compute` through its compiled entry point (exactly these argument types)."""
+
+    def workspace(self) -> FloatArray:
+        """A new workspace for `compute` (one per thread): the Gram series, scratch."""
+        ws = np.zeros(self._ws_size)
+        table = _series(self.m)
+        ws[: table.size] = table.ravel()
+        return ws
+
+    def parts(self, out: FloatArray, n: int) -> tuple[FloatArray, ...]:
+        """Views of `out`: theta, scale, breaks, coefficients, par, stack, knot data."""
+        m, nj = self.m, self.nj
+        o_s, o_b, o_c, o_p, o_st, o_kd, end = self._layout[n]
+        r = self.r_max
+        return (
+            out[:o_s],
+            out[o_s:o_b],
+            out[o_b:o_c],
+            out[o_c:o_p].reshape(n, 2 * m, nj),
+            out[o_p:o_st].reshape(7, n),
+            out[o_st:o_kd].reshape(n, r + 1, 2 * m + 1, nj) if r >= 0 else None,
+            out[o_kd:end].reshape(m, nj),
+        )
+
+    def block(
+        self, out: FloatArray, n: int
+    ) -> tuple[TrigonometricBlock, FloatArray, FloatArray]:
+        """The new block from a filled, read-only `out`; and the breakpoints and the
+        knot's derivatives (views)."""
+        sl_th, sl_s, sl_b, sl_c, sh_c, sl_p, sh_p, sl_st, sh_st, sl_kd, sh_kd = self._views[n]
+        block = TrigonometricBlock._from_kernel(
+            out[sl_th], out[sl_s], self._orders[n], out[sl_c].reshape(sh_c),
+            out[sl_p].reshape(sh_p), _front(n),
+            out[sl_st].reshape(sh_st) if sh_st is not None else None,
+        )
+        return block, out[sl_b], out[sl_kd].reshape(sh_kd)
+
+    def within(
+        self, parts: tuple[FloatArray, ...], lim: FloatArray, active: NDArray[np.bool_],
+        rtol: float, rep: FloatArray,
+    ) -> int:
+        """0 if the window in `parts` (of `parts`) meets the limits, else 1 (`rep`)."""
+        _, scale, breaks, _, par, stack, _ = parts
+        return int(window_limits(stack, scale, par, breaks, lim, active, rtol, rep))

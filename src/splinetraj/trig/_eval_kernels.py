@@ -14,46 +14,6 @@ from .._kernels import _find
 from ._kernels import _nb_zs
 
 
-@kernel("void(f8[:, :, ::1], f8[:, ::1], i8, f8[:, :, :, ::1])")
-def _nb_derivative_sets(c, par, max_r, out):  # pragma: no cover - compiled
-    """``out[i, r]`` (2M+1, nj) = ``[E_0..E_M, O_0..O_{M-1}]`` of real-time derivative r.
-
-    ``D`` is applied as in `_nb_apply_d` (same operations), on two rows of one
-    scratch array (no array references swapped in the loop).
-    """
-    n = c.shape[0]
-    big_m = c.shape[1] // 2
-    nj = c.shape[2]
-    width = 2 * big_m + 1
-    v = np.zeros((2, width))
-    for i in range(n):
-        ai = par[4, i]
-        bi = par[5, i]
-        c2 = 2.0 * par[6, i]
-        ri = par[3, i]
-        for j in range(nj):
-            v[0, big_m] = 0.0
-            for k in range(big_m):
-                v[0, k] = c[i, k, j]
-                v[0, big_m + 1 + k] = c[i, big_m + k, j]
-            f = 1.0
-            cur = 0
-            for r in range(max_r + 1):
-                for k in range(width):
-                    out[i, r, k, j] = v[cur, k] * f
-                if r < max_r:
-                    nxt = 1 - cur
-                    for k in range(big_m):  # odd part: A (k+1) E_{k+1}
-                        v[nxt, big_m + 1 + k] = (ai * (k + 1.0)) * v[cur, k + 1]
-                    prev = 0.0
-                    for k in range(big_m + 1):  # even part: B[(2k+1) O_k - 2c k O_{k-1}]
-                        qk = v[cur, big_m + 1 + k] if k < big_m else 0.0
-                        v[nxt, k] = bi * ((2.0 * k + 1.0) * qk - c2 * k * prev)
-                        prev = qk
-                    cur = nxt
-                    f *= ri
-
-
 @inline
 def _nb_horner4(stack, i, r, top, big_m, z, sv, out, d, k, j0):  # pragma: no cover
     """`_nb_point`'s Horner chains for joints ``j0 .. j0+3``, in registers (the same
@@ -226,21 +186,190 @@ _EVALUATE_BY_ORDER = {
 }
 
 
-@kernel("f8[:, ::1](f8[:, :, :, ::1], f8[::1], f8[:, ::1], b1[::1], i8, f8, i8)")
-def _nb_state(stack, s, par, back, i, x, max_r):  # pragma: no cover - compiled
-    """Derivatives 0..max_r of segment i at local time x: (max_r + 1, nj), C-contiguous."""
-    nj = stack.shape[3]
-    out = np.empty((max_r + 1, 1, nj))
+@kernel("void(f8[:, :, :, ::1], f8[::1], f8[:, ::1], b1[::1], i8, f8, f8[:, ::1])")
+def _nb_state(stack, s, par, back, i, x, out):  # pragma: no cover - compiled
+    """Derivatives 0..R of segment i at local time x into `out` (R + 1, nj)."""
     big_m = (stack.shape[2] - 1) // 2
-    _nb_point(stack, s, par, back, i, x, np.arange(max_r + 1), out, 0, big_m)
-    return out.reshape((max_r + 1, nj))
+    n_r = out.shape[0]
+    _nb_point(stack, s, par, back, i, x, np.arange(n_r), out.reshape((n_r, 1, out.shape[1])),
+              0, big_m)
 
 
-@kernel("f8[:, ::1](f8[::1], f8[:, :, :, ::1], f8[::1], f8[:, ::1], b1[::1], f8, i8)")
-def _nb_state_at(breaks, stack, s, par, back, tk, max_r):  # pragma: no cover - compiled
-    """`_nb_state` at trajectory time tk; (0, nj) when tk is outside the domain."""
+@kernel("b1(f8[::1], f8[:, :, :, ::1], f8[::1], f8[:, ::1], b1[::1], f8, f8[:, ::1])")
+def _nb_state_at(breaks, stack, s, par, back, tk, out):  # pragma: no cover - compiled
+    """`_nb_state` at trajectory time tk; False (out untouched) outside the domain."""
     n_seg = breaks.shape[0] - 1
     if not (tk >= breaks[0] and tk <= breaks[n_seg]):
-        return np.empty((0, stack.shape[3]))
+        return False
     i = _find(breaks, n_seg, tk, 0)
-    return _nb_state(stack, s, par, back, i, tk - breaks[i], max_r)
+    big_m = (stack.shape[2] - 1) // 2
+    n_r = out.shape[0]
+    _nb_point(stack, s, par, back, i, tk - breaks[i], np.arange(n_r),
+              out.reshape((n_r, 1, out.shape[1])), 0, big_m)
+    return True
+
+
+# ----------------------------------------------------------------------------
+# Limits of the online window (Replanner(limits=...)): a rigorous bound search.
+# ----------------------------------------------------------------------------
+#: Points per segment the bound search may place before it gives up (conservatively).
+_BOUND_POINTS = 160
+
+
+@inline
+def _quad_max(f, g, c, w):  # pragma: no cover - compiled
+    """Maximum of ``f + g t + c t**2`` over ``0 <= t <= w``."""
+    end = f + (g + c * w) * w
+    best = f if f > end else end
+    if c < 0.0:
+        t = -0.5 * g / c
+        if 0.0 < t < w:
+            v = f - 0.25 * g * g / c
+            if v > best:
+                best = v
+    return best
+
+
+@kernel(
+    "i8(f8[:, :, :, ::1], f8[::1], f8[:, ::1], f8[::1], f8[:, :, ::1], b1[::1], f8,"
+    " f8[::1])"
+)
+def window_limits(stack, s, par, breaks, lim, active, rtol, rep):  # pragma: no cover
+    """0 if every limited derivative of the window's segments stays within its
+    limits, else 1 with ``rep`` = (kind, derivative, joint, segment, time, value,
+    limit): kind 1 a value beyond a limit, 2 a bound that could not be brought
+    within it down to the resolution (the value is then the bound).
+
+    ``lim`` (4, 2, nj): lower and upper limit of derivatives 0..3 (+-inf: none);
+    ``active`` (4,): which are limited; a value may exceed a limit by `rtol` of it
+    (of the half range for positions). The segments are "front" ones (theta < pi).
+
+    Branch and bound on each segment, all joints and derivatives at once: on a
+    cell ``[a, b]`` of width ``w`` Taylor's formula with remainder gives
+    ``f(a + t) <= f(a) + f'(a) t + (f''(a)/2 + M w/6) t**2`` for ``0 <= t <= w``,
+    with ``M`` a bound of ``|f'''|`` on the segment (the (E, O) coefficients'
+    absolute sum, `TrigonometricBlock.derivative_bound`); its maximum over the cell
+    (`_quad_max`), and the mirror image from ``b``, bound f above (and likewise
+    below). Cells whose bounds cross a limit are halved; values at the points are
+    true values, so one beyond a limit ends the search. Near an interior maximum
+    the bound's excess is ``O(M w**3)``, so a few halvings settle a cell.
+    """
+    n = stack.shape[0]
+    big_m = (stack.shape[2] - 1) // 2
+    nj = stack.shape[3]
+    back = np.zeros(n, dtype=np.bool_)
+    r_lo = 4
+    r_hi = -1
+    for r in range(4):
+        if active[r]:
+            r_lo = min(r_lo, r)
+            r_hi = max(r_hi, r)
+    if r_hi < 0:
+        return 0
+    derivs = np.arange(r_lo, r_hi + 3)
+    pts = np.empty((derivs.shape[0], _BOUND_POINTS, nj))
+    xs = np.empty(_BOUND_POINTS)
+    big = np.empty((4, nj))
+    hi_tol = np.empty((4, nj))
+    lo_tol = np.empty((4, nj))
+    for r in range(4):
+        for j in range(nj):
+            lo = lim[r, 0, j]
+            hi = lim[r, 1, j]
+            slack = rtol * 0.5 * (hi - lo) if r == 0 else rtol * max(abs(lo), abs(hi))
+            if not slack < np.inf:
+                slack = 0.0
+            hi_tol[r, j] = hi + slack
+            lo_tol[r, j] = lo - slack
+    cells = np.empty((_BOUND_POINTS, 2), dtype=np.intp)
+    for i in range(n):
+        h = breaks[i + 1] - breaks[i]
+        for r in range(r_lo, r_hi + 1):
+            for j in range(nj):
+                acc = 0.0
+                for k in range(2 * big_m + 1):
+                    acc += abs(stack[i, r + 3, k, j])
+                big[r, j] = acc * (1.0 + 1e-12)
+        npts = 0
+        nc = 0
+        for k in range(3):
+            xs[k] = 0.5 * h * k
+            _nb_point(stack, s, par, back, i, xs[k], derivs, pts, k, big_m)
+            npts += 1
+            if k:
+                cells[nc, 0] = k - 1
+                cells[nc, 1] = k
+                nc += 1
+        for k in range(3):
+            if _beyond(pts, k, r_lo, r_hi, active, lim, hi_tol, lo_tol, i,
+                       breaks[i] + xs[k], rep):
+                return 1
+        while nc > 0:
+            nc -= 1
+            pa = cells[nc, 0]
+            pb = cells[nc, 1]
+            w = xs[pb] - xs[pa]
+            fail = False
+            for r in range(r_lo, r_hi + 1):
+                if not active[r]:
+                    continue
+                d = r - r_lo
+                for j in range(nj):
+                    rem = big[r, j] * w / 6.0
+                    fa = pts[d, pa, j]
+                    ga = pts[d + 1, pa, j]
+                    qa = 0.5 * pts[d + 2, pa, j]
+                    fb = pts[d, pb, j]
+                    gb = -pts[d + 1, pb, j]
+                    qb = 0.5 * pts[d + 2, pb, j]
+                    up = min(_quad_max(fa, ga, qa + rem, w), _quad_max(fb, gb, qb + rem, w))
+                    low = -min(_quad_max(-fa, -ga, rem - qa, w), _quad_max(-fb, -gb, rem - qb, w))
+                    if up > hi_tol[r, j] or low < lo_tol[r, j]:
+                        if npts == _BOUND_POINTS or nc + 2 > _BOUND_POINTS or w <= 1e-12 * h:
+                            high = up > hi_tol[r, j]
+                            rep[0] = 2.0
+                            rep[1] = r
+                            rep[2] = j
+                            rep[3] = i
+                            rep[4] = breaks[i] + 0.5 * (xs[pa] + xs[pb])
+                            rep[5] = up if high else low
+                            rep[6] = lim[r, 1, j] if high else lim[r, 0, j]
+                            return 1
+                        fail = True
+                        break
+                if fail:
+                    break
+            if not fail:
+                continue
+            xs[npts] = 0.5 * (xs[pa] + xs[pb])
+            _nb_point(stack, s, par, back, i, xs[npts], derivs, pts, npts, big_m)
+            if _beyond(pts, npts, r_lo, r_hi, active, lim, hi_tol, lo_tol, i,
+                       breaks[i] + xs[npts], rep):
+                return 1
+            cells[nc, 0] = pa
+            cells[nc, 1] = npts
+            cells[nc + 1, 0] = npts
+            cells[nc + 1, 1] = pb
+            nc += 2
+            npts += 1
+    return 0
+
+
+@inline
+def _beyond(pts, k, r_lo, r_hi, active, lim, hi_tol, lo_tol, i, t, rep):  # pragma: no cover
+    """Whether a value at point k is beyond a limit (then reported in `rep`)."""
+    for r in range(r_lo, r_hi + 1):
+        if not active[r]:
+            continue
+        for j in range(pts.shape[2]):
+            v = pts[r - r_lo, k, j]
+            if v > hi_tol[r, j] or v < lo_tol[r, j]:
+                rep[0] = 1.0
+                rep[1] = r
+                rep[2] = j
+                rep[3] = i
+                rep[4] = t
+                rep[5] = v
+                rep[6] = lim[r, 1, j] if v > hi_tol[r, j] else lim[r, 0, j]
+                return True
+    return False

@@ -60,13 +60,19 @@ from ..exceptions import IllConditionedError, InputError
 from ..segments import SegmentBlock, readonly, register_block
 from ._eval_kernels import (
     _EVALUATE_BY_ORDER,
-    _nb_derivative_sets,
     _nb_evaluate,
     _nb_evaluate_times,
     _nb_state,
     _nb_state_at,
 )
-from ._kernels import _COEFFICIENTS_BY_ORDER, _nb_coefficients, _nb_cost, _nb_grams, _nb_setup
+from ._kernels import (
+    _COEFFICIENTS_BY_ORDER,
+    _nb_coefficients,
+    _nb_cost,
+    _nb_derivative_sets,
+    _nb_grams,
+    _nb_setup,
+)
 
 __all__ = [
     "TrigonometricBlock",
@@ -233,18 +239,22 @@ class TrigonometricBlock(SegmentBlock):
         c: FloatArray,
         par: FloatArray,
         back: NDArray[np.bool_],
+        stack: FloatArray | None,
     ) -> TrigonometricBlock:
-        """`_trusted` with the evaluation constants already computed by `_nb_setup`
-        (the online window computes them in the same kernel call as the coefficients)."""
-        for arr in (theta, time_scale, c):  # fresh C-contiguous arrays of the producer
-            arr.setflags(write=False)
+        """`_trusted` with the evaluation constants (`_nb_setup`) and possibly the
+        derivative stack (`_nb_derivative_sets`, up to derivative 3 at least; None:
+        built on first use) already computed in one kernel call (the online window's).
+        The arrays must be read-only and owned by the block (e.g. views of one
+        read-only buffer); they are not checked."""
         obj = cls.__new__(cls)
         obj._theta = theta
         obj._s = time_scale
-        obj._order = readonly(order) if order.flags.writeable else order
+        obj._order = order
         obj._c = c
         obj._big_m = c.shape[1] // 2
-        obj._set_params(par, back)
+        obj._par = par
+        obj._back = back
+        obj._stack_cache = stack
         return obj
 
     def _setup(
@@ -338,14 +348,17 @@ class TrigonometricBlock(SegmentBlock):
         )
         return list(out), int(bad)
 
-    def state_at(self, breaks: FloatArray, t: float, max_derivative: int) -> FloatArray:
+    def state_at(
+        self, breaks: FloatArray, t: float, max_derivative: int, out: FloatArray | None = None
+    ) -> FloatArray:
         stack = self._stack_cache
         if stack is None or stack.shape[1] <= max_derivative:
             stack = self._stack(max_derivative)
-        return _nb_state_at(
-            breaks, stack, self._s, self._par, self._back, t,
-            max_derivative,
-        )
+        if out is None:
+            out = np.empty((max_derivative + 1, self._c.shape[2]))
+        if _nb_state_at(breaks, stack, self._s, self._par, self._back, t, out):
+            return out
+        return out[:0]
 
     def derivative_bound(self, rows: IntArray, derivative: int) -> FloatArray:
         """Upper bound of ``|derivative|`` over each segment `rows`, (len(rows), nj).
@@ -366,14 +379,16 @@ class TrigonometricBlock(SegmentBlock):
         odd = (np.abs(c[:, big_m + 1 :]) * powers[:, :big_m, None]).sum(axis=1)
         return (even + s_max[:, None] * odd) * (1.0 + 1e-12)
 
-    def state(self, seg: int, x: float, max_derivative: int) -> FloatArray:
+    def state(
+        self, seg: int, x: float, max_derivative: int, out: FloatArray | None = None
+    ) -> FloatArray:
         stack = self._stack_cache
         if stack is None or stack.shape[1] <= max_derivative:
             stack = self._stack(max_derivative)
-        return _nb_state(
-            stack, self._s, self._par, self._back, seg, x,
-            max_derivative,
-        )
+        if out is None:
+            out = np.empty((max_derivative + 1, self._c.shape[2]))
+        _nb_state(stack, self._s, self._par, self._back, seg, x, out)
+        return out
 
     # ------------------------------------------------------------ structure
     def scale_time(self, factor: float) -> TrigonometricBlock:

@@ -1,0 +1,441 @@
+"""How a :class:`~splinetraj.Trajectory` stores its segments: flat tables, or pieces.
+
+A *flat table* (`Flat`) is what evaluation works on: breakpoints, the segment blocks
+and, per segment, which block and which row of it, and which breakpoints are via
+points. A trajectory made by :meth:`~splinetraj.Trajectory.splice` is instead a short
+sequence of *pieces* (`Pieces`): runs of consecutive segments of flat tables
+(shifted in time by a constant), so that replacing a window of a long trajectory
+costs O(number of pieces), not O(number of segments), and shares every table of the
+old trajectory. The flat table of a spliced trajectory is built on first use
+(`flatten`), once; the control-loop queries (a state at one time, a via point's
+breakpoint, a one-sided state at a breakpoint) work on the pieces directly.
+
+This module is private to ``trajectory.py`` (it reads no Trajectory attribute).
+"""
+
+from __future__ import annotations
+
+import bisect
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from . import _kernels
+from ._validation import fmt
+from .exceptions import InputError
+from .segments import MAX_BLOCKS, SegmentBlock, compact_blocks, readonly
+
+__all__ = ["Flat", "Pieces", "MAX_PIECES", "flatten", "splice", "splice_end", "knot_window"]
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.intp]
+
+#: Beyond this many pieces a splice flattens the result (O(n) once every few dozen
+#: splices), so that every query stays O(log) and evaluation tables stay small.
+MAX_PIECES = 24
+
+
+class Flat:
+    """The flat segment table of a trajectory (immutable; lists built lazily)."""
+
+    __slots__ = ("breaks", "blocks", "seg_block", "seg_index", "via", "single",
+                 "_bl", "_cum", "_sb", "_si")
+
+    def __init__(
+        self,
+        breaks: FloatArray,
+        blocks: tuple[SegmentBlock, ...],
+        seg_block: IntArray,
+        seg_index: IntArray,
+        via: NDArray[np.bool_],
+        single: bool | None = None,
+        bl: list[float] | None = None,
+        cum: list[int] | None = None,
+    ) -> None:
+        self.breaks = breaks
+        self.blocks = blocks
+        self.seg_block = seg_block
+        self.seg_index = seg_index
+        self.via = via
+        if single is None:  # one block holding every segment, in order?
+            n_seg = breaks.shape[0] - 1
+            single = len(blocks) == 1 and blocks[0].n_segments == n_seg and bool(
+                np.array_equal(seg_index, np.arange(n_seg))
+            )
+        self.single = single
+        self._bl = bl
+        self._cum = cum
+        self._sb: list[int] | None = None
+        self._si: list[int] | None = None
+
+    @property
+    def n_seg(self) -> int:
+        return self.breaks.shape[0] - 1
+
+    @property
+    def bl(self) -> list[float]:
+        """The breakpoints as a list (for bisect and scalar reads)."""
+        if self._bl is None:
+            self._bl = self.breaks.tolist()  # benign race: the same list
+        return self._bl
+
+    @property
+    def cum(self) -> list[int]:
+        """``cum[i]``: number of via points among breakpoints ``0..i-1``."""
+        if self._cum is None:
+            self._cum = [0] + np.cumsum(self.via).tolist()
+        return self._cum
+
+    def row(self, i: int) -> tuple[SegmentBlock, int]:
+        """Block and row of segment `i`."""
+        sb, si = self._sb, self._si
+        if sb is None or si is None:
+            sb = self._sb = self.seg_block.tolist()
+            si = self._si = self.seg_index.tolist()
+        return self.blocks[sb[i]], si[i]
+
+
+class _WindowFlat(Flat):
+    """The flat table of one window block: its segment tables are class constants
+    (`_window_class`), so making one costs three attributes."""
+
+    __slots__ = ()
+
+
+_WINDOW_CLASSES: dict[tuple[int, bool], type[_WindowFlat]] = {}
+
+
+def _window_class(n: int, start_via: bool) -> type[_WindowFlat]:
+    """A `_WindowFlat` subclass whose instances hold `n` segments of block 0 with via
+    flags ``[start_via, True, ...]`` (read-only tables shared by all of them)."""
+    key = (n, start_via)
+    cls = _WINDOW_CLASSES.get(key)
+    if cls is None:
+        zeros, arange, via, cum = _window_tables(n, start_via)
+        cls = type(f"_WindowFlat{n}{'v' if start_via else ''}", (_WindowFlat,), {
+            "__slots__": (), "seg_block": zeros, "seg_index": arange, "via": via,
+            "single": True, "_cum": cum, "_sb": [0] * n, "_si": list(range(n)),
+        })
+        _WINDOW_CLASSES[key] = cls  # benign race: equal classes
+    return cls
+
+
+#: One piece: segments ``lo .. hi-1`` of a flat table, shifted later by ``shift`` s.
+Piece = tuple[Flat, int, int, float]
+
+
+class Pieces:
+    """A trajectory as pieces, with the prefix tables its O(log) queries use."""
+
+    __slots__ = ("parts", "starts", "seg_off", "knot_off", "n_seg", "n_knots", "t0", "tn")
+
+    def __init__(self, parts: Sequence[Piece]) -> None:
+        self.parts = parts = tuple(parts)
+        starts: list[float] = []
+        seg_off: list[int] = []
+        knot_off: list[int] = []
+        add_start = starts.append
+        add_seg = seg_off.append
+        add_knot = knot_off.append
+        n_seg = 0
+        n_knots = 0
+        for src, lo, hi, shift in parts:
+            bl = src._bl
+            if bl is None:
+                bl = src.bl
+            cum = src._cum
+            if cum is None:
+                cum = src.cum
+            add_start(bl[lo] + shift if shift else bl[lo])
+            add_seg(n_seg)
+            add_knot(n_knots)
+            n_seg += hi - lo
+            n_knots += cum[hi] - cum[lo]
+        self.starts = starts
+        self.seg_off = seg_off
+        self.knot_off = knot_off
+        self.n_seg = n_seg
+        self.n_knots = n_knots + cum[hi + 1] - cum[hi]
+        self.t0 = starts[0]
+        self.tn = bl[hi] + shift if shift else bl[hi]
+
+    @classmethod
+    def whole(cls, flat: Flat) -> Pieces:
+        return cls(((flat, 0, flat.n_seg, 0.0),))
+
+    # --------------------------------------------------------------- lookups
+    def piece_of_segment(self, i: int) -> tuple[Flat, int, float]:
+        """Flat table, its segment index and the shift of global segment `i`
+        (``i = n_seg``: the final breakpoint, as the last piece's ``hi``)."""
+        p = bisect.bisect_right(self.seg_off, i) - 1
+        src, lo, _, shift = self.parts[p]
+        return src, lo + i - self.seg_off[p], shift
+
+    def breakpoint_time(self, i: int) -> float:
+        src, k, shift = self.piece_of_segment(i)
+        return src.bl[k] + shift if shift else src.bl[k]
+
+    def knot_breakpoint(self, k: int) -> int:
+        """Global breakpoint index of via point `k` (0-based, in range)."""
+        if k == self.n_knots - 1:
+            src, _, hi, _ = self.parts[-1]
+            if src.via[hi]:
+                return self.n_seg
+        p = bisect.bisect_right(self.knot_off, k) - 1
+        src, lo, _, _ = self.parts[p]
+        target = src.cum[lo] + k - self.knot_off[p]
+        i = bisect.bisect_left(src.cum, target + 1) - 1
+        return self.seg_off[p] + i - lo
+
+    def locate(self, t: float) -> int:
+        """Global segment of time `t` in ``[t0, tn]`` (half-open, the last closed)."""
+        p = bisect.bisect_right(self.starts, t) - 1
+        if p < 0:
+            p = 0
+        src, lo, hi, shift = self.parts[p]
+        i = _kernels.locate_shifted(src.breaks, shift, lo, hi, t)
+        return self.seg_off[p] + i - lo
+
+    def state(
+        self, t: float, max_derivative: int, out: FloatArray | None, left: bool = False
+    ) -> FloatArray:
+        """Derivatives 0..max_derivative at `t` (in the domain): right-continuous, or
+        `left`: at a breakpoint the segment that ends there (not at ``t0``)."""
+        if left:
+            i = self.locate(t)
+            if i > 0 and self.breakpoint_time(i) == t:
+                return self.segment_state(i - 1, None, max_derivative, out)
+            return self.segment_state(i, t - self.breakpoint_time(i), max_derivative, out)
+        p = bisect.bisect_right(self.starts, t) - 1
+        if p < 0:
+            p = 0
+        src, lo, hi, shift = self.parts[p]
+        if shift == 0.0 and src.single and (hi == src.n_seg or t < src.bl[hi]):
+            got = src.blocks[0].state_at(src.breaks, t, max_derivative, out)
+            if got is not None and got.shape[0]:
+                return got
+        i = _kernels.locate_shifted(src.breaks, shift, lo, hi, t)
+        block, row = src.row(i)
+        return block.state(row, t - (src.bl[i] + shift), max_derivative, out)
+
+    def segment(self, i: int) -> tuple[SegmentBlock, int, float]:
+        """Block, row and start time of global segment `i`."""
+        src, k, shift = self.piece_of_segment(i)
+        block, row = src.row(k)
+        return block, row, src.bl[k] + shift if shift else src.bl[k]
+
+    def segment_state(
+        self, i: int, x: float | None, max_derivative: int, out: FloatArray | None = None
+    ) -> FloatArray:
+        """Derivatives of global segment `i` at local time `x` (None: at its end)."""
+        src, k, shift = self.piece_of_segment(i)
+        block, row = src.row(k)
+        if x is None:
+            x = self.breakpoint_time(i + 1) - (src.bl[k] + shift)
+        return block.state(row, x, max_derivative, out)
+
+    # ----------------------------------------------------------------- build
+    def restrict(self, g0: int, g1: int, shift: float = 0.0) -> list[Piece]:
+        """The pieces of global segments ``g0 .. g1-1``, shifted by `shift` more."""
+        out: list[Piece] = []
+        append = out.append
+        for off, (src, lo, hi, sh) in zip(self.seg_off, self.parts, strict=True):
+            a = g0 - off
+            b = g1 - off
+            if a < 0:
+                a = 0
+            if b > hi - lo:
+                b = hi - lo
+            if a < b:
+                append((src, lo + a, lo + b, sh + shift if shift else sh))
+        return out
+
+
+def splice(
+    pieces: Pieces, block: SegmentBlock, breaks: FloatArray, times: list[float], start: int,
+    start_via: bool, end: int, shift: float,
+) -> tuple[Pieces | None, Flat | None]:
+    """The pieces of global segments ``0..start-1`` (the last one cut at ``times[0]``
+    when that is not a breakpoint), the segments of `block` over `times` (read-only
+    `breaks` as an array, owned by the result), then the
+    segments from breakpoint `end` on, shifted by `shift`. Returns the new pieces, or
+    (beyond `MAX_PIECES`) the flattened table."""
+    n_new = len(times) - 1
+    cls = _WINDOW_CLASSES.get((n_new, start_via)) or _window_class(n_new, start_via)
+    window = object.__new__(cls)
+    window.breaks = breaks
+    window.blocks = (block,)
+    window._bl = times
+    parts = pieces.parts
+    if len(parts) == 1:  # a flat table: its head, the window, its tail; tables in O(1)
+        src, lo, hi, sh = parts[0]
+        cum = src.cum
+        new = Pieces.__new__(Pieces)
+        head = start > 0
+        tail = lo + end < hi
+        n_knots_head = cum[lo + start] - cum[lo]
+        n_knots_window = int(start_via) + n_new - 1
+        sh_tail = sh + shift
+        t_tail = src.bl[lo + end] + sh_tail if sh_tail else src.bl[lo + end]
+        new_parts: tuple[Piece, ...]
+        if head and tail:
+            new_parts = ((src, lo, lo + start, sh), (window, 0, n_new, 0.0),
+                         (src, lo + end, hi, sh_tail))
+            new.starts = [pieces.t0, times[0], t_tail]
+            new.seg_off = [0, start, start + n_new]
+            new.knot_off = [0, n_knots_head, n_knots_head + n_knots_window]
+        elif head:
+            new_parts = ((src, lo, lo + start, sh), (window, 0, n_new, 0.0))
+            new.starts = [pieces.t0, times[0]]
+            new.seg_off = [0, start]
+            new.knot_off = [0, n_knots_head]
+        elif tail:
+            new_parts = ((window, 0, n_new, 0.0), (src, lo + end, hi, sh_tail))
+            new.starts = [times[0], t_tail]
+            new.seg_off = [0, n_new]
+            new.knot_off = [0, n_knots_window]
+        else:
+            new_parts = ((window, 0, n_new, 0.0),)
+            new.starts = [times[0]]
+            new.seg_off = [0]
+            new.knot_off = [0]
+        new.parts = new_parts
+        n_tail = hi - lo - end if tail else 0
+        new.n_seg = start + n_new + n_tail
+        knots = n_knots_head + n_knots_window
+        if tail:
+            knots += cum[hi] - cum[lo + end] + cum[hi + 1] - cum[hi]
+            new.tn = src.bl[hi] + sh_tail if sh_tail else src.bl[hi]
+        else:
+            knots += 1  # the window's end is a via point
+            new.tn = times[-1]
+        new.n_knots = knots
+        new.t0 = new.starts[0]
+        return new, None
+    new_list = pieces.restrict(0, start)
+    new_list.append((window, 0, n_new, 0.0))
+    new_list.extend(pieces.restrict(end, pieces.n_seg, shift))
+    new = Pieces(new_list)
+    if len(new_list) > MAX_PIECES:
+        return None, flatten(new)
+    return new, None
+
+
+def splice_end(pieces: Pieces, times: list[float], shift: float) -> tuple[int, bool, int]:
+    """Where `splice` over `times` cuts `pieces`: the first replaced segment, the via
+    flag of the window's start, and the breakpoint ``t_c`` with ``t_c + shift ==
+    times[-1]`` the kept tail starts at (InputError if there is none after the start)."""
+    t0, t1 = times[0], times[-1]
+    j = pieces.locate(t0)
+    if pieces.breakpoint_time(j) == t0:  # segments 0..j-1 stay, t0 keeps its via flag
+        src, k, _ = pieces.piece_of_segment(j)
+        start, start_via = j, bool(src.via[k])
+    else:  # segment j is cut at t0
+        start, start_via = j + 1, False
+    t_c = t1 - shift
+    if pieces.t0 <= t_c <= pieces.tn:
+        c = pieces.locate(t_c)
+        for end in (c, c + 1, c - 1):
+            if start <= end <= pieces.n_seg:
+                b = pieces.breakpoint_time(end)
+                if (b + shift if shift else b) == t1:
+                    return start, start_via, end
+    raise InputError(
+        f"`times[-1]`={fmt(t1)} s must be a breakpoint of the trajectory after `times[0]`, "
+        f"plus `shift`={fmt(shift)} s"
+    )
+
+
+def knot_window(pieces: Pieces, k: int, m: int) -> tuple[Any, ...]:
+    """What replacing via point `k` (1..n_knots-1) needs, in one pass: whether it is
+    the final knot; the breakpoint indices of via points k-1, k and k+1 (k for the
+    final one) and their times; the times of the breakpoints strictly between k-1 and k
+    and ``(block, row, start)`` of the segments there; the one-sided state
+    (derivatives 0..m-1) at the window's end: the right limit at via point k+1 (the
+    left limit at t_n), or the left limit at the final knot."""
+    final = k == pieces.n_knots - 1
+    a = pieces.knot_breakpoint(k - 1)
+    b = pieces.knot_breakpoint(k)
+    t_prev = pieces.breakpoint_time(a)
+    t_knot = pieces.breakpoint_time(b)
+    inner = tuple(pieces.breakpoint_time(i) for i in range(a + 1, b))
+    segs = tuple(pieces.segment(i) for i in range(a, b))
+    if final:
+        c, t_end = b, t_knot
+        end = pieces.segment_state(b - 1, None, m - 1)
+    else:
+        c = pieces.knot_breakpoint(k + 1)
+        t_end = pieces.breakpoint_time(c)
+        if c < pieces.n_seg:
+            end = pieces.segment_state(c, 0.0, m - 1)
+        else:
+            end = pieces.segment_state(c - 1, None, m - 1)
+    return final, a, b, c, t_prev, t_knot, t_end, inner, segs, end
+
+
+def flatten(pieces: Pieces) -> Flat:
+    """The flat table of `pieces`: tables concatenated (shifted breakpoints added in
+    floating point, as the pieces' queries compute them), blocks shared; blocks that
+    no segment uses are dropped and beyond `MAX_BLOCKS` those of one family and layout
+    are merged (`compact_blocks`), so evaluation visits few blocks."""
+    parts = pieces.parts
+    breaks = []
+    via = []
+    seg_block = []
+    seg_index = []
+    blocks: list[SegmentBlock] = []
+    where: dict[int, int] = {}
+    for src, lo, hi, shift in parts:
+        b = src.breaks[lo:hi]
+        breaks.append(b + shift if shift else b)
+        via.append(src.via[lo:hi])
+        used = np.unique(src.seg_block[lo:hi])
+        remap = np.empty(len(src.blocks), dtype=np.intp)
+        for k in used.tolist():
+            blk = src.blocks[k]
+            pos = where.get(id(blk))
+            if pos is None:
+                pos = where[id(blk)] = len(blocks)
+                blocks.append(blk)
+            remap[k] = pos
+        seg_block.append(remap[src.seg_block[lo:hi]])
+        seg_index.append(src.seg_index[lo:hi])
+    src, _, hi, shift = parts[-1]
+    breaks.append(np.array([src.bl[hi] + shift]))
+    via.append(src.via[hi : hi + 1])
+    sb = np.concatenate(seg_block)
+    si = np.concatenate(seg_index)
+    if len(blocks) > MAX_BLOCKS:
+        new_blocks, sb_l, si_l = compact_blocks(blocks, sb.tolist(), si.tolist())
+        blocks = list(new_blocks)
+        sb = np.array(sb_l, dtype=np.intp)
+        si = np.array(si_l, dtype=np.intp)
+    return Flat(
+        readonly(np.concatenate(breaks)),
+        tuple(blocks),
+        readonly(sb),
+        readonly(si),
+        readonly(np.concatenate(via)),
+    )
+
+
+_TABLES: dict[tuple[int, bool], tuple[IntArray, IntArray, NDArray[np.bool_], list[int]]] = {}
+
+
+def _window_tables(n: int, start_via: bool) -> tuple[IntArray, IntArray, NDArray[np.bool_],
+                                                     list[int]]:
+    """Segment tables of a window block of `n` segments (read-only, shared): block 0,
+    rows 0..n-1, via flags ``[start_via, True, ...]`` and their counts (`Flat.cum`)."""
+    key = (n, start_via)
+    got = _TABLES.get(key)
+    if got is None:
+        via = [start_via] + [True] * n
+        got = _TABLES[key] = (
+            readonly(np.zeros(n, dtype=np.intp)),
+            readonly(np.arange(n, dtype=np.intp)),
+            readonly(np.array(via, dtype=bool)),
+            [0] + np.cumsum(via).tolist(),
+        )  # benign race: equal tables
+    return got

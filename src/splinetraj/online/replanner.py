@@ -1,0 +1,640 @@
+"""The real-time path of the combined method: a :class:`Replanner` made once per
+trajectory (ruckig's ``Ruckig(dofs)`` pattern), whose :meth:`~Replanner.replace` costs a
+few microseconds whatever the trajectory's length, optionally within actuator limits.
+
+:func:`~splinetraj.replace_via_point` is the convenient call on top of it.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+from typing import Any, cast
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .._validation import as_choice, as_float_array, check_finite, fmt
+from ..exceptions import InfeasibleLimitsError, InputError, ReplanError
+from ..limits.spec import QUANTITIES, Limits
+from ..segments import PolynomialBlock
+from ..trajectory import Trajectory
+from ._calls import no_polynomial
+from .hermite_window import HermiteWindow
+from .trig_window import TrigWindow
+
+__all__ = ["Replanner", "REPLACE_METHODS", "ORDERS", "MAX_WINDOW_STRETCH", "replace_once"]
+
+FloatArray = NDArray[np.float64]
+
+#: Values accepted by ``method=``.
+REPLACE_METHODS = ("trig", "quintic")
+
+#: Orders of the online window.
+ORDERS = (3, 4)
+
+#: Within limits, a window is stretched by at most this factor; beyond it the request
+#: is rejected (InfeasibleLimitsError).
+MAX_WINDOW_STRETCH = 100.0
+
+#: The stretch search scans factors ``GROWTH**k`` and then bisects the first bracket
+#: down to `_FACTOR_TOL` (absolute, on the factor).
+_GROWTH = 2.0**0.125
+_FACTOR_TOL = 1e-6
+
+#: A value may exceed a limit by this fraction of it (rounding): half of
+#: ``check_limits``' default ``rtol``, so that what is accepted here passes there.
+LIMIT_RTOL = 0.5e-12
+
+_INF = float("inf")
+
+
+class _Knot:
+    """What a replacement of one via point needs from the trajectory, found once: the
+    window's breakpoints, the old segments before the knot, and the kernel's data rows
+    with the window end's state (`inside`; the start's rows are written per request)
+    and, on the first request from before the window, a copy with the state at
+    ``t_{i-1}`` (`before`)."""
+
+    __slots__ = ("a", "b", "c", "t_prev", "t_knot", "t_end", "inner", "segs", "poly",
+                 "final", "before", "inside", "left_inside")
+
+    def __init__(self, traj: Trajectory, k: int, m: int) -> None:
+        (self.final, self.a, self.b, self.c, self.t_prev, self.t_knot, self.t_end,
+         self.inner, self.segs, end) = traj._knot_window(k, m)
+        # polynomial segments' coefficients: the window kernel evaluates them itself
+        self.poly = tuple(
+            _c_contiguous_readonly(blk.coefficients) if isinstance(blk, PolynomialBlock) else None
+            for blk, _, _ in self.segs
+        )
+        self.inside = inside = np.zeros((3 * m, traj.n_joints))
+        if self.final:  # by default the end conditions are kept
+            inside[2 * m + 1 :] = end[1:]
+        else:
+            inside[m + 1 : 2 * m + 1] = end
+        self.left_inside = inside[:m]
+        self.before: FloatArray | None = None
+
+    def before_data(self, traj: Trajectory, m: int) -> FloatArray:
+        """The data rows of a request from before the window (made on the first)."""
+        data = self.inside.copy()
+        if self.a > 0:  # the left limit at t_{i-1} (the side already executed)
+            block, row, start = traj.segment(self.a - 1)
+            block.state(row, self.t_prev - start, m - 1, data[:m])
+        else:
+            block, row, _ = self.segs[0]
+            block.state(row, 0.0, m - 1, data[:m])
+        self.before = data
+        return data
+
+
+class Replanner:
+    """Replace via points of one trajectory while it runs, in real time.
+
+    Made once per trajectory (like ruckig's ``Ruckig(dofs)``): it checks the options
+    and the limits, compiles nothing at call time, and keeps per via point what a
+    replacement needs from the trajectory (the window's breakpoints and end states,
+    found on the first request for that point). :meth:`replace` then validates only
+    what it must (the index, the new position, ``now``), makes one compiled call for
+    the window (two new segments, or one for the final knot: the combined method of
+    the paper's Sections 4-5, see :func:`~splinetraj.replace_via_point`) and splices
+    it into the trajectory in O(1): the result shares every untouched segment.
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+        Any trajectory of this library. It is not modified.
+    order : {3, 4}
+        Derivatives ``0..order-1`` are matched at the window ends and continuous at
+        the new knot.
+    equalize : bool
+        Put the new knot in the middle of its window. The knot then moves in time
+        (``info['knot_time']`` against ``info['original_knot_time']``), so joints
+        whose position did not change move too.
+    method : {'trig', 'quintic'}
+        Trigonometric segments (the paper) or polynomial Hermite segments of degree
+        ``2 order - 1``.
+    limits : Limits, optional
+        Actuator limits the new window must meet (velocity, acceleration, jerk and
+        joint range, exactly as :func:`~splinetraj.check_limits` judges; see Notes).
+
+    Notes
+    -----
+    Within limits: the window (from ``now`` if it falls inside it) is first built on
+    its own times; if it crosses a limit, its intervals are stretched by one common
+    factor ``k >= 1`` (the knot keeps its relative place; an equalised window stays
+    equal), the least one that works: factors ``2**(j/8)`` are scanned and the first
+    bracket bisected to ``1e-6``. Feasibility need not be monotone in ``k`` (the
+    window ends' velocities are fixed, so a longer window can overshoot further), so
+    a smaller working factor between two scanned ones is possible but not sought.
+    What precedes the window is unchanged; everything after it is the old segments,
+    the same coefficients, ``info['added_time']`` seconds later. A request is
+    rejected (:class:`~splinetraj.exceptions.InfeasibleLimitsError`, nothing
+    changed) when the state at the window's start or end, or the new position,
+    already violates a limit, or when no factor up to `MAX_WINDOW_STRETCH` works.
+    The window's extremes are bounded rigorously in compiled code (Bernstein
+    subdivision for polynomial segments, a Taylor-remainder branch and bound for
+    trigonometric ones), so an accepted window passes :func:`check_limits` (whose
+    default ``rtol`` forgives 1e-12; the window is held to half of that).
+
+    A Replanner is not thread-safe (it reuses its buffers): use one per thread, as
+    :class:`~splinetraj.SetpointStream` does.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from splinetraj import Limits, cubic_spline
+    >>> from splinetraj.online import Replanner
+    >>> traj = cubic_spline([0, 2, 3, 5, 8], [120, 60, 80, 120, 0])  # Example V, deg
+    >>> planner = Replanner(traj, order=4, method="trig")
+    >>> new = planner.replace(2, 100.0, now=0.5)
+    >>> float(new.evaluate(3.0)), new.info["added_time"]
+    (100.0, 0.0)
+    >>> lim = Limits(max_velocity=90.0, max_acceleration=150.0, max_jerk=400.0)
+    >>> fitted = Replanner(traj, limits=lim).replace(2, 180.0, now=0.5)  # Example VII
+    >>> round(fitted.info["added_time"], 3), round(fitted.t_end, 3)
+    (2.991, 10.991)
+    """
+
+    def __init__(
+        self,
+        trajectory: Trajectory,
+        *,
+        order: int = 4,
+        equalize: bool = False,
+        method: str = "trig",
+        limits: Limits | None = None,
+    ) -> None:
+        self._setup(trajectory, order, equalize, method, limits, False)
+
+    def _setup(
+        self, trajectory: Trajectory, order: int, equalize: bool, method: str,
+        limits: Limits | None, shared: bool,
+    ) -> None:
+        if not isinstance(trajectory, Trajectory):
+            raise InputError(
+                f"`trajectory` must be a splinetraj Trajectory; got {type(trajectory).__name__}"
+            )
+        method = as_choice(method, "method", REPLACE_METHODS)
+        if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or (
+            order not in ORDERS
+        ):
+            raise InputError(f"`order` must be 3 or 4; got {order!r}")
+        if not isinstance(equalize, (bool, np.bool_)):
+            raise InputError(f"`equalize` must be True or False; got {equalize!r}")
+        m = int(order)
+        nj = trajectory.n_joints
+        self._traj = trajectory
+        self._m = m
+        self._nj = nj
+        self._equalize = bool(equalize)
+        self._method = method
+        self._n_knots = trajectory.n_knots
+        self._limits = limits
+        if limits is None:
+            self._lim, self._active = None, _NO_LIMITS
+            self._window = _window(method, m, nj, 3)
+        else:
+            self._lim, self._active = _limit_table(limits, nj)
+            top = int(np.flatnonzero(self._active).max()) if self._active.any() else 0
+            self._window = _window(method, m, nj, top + 3)
+        self._set_buffers(shared)
+        self._knots: dict[int, _Knot] = {}
+        self._info_base = trajectory.info.get("base_method", trajectory.method)
+
+    def _set_buffers(self, shared: bool = False) -> None:
+        """This replanner's buffers: its own (a replanner serves one thread at a time),
+        or, `shared`, those of this thread (for one that lives during one call)."""
+        window = self._window
+        self._kernel = window.entry
+        self._r_max = window.r_max
+        self._size = window.size
+        self._shape = (self._nj,)
+        self._no_poly = no_polynomial(self._nj)
+        if shared:
+            pool = _THREAD.__dict__.setdefault("buffers", {})
+            got = pool.get(id(window))
+            if got is None:
+                got = pool[id(window)] = (window.workspace(), np.zeros(self._nj), np.zeros(8))
+            self._ws, self._q, self._rep = got
+        else:
+            self._ws = window.workspace()
+            self._q = np.zeros(self._nj)
+            self._rep = np.zeros(8)
+        self._scratch: dict[int, tuple[FloatArray, tuple[FloatArray, ...]]] = {}
+
+    # ------------------------------------------------------------ properties
+    @property
+    def trajectory(self) -> Trajectory:
+        """The trajectory whose via points this replanner replaces."""
+        return self._traj
+
+    @property
+    def limits(self) -> Limits | None:
+        return self._limits
+
+    @property
+    def order(self) -> int:
+        return self._m
+
+    @property
+    def method(self) -> str:
+        return self._method
+
+    @property
+    def equalize(self) -> bool:
+        return self._equalize
+
+    def with_trajectory(self, trajectory: Trajectory) -> Replanner:
+        """A replanner with the same options for another trajectory (e.g. the result
+        of a replacement: successive replacements), sharing this one's compiled
+        constants and buffers: use one of the two at a time (from one thread)."""
+        if not isinstance(trajectory, Trajectory):
+            raise InputError(
+                f"`trajectory` must be a splinetraj Trajectory; got {type(trajectory).__name__}"
+            )
+        if trajectory.n_joints != self._nj:
+            raise InputError(
+                f"`trajectory` has {trajectory.n_joints} joints; this replanner's limits "
+                f"and buffers are for {self._nj}"
+            )
+        new = object.__new__(Replanner)
+        for name in ("_m", "_nj", "_equalize", "_method", "_limits", "_lim", "_active",
+                     "_window", "_kernel", "_r_max", "_size", "_shape", "_no_poly", "_ws",
+                     "_q", "_rep", "_scratch"):
+            setattr(new, name, getattr(self, name))
+        new._traj = trajectory
+        new._n_knots = trajectory.n_knots
+        new._knots = {}
+        new._info_base = trajectory.info.get("base_method", trajectory.method)
+        return new
+
+    # ------------------------------------------------------------ the call
+    def replace(
+        self,
+        index: int,
+        position: ArrayLike,
+        *,
+        now: float,
+        derivatives: ArrayLike | None = None,
+    ) -> Trajectory:
+        """The trajectory with via point `index` moved to `position`, from `now` on.
+
+        Parameters
+        ----------
+        index : int
+            Via-point index (``1 .. n_knots-1``, negative from the end).
+        position : float or (n_joints,) array_like
+            The new knot position, in the trajectory's position unit.
+        now : float
+            Current time of the motion, seconds.
+        derivatives : (m-1,) or (m-1, n_joints) array_like, optional
+            Derivatives ``1..m-1`` at the new knot (the final knot: its new end
+            derivatives); default: the min-jerk choice (the final knot: the old ones).
+
+        Returns
+        -------
+        Trajectory
+            ``method='replanned'``; ``info`` as documented by
+            :func:`~splinetraj.replace_via_point`, with ``'added_time'`` (s, 0 unless
+            limits stretched the window), ``'window_stretch'`` (the factor) and
+            ``'original_knot_time'``.
+
+        Raises
+        ------
+        ReplanError
+            The knot is already passed (``now >= t_i``).
+        InfeasibleLimitsError
+            No window meets the limits (see the class Notes).
+        InputError
+            A bad index, position, `now` or `derivatives`.
+        """
+        if index.__class__ is int and 0 < index < self._n_knots:
+            k = index
+        else:
+            k = self._index(index)
+        t_now = now if now.__class__ is float else _as_now(now)
+        if not t_now - t_now == 0.0:
+            raise InputError(f"`now` must be a finite time in seconds; got {t_now!r}")
+        g = self._knots.get(k)
+        if g is None:
+            g = self._knots[k] = _Knot(self._traj, k, self._m)
+        if t_now >= g.t_knot:
+            raise ReplanError(
+                f"cannot replace via point `index`={index}: it is already passed "
+                f"(t_{k}={g.t_knot!r} s <= `now`={t_now!r} s); the trajectory is unchanged"
+            )
+        pc = self._no_poly
+        prow = 0
+        px = -1.0
+        if t_now <= g.t_prev:
+            data = g.before
+            if data is None:
+                data = g.before_data(self._traj, self._m)
+            t_start = g.t_prev
+            start = g.a
+            start_via = True
+        else:
+            # The window starts at `now`, from the old trajectory's state there (the
+            # left limit if `now` is a breakpoint that is not a via point): after the
+            # segment it cuts, or at the breakpoint it equals.
+            data = g.inside
+            t_start = t_now
+            count = 0
+            for tb in g.inner:
+                if tb < t_now:
+                    count += 1
+            block, row, t_seg = g.segs[count]
+            poly = g.poly[count]
+            if poly is None:
+                block.state(row, t_now - t_seg, self._m - 1, g.left_inside)
+            else:  # evaluated by the window kernel itself
+                pc = poly
+                prow = row
+                px = t_now - t_seg
+            start = g.a + 1 + count
+            start_via = False
+        q = self._q
+        if position.__class__ is np.ndarray and position.shape == self._shape:  # type: ignore[union-attr]
+            q[:] = position
+        else:
+            self._set_position(q, position)
+        final = g.final
+        mode = 2 if final else 0
+        if derivatives is not None:  # on a copy: the cached rows keep the defaults
+            m = self._m
+            data = data.copy()
+            data[2 * m + 1 :] = self._derivatives(derivatives)
+            mode = 2 if final else 1
+        t_end = g.t_end
+        t_knot = 0.5 * (t_start + t_end) if self._equalize and not final else g.t_knot
+        n = 1 if final else 2
+        out = np.empty(self._size[n])
+        status = self._kernel(
+            self._ws, data, q, out, mode, t_start, t_knot, t_end, self._r_max, pc, prow, px
+        )
+        if status:
+            self._raise_bad_data(status, q)
+        factor = 1.0
+        shift = 0.0
+        if self._lim is not None:
+            factor = self._fit(g, data, q, mode, n, t_start, t_knot, t_end, out)
+            if factor != 1.0:
+                shift = (factor - 1.0) * (t_end - t_start)
+                t_end_new = t_end + shift
+                t_knot = (
+                    0.5 * (t_start + t_end_new) if self._equalize and not final
+                    else t_start + factor * (g.t_knot - t_start)
+                )
+                self._kernel(self._ws, data, q, out, mode, t_start, t_knot, t_end_new,
+                             self._r_max, self._no_poly, 0, -1.0)
+        out.setflags(write=False)
+        block, breaks, kd = self._window.block(out, n)
+        times = breaks.tolist()
+        base = self._info_base
+        info: dict[str, Any] = {
+            "producer": "replace_via_point",
+            "base_method": base,
+            "replaced_index": k,
+            "replace_method": self._method,
+            "order": self._m,
+            "equalize": self._equalize and not final,
+            "window": (t_start, times[-1]),
+            "knot_time": times[-1] if final else times[1],
+            "original_knot_time": g.t_knot,
+            "knot_derivatives": kd,
+            "added_time": shift,
+            "window_stretch": factor,
+        }
+        return self._traj._splice_window(
+            block, breaks, times, start, start_via, g.c, shift, "replanned", info
+        )
+
+    # ------------------------------------------------------------ validation
+    def _index(self, index: Any) -> int:
+        if index.__class__ is int:
+            k = index + self._n_knots if index < 0 else index
+            if 1 <= k < self._n_knots:
+                return k
+        return _knot_index(index, self._n_knots)
+
+    def _set_position(self, row: FloatArray, position: ArrayLike) -> None:
+        nj = self._nj
+        if nj == 1 and position.__class__ in (float, int):
+            row[0] = position
+            return
+        p = _as_position(position, nj)
+        row[:] = p
+
+    def _derivatives(self, derivatives: ArrayLike) -> FloatArray:
+        m, nj = self._m, self._nj
+        d = as_float_array(derivatives, "derivatives")
+        if d.ndim == 1 and nj == 1 and d.shape == (m - 1,):
+            d = d.reshape(m - 1, 1)
+        if d.shape != (m - 1, nj):
+            raise InputError(
+                f"`derivatives` must have shape ({m - 1}, {nj}) (derivatives 1..{m - 1} at the "
+                f"new knot, one column per joint); got shape {d.shape}"
+            )
+        check_finite(d, "derivatives")
+        return d
+
+    def _raise_bad_data(self, status: int, q: FloatArray) -> None:
+        if status == 1:
+            for j, v in enumerate(q.tolist()):
+                if not -_INF < v < _INF:
+                    raise InputError(f"`position` must be finite; position[{j}]={v!r}")
+            raise ReplanError(  # pragma: no cover - states of a valid trajectory are finite
+                "the trajectory's state at the window's ends is not finite"
+            )
+        raise ReplanError(  # pragma: no cover - the times come from the trajectory
+            "the window's times are not increasing"
+        )
+
+    # ------------------------------------------------------------ limits
+    def _fit(
+        self, g: _Knot, data: FloatArray, q: FloatArray, mode: int, n: int, t_start: float,
+        t_knot: float, t_end: float, out: FloatArray,
+    ) -> float:
+        """The least stretch factor of the window that meets the limits (1.0: none)."""
+        window = self._window
+        lim = cast(FloatArray, self._lim)
+        active, rep = self._active, self._rep
+        if not window.within(window.parts(out, n), lim, active, LIMIT_RTOL, rep):
+            return 1.0
+        self._check_fixed(g, data, q, t_start, t_end)
+        got = self._scratch.get(n)
+        if got is None:
+            buf = np.empty(window.size[n])
+            got = self._scratch[n] = (buf, window.parts(buf, n))
+        scratch, parts = got
+        span = t_end - t_start
+        h1 = g.t_knot - t_start
+
+        def feasible(factor: float) -> bool:
+            te = t_end + (factor - 1.0) * span
+            tk = 0.5 * (t_start + te) if self._equalize and not g.final else t_start + factor * h1
+            self._kernel(self._ws, data, q, scratch, mode, t_start, tk, te, self._r_max,
+                         self._no_poly, 0, -1.0)
+            return not window.within(parts, lim, active, LIMIT_RTOL, rep)
+
+        lo = 1.0
+        hi = _GROWTH
+        while not feasible(hi):
+            lo = hi
+            if hi >= MAX_WINDOW_STRETCH:
+                raise InfeasibleLimitsError(
+                    f"no stretch of the window [{fmt(t_start)}, {fmt(t_end)}] s up to "
+                    f"x{MAX_WINDOW_STRETCH:g} meets the limits: at x{hi:.4g}, "
+                    f"{self._violation(rep)}; the trajectory is unchanged"
+                )
+            hi = min(hi * _GROWTH, MAX_WINDOW_STRETCH)
+        while hi - lo > _FACTOR_TOL:
+            mid = 0.5 * (lo + hi)
+            if feasible(mid):
+                hi = mid
+            else:
+                lo = mid
+        return hi
+
+    def _check_fixed(
+        self, g: _Knot, data: FloatArray, q: FloatArray, t_start: float, t_end: float
+    ) -> None:
+        """Reject when data the window cannot change already violate a limit: the
+        states at its ends (derivatives 0..m-1) and the new knot's position."""
+        lim = cast(FloatArray, self._lim)
+        m = self._m
+        checks = [("the state at the window's start", t_start, data[:m], range(min(m, 4)))]
+        if not g.final:
+            checks.append(("the state at the window's end", t_end, data[m + 1 : 2 * m + 1],
+                           range(min(m, 4))))
+        checks.append(("the new position", g.t_knot, q[None], range(1)))
+        for what, t, rows, orders in checks:
+            for r in orders:
+                if not self._active[r]:
+                    continue
+                lo, hi = lim[r, 0], lim[r, 1]
+                slack = LIMIT_RTOL * (0.5 * (hi - lo) if r == 0 else np.maximum(abs(lo), hi))
+                slack = np.where(np.isfinite(slack), slack, 0.0)
+                bad = (rows[r] > hi + slack) | (rows[r] < lo - slack)
+                if bad.any():
+                    j = int(np.argmax(bad))
+                    v = float(rows[r, j])
+                    limit = float(hi[j] if v > hi[j] else lo[j])
+                    raise InfeasibleLimitsError(
+                        f"cannot meet the limits: {what} already violates them: "
+                        f"{QUANTITIES[r]} of joint {j} is {v:.6g} at t={t:.6g} s "
+                        f"(limit {limit:.6g}); no stretch of the window changes it, the "
+                        "trajectory is unchanged"
+                    )
+
+    @staticmethod
+    def _violation(rep: FloatArray) -> str:
+        kind, r, j, seg, t, v, limit = rep[:7].tolist()
+        how = "reaches" if kind == 1.0 else "is bounded only by"
+        return (
+            f"{QUANTITIES[int(r)]} of joint {int(j)} {how} {v:.6g} at t={t:.6g} s "
+            f"(new segment {int(seg)}; limit {limit:.6g})"
+        )
+
+
+# ---------------------------------------------------------------- helpers
+def replace_once(
+    trajectory: Trajectory, index: int, position: ArrayLike, now: float, order: int,
+    equalize: bool, method: str, limits: Limits | None, derivatives: ArrayLike | None,
+) -> Trajectory:
+    """One replacement by a replanner made for it (on this thread's buffers)."""
+    planner = Replanner.__new__(Replanner)
+    planner._setup(trajectory, order, equalize, method, limits, True)
+    return planner.replace(index, position, now=now, derivatives=derivatives)
+
+
+def _c_contiguous_readonly(c: FloatArray) -> FloatArray | None:
+    """Polynomial coefficients in the one layout the window kernels take, else None."""
+    if c.dtype == np.float64 and c.flags.c_contiguous and not c.flags.writeable:
+        return c
+    return None
+
+
+_WINDOWS: dict[tuple[str, int, int, int], TrigWindow | HermiteWindow] = {}
+
+#: Per thread: the buffers of replanners made for one call (`replace_via_point`).
+_THREAD = threading.local()
+
+
+def _window(method: str, m: int, nj: int, r_max: int) -> TrigWindow | HermiteWindow:
+    """The window of `method` (immutable constants), shared by every replanner."""
+    key = (method, m, nj, r_max)
+    got = _WINDOWS.get(key)
+    if got is None:
+        got = (TrigWindow if method == "trig" else HermiteWindow)(m, nj, r_max)
+        _WINDOWS[key] = got  # benign race: equal objects
+    return got
+
+
+_NO_LIMITS = np.zeros(4, dtype=bool)
+_NO_LIMITS.setflags(write=False)
+
+
+def _limit_table(limits: Limits, nj: int) -> tuple[FloatArray, NDArray[np.bool_]]:
+    """(4, 2, nj) lower/upper limits of derivatives 0..3 (+-inf: none) and which are set."""
+    active = np.zeros(4, dtype=bool)
+    if not isinstance(limits, Limits):
+        from ..exceptions import LimitsError
+
+        raise LimitsError(f"`limits` must be a splinetraj.Limits; got {type(limits).__name__}")
+    table = np.empty((4, 2, nj))
+    table[:, 0] = -_INF
+    table[:, 1] = _INF
+    for r, q in enumerate(QUANTITIES):
+        lo, hi = limits.lower(q, nj), limits.upper(q, nj)
+        if lo is not None and hi is not None:
+            table[r, 0], table[r, 1] = lo, hi
+            active[r] = bool(np.isfinite(lo).any() or np.isfinite(hi).any())
+    table.setflags(write=False)
+    active.setflags(write=False)
+    return table, active
+
+
+def _knot_index(index: Any, n_knots: int) -> int:
+    if isinstance(index, bool) or not isinstance(index, (int, np.integer)):
+        raise InputError(f"`index` must be an integer via-point index; got {index!r}")
+    k = int(index)
+    if k < 0:
+        k += n_knots
+    if not 1 <= k <= n_knots - 1:
+        if k == 0:
+            raise InputError(
+                f"`index`={index} is the start knot t_0: the start of the motion cannot be "
+                f"replaced (valid: 1..{n_knots - 1}, or -1 for the final knot)"
+            )
+        raise InputError(
+            f"`index` must be in 1..{n_knots - 1} (via points of the trajectory, "
+            f"counting knot_times) or -{n_knots - 1}..-1; got {index}"
+        )
+    return k
+
+
+def _as_position(position: ArrayLike, nj: int) -> FloatArray:
+    try:
+        p = np.asarray(position, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"`position` must be numeric; got {position!r} ({exc})") from None
+    if p.ndim == 0 and nj == 1:
+        p = p.reshape(1)
+    if p.shape != (nj,):
+        raise InputError(
+            f"`position` must have shape ({nj},) (one new position per joint"
+            f"{'; a float is accepted for one joint' if nj == 1 else ''}); got shape {p.shape}"
+        )
+    return p
+
+
+def _as_now(now: Any) -> float:
+    try:
+        t = float(now)
+    except (TypeError, ValueError):
+        raise InputError(f"`now` must be a finite time in seconds; got {now!r}") from None
+    if math.isnan(t) or math.isinf(t):
+        raise InputError(f"`now` must be a finite time in seconds; got {t!r}")
+    return t
