@@ -340,7 +340,12 @@ def splice_end(pieces: Pieces, times: list[float], shift: float) -> tuple[int, b
         for end in (c, c + 1, c - 1):
             if start <= end <= pieces.n_seg:
                 b = pieces.breakpoint_time(end)
-                if (b + shift if shift else b) == t1:
+                if not shift and b == t1:
+                    return start, start_via, end
+                # a tail shifted before is shifted by the sum of its shifts (as the
+                # flattened table computes it): either rounding names the breakpoint
+                src, k, sh = pieces.piece_of_segment(end)
+                if shift and (b + shift == t1 or src.bl[k] + (sh + shift) == t1):
                     return start, start_via, end
     raise InputError(
         f"`times[-1]`={fmt(t1)} s must be a breakpoint of the trajectory after `times[0]`, "

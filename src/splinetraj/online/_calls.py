@@ -21,14 +21,20 @@ def no_polynomial(nj: int) -> NDArray[np.float64]:
 
 
 def compiled_entry(kernel: Any, *example: Any) -> Any:
-    """`kernel` for arguments of exactly the types of `example` (run once with them):
-    its compiled entry point when numba exposes it (the dispatcher resolves the
-    argument types on every call, a third of a small kernel's call cost), else the
-    dispatcher itself. Only for callers that always pass those types."""
-    kernel(*example)
-    try:
-        from numba import typeof
+    """`kernel` for arguments of exactly the types of `example` (run once with them).
 
-        return kernel.overloads[tuple(typeof(a) for a in example)].entry_point
-    except (AttributeError, KeyError, TypeError, ImportError):  # not compiled (no JIT)
+    Ahead-of-time kernels (``splinetraj._compiled``) are returned as they are. A kernel
+    numba compiles at run time is returned as its compiled entry point, which skips the
+    dispatcher's resolution of the argument types on every call (a third of a small
+    kernel's call cost) and, like the ahead-of-time functions, does not check the
+    arrays' dimensions or layout: only for callers that always pass those types."""
+    kernel(*example)
+    overloads = getattr(kernel, "overloads", None)
+    if overloads is None:  # ahead of time (or the test suite's checked wrapper)
+        return kernel
+    from numba import typeof
+
+    try:
+        return overloads[tuple(typeof(a) for a in example)].entry_point
+    except (AttributeError, KeyError, TypeError):  # pragma: no cover - numba internals
         return kernel

@@ -406,9 +406,12 @@ class Replanner:
             "added_time": shift,
             "window_stretch": factor,
         }
-        return self._traj._splice_window(
+        new = self._traj._splice_window(
             block, breaks, times, start, start_via, g.c, shift, "replanned", info
         )
+        if shift and not final:  # the shifted tail's start, as the new trajectory has it
+            info["window"] = (t_start, new.breakpoint_time(start + n))
+        return new
 
     # ------------------------------------------------------------ validation
     def _index(self, index: Any) -> int:
