@@ -141,13 +141,11 @@ class Pieces:
         add_knot = knot_off.append
         n_seg = 0
         n_knots = 0
+        bl: list[float] = []
+        cum: list[int] = []
         for src, lo, hi, shift in parts:
-            bl = src._bl
-            if bl is None:
-                bl = src.bl
-            cum = src._cum
-            if cum is None:
-                cum = src.cum
+            bl = src._bl if src._bl is not None else src.bl
+            cum = src._cum if src._cum is not None else src.cum
             add_start(bl[lo] + shift if shift else bl[lo])
             add_seg(n_seg)
             add_knot(n_knots)

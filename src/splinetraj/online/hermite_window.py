@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from fractions import Fraction
 from functools import cache
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -94,7 +95,7 @@ class HermiteWindow:
         ws[size : 2 * size] = gram.ravel()
         return ws
 
-    def parts(self, out: FloatArray, n: int) -> tuple[FloatArray, ...]:
+    def parts(self, out: FloatArray, n: int) -> tuple[Any, ...]:
         """Views of `out`: breaks, coefficients, knot data."""
         m, nj = self.m, self.nj
         o_kd = n + 1 + n * 2 * m * nj
@@ -111,7 +112,7 @@ class HermiteWindow:
         return PolynomialBlock._trusted(coef), breaks, kd
 
     def within(
-        self, parts: tuple[FloatArray, ...], lim: FloatArray, active: NDArray[np.bool_],
+        self, parts: tuple[Any, ...], lim: FloatArray, active: NDArray[np.bool_],
         rtol: float, rep: FloatArray,
     ) -> int:
         """0 if the window in `parts` meets the limits, else 1 (`rep`)."""

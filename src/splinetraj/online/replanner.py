@@ -221,7 +221,7 @@ class Replanner:
             self._ws = window.workspace()
             self._q = np.zeros(self._nj)
             self._rep = np.zeros(8)
-        self._scratch: dict[int, tuple[FloatArray, tuple[FloatArray, ...]]] = {}
+        self._scratch: dict[int, tuple[FloatArray, tuple[Any, ...]]] = {}
 
     # ------------------------------------------------------------ properties
     @property

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from functools import cache
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -140,8 +141,9 @@ class TrigWindow:
         ws[: table.size] = table.ravel()
         return ws
 
-    def parts(self, out: FloatArray, n: int) -> tuple[FloatArray, ...]:
-        """Views of `out`: theta, scale, breaks, coefficients, par, stack, knot data."""
+    def parts(self, out: FloatArray, n: int) -> tuple[Any, ...]:
+        """Views of `out`: theta, scale, breaks, coefficients, par, stack (None without
+        limits), knot data."""
         m, nj = self.m, self.nj
         o_s, o_b, o_c, o_p, o_st, o_kd, end = self._layout[n]
         r = self.r_max
@@ -169,7 +171,7 @@ class TrigWindow:
         return block, out[sl_b], out[sl_kd].reshape(sh_kd)
 
     def within(
-        self, parts: tuple[FloatArray, ...], lim: FloatArray, active: NDArray[np.bool_],
+        self, parts: tuple[Any, ...], lim: FloatArray, active: NDArray[np.bool_],
         rtol: float, rep: FloatArray,
     ) -> int:
         """0 if the window in `parts` (of `parts`) meets the limits, else 1 (`rep`)."""
