@@ -329,3 +329,79 @@ def test_successive_splices_stay_compact() -> None:
         tr = tr.splice(blk, [t0 + 0.25, t0 + 1.0])
         assert len(tr.blocks) <= 8
     assert np.array_equal(tr.evaluate([0.0, 0.5, 11.0]), ref.evaluate([0.0, 0.5, 11.0]))
+
+
+# ------------------------------------------------ pieces: splice, queries (issue 14)
+def _spliced(seed: int = 0):
+    from splinetraj import Replanner
+
+    rng = np.random.default_rng(seed)
+    traj = cubic_spline(np.cumsum(np.r_[0.0, rng.uniform(0.5, 1.5, 9)]), rng.normal(size=(10, 2)))
+    planner = Replanner(traj, method="trig")
+    now = 0.0
+    for _ in range(12):  # successive replacements: a trajectory of many pieces
+        now += 0.3
+        k = int(rng.integers(1, 10))
+        if traj.knot_times[k] <= now:
+            continue
+        traj = planner.replace(k, rng.normal(size=2), now=now)
+        planner = planner.with_trajectory(traj)
+    return traj
+
+
+def test_pieces_answer_as_the_flattened_table() -> None:
+    """Every query of a spliced trajectory (pieces) equals the same query of its
+    flattened copy (the saved format rebuilds one), bit for bit."""
+    traj = _spliced()
+    flat = Trajectory.from_dict(traj.to_dict())
+    assert traj.n_segments == flat.n_segments and traj.n_knots == flat.n_knots
+    assert (traj.t_start, traj.t_end, traj.duration) == (flat.t_start, flat.t_end, flat.duration)
+    for k in range(traj.n_knots):
+        assert traj.knot_breakpoint(k) == flat.knot_breakpoint(k)
+        assert traj.knot_breakpoint(k - traj.n_knots) == flat.knot_breakpoint(k)
+    for i in range(traj.n_segments + 1):
+        assert traj.breakpoint_time(i) == flat.breakpoint_time(i) == flat.breakpoints[i]
+    for i in range(traj.n_segments):
+        (b1, r1, s1), (b2, r2, s2) = traj.segment(i), flat.segment(i)
+        assert s1 == s2 and np.array_equal(b1.state(r1, 0.01, 3), b2.state(r2, 0.01, 3))
+        for side, j in (("right", i), ("left", i + 1)):
+            assert np.array_equal(traj.knot_state(j, side), flat.knot_state(j, side))
+    for t in np.r_[np.linspace(traj.t_start, traj.t_end, 257), flat.breakpoints]:
+        for side in ("right", "left"):
+            assert np.array_equal(traj.state(t, 3, side=side), flat.state(t, 3, side=side))
+    out = np.empty((4, 2))
+    got = traj.state(1.0, 3, out=out)
+    assert got is out and np.array_equal(out, flat.state(1.0, 3))
+
+
+def test_splice_with_a_shift_and_the_new_query_errors() -> None:
+    traj = cubic_spline([0.0, 1.0, 2.0, 3.0], [0.0, 1.0, 0.0, 1.0])
+    hold = PolynomialBlock(np.array([[[0.5], [0.0]]]))
+    shifted = traj.splice(hold, [1.0, 2.0 + 0.25], shift=0.25)
+    assert shifted.t_end == 3.25 and shifted.breakpoints.tolist() == [0.0, 1.0, 2.25, 3.25]
+    x = np.linspace(0.0, 1.0, 5)
+    assert np.array_equal(shifted.evaluate_segment(2, x, 2), traj.evaluate_segment(2, x, 2))
+    with pytest.raises(InputError, match=r"`shift` must be >= 0 s; got -1.0"):
+        traj.splice(hold, [1.0, 2.0], shift=-1.0)
+    with pytest.raises(InputError, match="`shift` must be finite"):
+        traj.splice(hold, [1.0, 2.0], shift=float("nan"))
+    with pytest.raises(InputError, match=r"`times\[-1\]`=2.3 s must be a breakpoint"):
+        traj.splice(hold, [1.0, 2.3], shift=0.25)
+    with pytest.raises(InputError, match="`side` must be one of"):
+        traj.state(0.5, 3, side="middle")
+    with pytest.raises(InputError, match=r"`out` must be a writable C-contiguous float64 array "
+                                         r"of shape \(4, 1\)"):
+        traj.state(0.5, 3, out=np.empty((3, 1)))
+    frozen = np.empty((4, 1))
+    frozen.setflags(write=False)
+    with pytest.raises(InputError, match="`out` must be a writable"):
+        traj.state(0.5, 3, out=frozen)
+    with pytest.raises(InputError, match="`index`"):
+        traj.knot_breakpoint(4)
+    with pytest.raises(InputError, match="`index`"):
+        traj.knot_breakpoint(1.5)
+    with pytest.raises(InputError, match="`index`"):
+        traj.breakpoint_time(4)
+    with pytest.raises(InputError, match="`index`"):
+        traj.segment(-1)
+    assert traj.knot_breakpoint(-1) == 3 and traj.breakpoint_time(2) == 2.0

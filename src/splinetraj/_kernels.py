@@ -469,16 +469,16 @@ HERMITE_WINDOW_BY_ORDER = {3: hermite_window_m3, 4: hermite_window_m4}
 _BERNSTEIN_DEPTH = 44
 
 
-@kernel("i8(f8[:, :, ::1], f8[::1], f8[:, :, ::1], b1[::1], f8, f8[::1])")
-def polynomial_limits(coef, breaks, lim, active, rtol, rep):  # pragma: no cover - compiled
+@kernel("i8(f8[:, :, ::1], f8[::1], f8[:, :, ::1], f8[:, :, ::1], b1[::1], f8[::1])")
+def polynomial_limits(coef, breaks, lim, wide, active, rep):  # pragma: no cover - compiled
     """0 if every limited derivative of the polynomial segments ``coef`` (n, d+1, nj)
     (ascending in local time, over `breaks`) stays within its limits, else 1 with
     ``rep`` = (kind, derivative, joint, segment, time, value, limit) (kind 1: a value
     beyond the limit; 2: a bound not resolved down to 2**-44 of the segment).
 
-    ``lim`` (4, 2, nj): lower and upper limits of derivatives 0..3 (+-inf: none),
-    ``active`` (4,) which are limited; a value may exceed a limit by `rtol` of it (of
-    the half range for positions). Exact in the sense of ``check_limits``: the range
+    ``lim`` (4, 2, nj): lower and upper limits of derivatives 0..3 (+-inf: none), `wide`
+    the same widened by the rounding allowed (what values are compared with), ``active``
+    (4,) which are limited. Exact in the sense of ``check_limits``: the range
     of a polynomial on an interval lies within its Bernstein coefficients, whose end
     coefficients are its end values; an interval whose coefficients cross a limit is
     halved (de Casteljau), which converges quadratically to the true extremes.
@@ -501,11 +501,8 @@ def polynomial_limits(coef, breaks, lim, active, rtol, rep):  # pragma: no cover
             for j in range(nj):
                 lo = lim[r, 0, j]
                 hi = lim[r, 1, j]
-                slack = rtol * 0.5 * (hi - lo) if r == 0 else rtol * max(abs(lo), abs(hi))
-                if not slack < np.inf:
-                    slack = 0.0
-                hi_t = hi + slack
-                lo_t = lo - slack
+                lo_t = wide[r, 0, j]
+                hi_t = wide[r, 1, j]
                 # derivative r in unit time s = x / h: a_k = c_{k+r} (k+r)!/k! h**(k+r)
                 hp = 1.0
                 for _ in range(r):

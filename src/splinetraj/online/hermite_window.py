@@ -112,9 +112,9 @@ class HermiteWindow:
         return PolynomialBlock._trusted(coef), breaks, kd
 
     def within(
-        self, parts: tuple[Any, ...], lim: FloatArray, active: NDArray[np.bool_],
-        rtol: float, rep: FloatArray,
+        self, parts: tuple[Any, ...], lim: FloatArray, wide: FloatArray,
+        active: NDArray[np.bool_], rep: FloatArray,
     ) -> int:
         """0 if the window in `parts` meets the limits, else 1 (`rep`)."""
         breaks, coef, _ = parts
-        return int(polynomial_limits(coef, breaks, lim, active, rtol, rep))
+        return int(polynomial_limits(coef, breaks, lim, wide, active, rep))

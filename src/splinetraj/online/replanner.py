@@ -192,10 +192,10 @@ class Replanner:
         self._n_knots = trajectory.n_knots
         self._limits = limits
         if limits is None:
-            self._lim, self._active = None, _NO_LIMITS
+            self._lim, self._wide, self._active = None, None, _NO_LIMITS
             self._window = _window(method, m, nj, 3)
         else:
-            self._lim, self._active = _limit_table(limits, nj)
+            self._lim, self._wide, self._active = _limit_table(limits, nj)
             top = int(np.flatnonzero(self._active).max()) if self._active.any() else 0
             self._window = _window(method, m, nj, top + 3)
         self._set_buffers(shared)
@@ -259,7 +259,7 @@ class Replanner:
                 f"and buffers are for {self._nj}"
             )
         new = object.__new__(Replanner)
-        for name in ("_m", "_nj", "_equalize", "_method", "_limits", "_lim", "_active",
+        for name in ("_m", "_nj", "_equalize", "_method", "_limits", "_lim", "_wide", "_active",
                      "_window", "_kernel", "_r_max", "_size", "_shape", "_no_poly", "_ws",
                      "_q", "_rep", "_scratch"):
             setattr(new, name, getattr(self, name))
@@ -463,7 +463,7 @@ class Replanner:
         window = self._window
         lim = cast(FloatArray, self._lim)
         active, rep = self._active, self._rep
-        if not window.within(window.parts(out, n), lim, active, LIMIT_RTOL, rep):
+        if not window.within(window.parts(out, n), lim, self._wide, active, rep):
             return 1.0
         self._check_fixed(g, data, q, t_start, t_end)
         got = self._scratch.get(n)
@@ -479,7 +479,7 @@ class Replanner:
             tk = 0.5 * (t_start + te) if self._equalize and not g.final else t_start + factor * h1
             self._kernel(self._ws, data, q, scratch, mode, t_start, tk, te, self._r_max,
                          self._no_poly, 0, -1.0)
-            return not window.within(parts, lim, active, LIMIT_RTOL, rep)
+            return not window.within(parts, lim, self._wide, active, rep)
 
         lo = 1.0
         hi = _GROWTH
@@ -506,6 +506,7 @@ class Replanner:
         """Reject when data the window cannot change already violate a limit: the
         states at its ends (derivatives 0..m-1) and the new knot's position."""
         lim = cast(FloatArray, self._lim)
+        wide = cast(FloatArray, self._wide)
         m = self._m
         checks = [("the state at the window's start", t_start, data[:m], range(min(m, 4)))]
         if not g.final:
@@ -517,9 +518,7 @@ class Replanner:
                 if not self._active[r]:
                     continue
                 lo, hi = lim[r, 0], lim[r, 1]
-                slack = LIMIT_RTOL * (0.5 * (hi - lo) if r == 0 else np.maximum(abs(lo), hi))
-                slack = np.where(np.isfinite(slack), slack, 0.0)
-                bad = (rows[r] > hi + slack) | (rows[r] < lo - slack)
+                bad = (rows[r] > wide[r, 1]) | (rows[r] < wide[r, 0])
                 if bad.any():
                     j = int(np.argmax(bad))
                     v = float(rows[r, j])
@@ -579,13 +578,15 @@ _NO_LIMITS = np.zeros(4, dtype=bool)
 _NO_LIMITS.setflags(write=False)
 
 
-def _limit_table(limits: Limits, nj: int) -> tuple[FloatArray, NDArray[np.bool_]]:
-    """(4, 2, nj) lower/upper limits of derivatives 0..3 (+-inf: none) and which are set."""
-    active = np.zeros(4, dtype=bool)
+def _limit_table(limits: Limits, nj: int) -> tuple[FloatArray, FloatArray, NDArray[np.bool_]]:
+    """(4, 2, nj) lower/upper limits of derivatives 0..3 (+-inf: none); the same widened
+    by `LIMIT_RTOL` of each limit (of the half range for positions), what window values
+    are compared with; and which derivatives are limited."""
     if not isinstance(limits, Limits):
         from ..exceptions import LimitsError
 
         raise LimitsError(f"`limits` must be a splinetraj.Limits; got {type(limits).__name__}")
+    active = np.zeros(4, dtype=bool)
     table = np.empty((4, 2, nj))
     table[:, 0] = -_INF
     table[:, 1] = _INF
@@ -594,9 +595,14 @@ def _limit_table(limits: Limits, nj: int) -> tuple[FloatArray, NDArray[np.bool_]
         if lo is not None and hi is not None:
             table[r, 0], table[r, 1] = lo, hi
             active[r] = bool(np.isfinite(lo).any() or np.isfinite(hi).any())
-    table.setflags(write=False)
-    active.setflags(write=False)
-    return table, active
+    with np.errstate(invalid="ignore"):
+        slack = LIMIT_RTOL * np.maximum(np.abs(table[:, 0]), np.abs(table[:, 1]))
+        slack[0] = LIMIT_RTOL * 0.5 * (table[0, 1] - table[0, 0])
+    slack = np.where(np.isfinite(slack), slack, 0.0)
+    wide = np.stack((table[:, 0] - slack, table[:, 1] + slack), axis=1)
+    for arr in (table, wide, active):
+        arr.setflags(write=False)
+    return table, np.ascontiguousarray(wide), active
 
 
 def _knot_index(index: Any, n_knots: int) -> int:

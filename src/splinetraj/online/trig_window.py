@@ -171,9 +171,9 @@ class TrigWindow:
         return block, out[sl_b], out[sl_kd].reshape(sh_kd)
 
     def within(
-        self, parts: tuple[Any, ...], lim: FloatArray, active: NDArray[np.bool_],
-        rtol: float, rep: FloatArray,
+        self, parts: tuple[Any, ...], lim: FloatArray, wide: FloatArray,
+        active: NDArray[np.bool_], rep: FloatArray,
     ) -> int:
         """0 if the window in `parts` (of `parts`) meets the limits, else 1 (`rep`)."""
         _, scale, breaks, _, par, stack, _ = parts
-        return int(window_limits(stack, scale, par, breaks, lim, active, rtol, rep))
+        return int(window_limits(stack, scale, par, breaks, lim, wide, active, rep))

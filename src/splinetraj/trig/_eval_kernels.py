@@ -231,18 +231,18 @@ def _quad_max(f, g, c, w):  # pragma: no cover - compiled
 
 
 @kernel(
-    "i8(f8[:, :, :, ::1], f8[::1], f8[:, ::1], f8[::1], f8[:, :, ::1], b1[::1], f8,"
-    " f8[::1])"
+    "i8(f8[:, :, :, ::1], f8[::1], f8[:, ::1], f8[::1], f8[:, :, ::1], f8[:, :, ::1],"
+    " b1[::1], f8[::1])"
 )
-def window_limits(stack, s, par, breaks, lim, active, rtol, rep):  # pragma: no cover
+def window_limits(stack, s, par, breaks, lim, wide, active, rep):  # pragma: no cover
     """0 if every limited derivative of the window's segments stays within its
     limits, else 1 with ``rep`` = (kind, derivative, joint, segment, time, value,
     limit): kind 1 a value beyond a limit, 2 a bound that could not be brought
     within it down to the resolution (the value is then the bound).
 
-    ``lim`` (4, 2, nj): lower and upper limit of derivatives 0..3 (+-inf: none);
-    ``active`` (4,): which are limited; a value may exceed a limit by `rtol` of it
-    (of the half range for positions). The segments are "front" ones (theta < pi).
+    ``lim`` (4, 2, nj): lower and upper limit of derivatives 0..3 (+-inf: none), `wide`
+    the same widened by the rounding allowed (what values are compared with);
+    ``active`` (4,): which are limited. The segments are "front" ones (theta < pi).
 
     Branch and bound on each segment, all joints and derivatives at once: on a
     cell ``[a, b]`` of width ``w`` Taylor's formula with remainder gives
@@ -270,17 +270,8 @@ def window_limits(stack, s, par, breaks, lim, active, rtol, rep):  # pragma: no 
     pts = np.empty((derivs.shape[0], _BOUND_POINTS, nj))
     xs = np.empty(_BOUND_POINTS)
     big = np.empty((4, nj))
-    hi_tol = np.empty((4, nj))
-    lo_tol = np.empty((4, nj))
-    for r in range(4):
-        for j in range(nj):
-            lo = lim[r, 0, j]
-            hi = lim[r, 1, j]
-            slack = rtol * 0.5 * (hi - lo) if r == 0 else rtol * max(abs(lo), abs(hi))
-            if not slack < np.inf:
-                slack = 0.0
-            hi_tol[r, j] = hi + slack
-            lo_tol[r, j] = lo - slack
+    lo_tol = wide[:, 0, :]
+    hi_tol = wide[:, 1, :]
     cells = np.empty((_BOUND_POINTS, 2), dtype=np.intp)
     for i in range(n):
         h = breaks[i + 1] - breaks[i]
