@@ -424,6 +424,32 @@ def test_help_and_import_load_nothing_heavy() -> None:
     assert out[-2:] == ["[]", "True True"]
 
 
+def test_a_fresh_process_loads_every_family(tmp_path: Path) -> None:
+    """A saved trajectory with trigonometric (and polynomial) blocks loads and checks in a
+    new process, where nothing has imported the trig package yet (the lazy start-up of
+    issue 17 once left the family unregistered: "blocks[1].kind is unknown")."""
+    import subprocess
+    import sys
+
+    from splinetraj import cubic_spline, replace_via_point
+
+    cubic = cubic_spline([0.0, 1.0, 2.0, 3.0], [[0.0, 1.0], [1.0, 0.0], [0.5, 0.5], [0.0, 0.0]])
+    path = tmp_path / "replanned.json"
+    path.write_text(replace_via_point(cubic, 2, [0.2, 0.8], now=0.5).to_json())
+    (tmp_path / "lim.yaml").write_text("max_velocity: 100\nmax_acceleration: 1000\n")
+    code = (
+        "import sys, numpy as np; from splinetraj.io import load_trajectory; "
+        "from splinetraj.cli import main; t = load_trajectory(sys.argv[1]).trajectory; "
+        "print(sorted(b.kind for b in t.blocks), np.isfinite(t.evaluate(1.5)).all()); "
+        "sys.exit(main(['check', sys.argv[1], '--limits', sys.argv[2]]))"
+    )
+    run = subprocess.run([sys.executable, "-c", code, str(path), str(tmp_path / "lim.yaml")],
+                         capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.splitlines()[0] == "['polynomial', 'trigonometric'] True"
+    assert "unknown" not in run.stdout + run.stderr
+
+
 def test_every_public_name_resolves() -> None:
     import splinetraj
 

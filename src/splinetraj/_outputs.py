@@ -20,7 +20,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._validation import as_finite_scalar
 from .exceptions import FileFormatError, InputError
-from .segments import BLOCK_TYPES, PolynomialBlock, SegmentBlock
+from .segments import PolynomialBlock, SegmentBlock, block_type
 
 __all__ = ["Samples", "TrajectoryOutputs", "FORMAT_NAME", "FORMAT_VERSION"]
 
@@ -240,10 +240,11 @@ def saved_parts(data: Any) -> tuple[tuple[Any, ...], dict[str, Any]]:
     blocks = []
     for k, bd in enumerate(data["blocks"]):
         kind = bd.get("kind") if isinstance(bd, Mapping) else None
-        if kind not in BLOCK_TYPES:
+        family = block_type(kind)
+        if family is None:
             raise FileFormatError(f"field `blocks[{k}].kind` is unknown: {kind!r}")
         try:
-            blocks.append(BLOCK_TYPES[kind].from_dict(dict(bd)))
+            blocks.append(family.from_dict(dict(bd)))
         except (KeyError, TypeError, ValueError) as exc:
             raise FileFormatError(f"field `blocks[{k}]` is malformed: {exc}") from None
     args = (

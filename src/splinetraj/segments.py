@@ -18,6 +18,7 @@ The protocol below is what a new family implements (docs/architecture.md).
 
 from __future__ import annotations
 
+import importlib
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from math import factorial
@@ -35,6 +36,7 @@ __all__ = [
     "SegmentBlock",
     "PolynomialBlock",
     "BLOCK_TYPES",
+    "block_type",
     "register_block",
     "derivative_factors",
     "compact_blocks",
@@ -48,9 +50,27 @@ IntArray = NDArray[np.intp]
 BLOCK_TYPES: dict[str, type[SegmentBlock]] = {}
 
 
+#: The modules that define (and register) the package's own families besides
+#: PolynomialBlock. ``import splinetraj`` imports none of them (start-up time), so a
+#: saved file's ``kind`` must be able to load its family's module on demand.
+_BUILTIN_FAMILY_MODULES = {"trigonometric": "splinetraj.trig.block"}
+
+
 def register_block(cls: type[SegmentBlock]) -> type[SegmentBlock]:
     """Class decorator: make a block family loadable by its ``kind``."""
     BLOCK_TYPES[cls.kind] = cls
+    return cls
+
+
+def block_type(kind: object) -> type[SegmentBlock] | None:
+    """The registered family of `kind` (importing a built-in family's module on first
+    use), or None if there is none."""
+    if not isinstance(kind, str):
+        return None
+    cls = BLOCK_TYPES.get(kind)
+    if cls is None and kind in _BUILTIN_FAMILY_MODULES:
+        importlib.import_module(_BUILTIN_FAMILY_MODULES[kind])
+        cls = BLOCK_TYPES.get(kind)
     return cls
 
 

@@ -462,8 +462,9 @@ class Replanner:
         """The least stretch factor of the window that meets the limits (1.0: none)."""
         window = self._window
         lim = cast(FloatArray, self._lim)
+        wide = cast(FloatArray, self._wide)
         active, rep = self._active, self._rep
-        if not window.within(window.parts(out, n), lim, self._wide, active, rep):
+        if not window.within(window.parts(out, n), lim, wide, active, rep):
             return 1.0
         self._check_fixed(g, data, q, t_start, t_end)
         got = self._scratch.get(n)
@@ -479,7 +480,7 @@ class Replanner:
             tk = 0.5 * (t_start + te) if self._equalize and not g.final else t_start + factor * h1
             self._kernel(self._ws, data, q, scratch, mode, t_start, tk, te, self._r_max,
                          self._no_poly, 0, -1.0)
-            return not window.within(parts, lim, self._wide, active, rep)
+            return not window.within(parts, lim, wide, active, rep)
 
         lo = 1.0
         hi = _GROWTH
