@@ -424,7 +424,7 @@ def test_help_and_import_load_nothing_heavy() -> None:
     assert out[-2:] == ["[]", "True True"]
 
 
-def test_a_fresh_process_loads_every_family(tmp_path: Path) -> None:
+def test_a_fresh_process_loads_and_rescales_every_family(tmp_path: Path) -> None:
     """A saved trajectory with trigonometric (and polynomial) blocks loads and checks in a
     new process, where nothing has imported the trig package yet (the lazy start-up of
     issue 17 once left the family unregistered: "blocks[1].kind is unknown")."""
@@ -448,6 +448,20 @@ def test_a_fresh_process_loads_every_family(tmp_path: Path) -> None:
     assert run.returncode == 0, run.stderr
     assert run.stdout.splitlines()[0] == "['polynomial', 'trigonometric'] True"
     assert "unknown" not in run.stdout + run.stderr
+    # per-interval scaling finds the producer's re-planner without the producer having
+    # run in this process (it was registered only on import of cubic.py)
+    path.write_text(cubic.to_json())
+    code = (
+        "import sys; from splinetraj.io import load_trajectory; "
+        "from splinetraj.limits import Limits, scale_to_limits; "
+        "t = load_trajectory(sys.argv[1]).trajectory; "
+        "s = scale_to_limits(t, Limits(max_velocity=0.5, max_acceleration=2.0), "
+        "method='per_interval'); print(s.info['producer'], s.t_end > t.t_end)"
+    )
+    run = subprocess.run([sys.executable, "-c", code, str(path)], capture_output=True,
+                         text=True)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.split() == ["cubic_spline", "True"]
 
 
 def test_every_public_name_resolves() -> None:

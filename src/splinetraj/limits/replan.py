@@ -7,6 +7,7 @@ function that plans again through the same via points at new times
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable, Mapping
 from typing import Any
 
@@ -21,6 +22,14 @@ Replanner = Callable[..., Trajectory]
 #: producer name -> function(times, positions, **options); each producer registers
 #: its own (cubic.py, trig/spline.py).
 _REPLANNERS: dict[str, Replanner] = {}
+
+#: The package's own producers and the module that registers each. ``import
+#: splinetraj`` imports none of them (start-up time), and a trajectory loaded from a
+#: file in a new process has not run its producer, so they are imported on demand.
+_BUILTIN_PRODUCER_MODULES = {
+    "cubic_spline": "splinetraj.cubic",
+    "trig_spline": "splinetraj.trig.spline",
+}
 
 
 def register_replanner(producer: str, function: Replanner) -> None:
@@ -50,10 +59,14 @@ def replanner_of(traj: Trajectory) -> tuple[Replanner, dict[str, Any]]:
     """The registered re-planner of `traj`'s producer and its options (a copy)."""
     producer = traj.info.get("producer")
     entry = _REPLANNERS.get(producer) if isinstance(producer, str) else None
+    if entry is None and producer in _BUILTIN_PRODUCER_MODULES:
+        importlib.import_module(_BUILTIN_PRODUCER_MODULES[producer])
+        entry = _REPLANNERS.get(producer)
     if entry is None:
+        known = sorted(set(_REPLANNERS) | set(_BUILTIN_PRODUCER_MODULES))
         raise InputError(
             f"`trajectory` cannot be re-planned with new interval times: its producer "
-            f"info['producer']={producer!r} is not one of {sorted(_REPLANNERS)} (mixed or "
+            f"info['producer']={producer!r} is not one of {known} (mixed or "
             "replanned trajectories have no single method); use method='uniform', which "
             "works for every trajectory, or register_replanner()"
         )
