@@ -1,21 +1,26 @@
-"""The single gate for user input: times, knots, boundary values and options.
+"""The single gate for user input: times, knots, boundary values, options, labels
+(unit, joint names) and the fields of saved data.
 
 Every public producer calls these functions before any arithmetic, so that a
 bad argument is reported with its name, its index and its value, and nothing
-downstream ever sees a NaN, a repeated time or a mismatched shape.
+downstream ever sees a NaN, a repeated time or a mismatched shape. Data parsed
+from files goes through :func:`field_array`, which raises
+:class:`~splinetraj.exceptions.FileFormatError` naming the field.
 """
 
 from __future__ import annotations
 
+import contextlib
 import re
 import reprlib
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator, Mapping
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .exceptions import InputError, TimeDomainError
+from .exceptions import FileFormatError, IllConditionedError, InputError, TimeDomainError, UnitError
+from .units import UNITS
 
 __all__ = [
     "as_times",
@@ -25,6 +30,12 @@ __all__ = [
     "as_finite_scalar",
     "as_time_in_domain",
     "as_ros_topic",
+    "as_bool",
+    "as_unit",
+    "as_joint_names",
+    "frozen",
+    "overflow_guard",
+    "field_array",
 ]
 
 
@@ -32,6 +43,11 @@ _short = reprlib.Repr()
 _short.maxstring = _short.maxother = 60
 _short.maxlist = _short.maxtuple = 6
 _short.maxlevel = 3
+
+
+def short_repr(value: Any) -> str:
+    """``repr`` cut to a readable length (safe for huge or deeply nested values)."""
+    return _short.repr(value)
 
 
 def _first_bad(mask: NDArray[np.bool_]) -> tuple[int, ...]:
@@ -119,6 +135,114 @@ def as_integer(value: Any, name: str, lo: int | None = None, hi: int | None = No
         rng = f"{'' if lo is None else lo}..{'' if hi is None else hi}"
         raise InputError(f"`{name}` must be in {rng}; got {k}")
     return k
+
+
+def as_bool(value: Any, name: str) -> bool:
+    """A bool (``True``/``False``, numpy's included); 0, 1, None and strings are refused."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise InputError(f"`{name}` must be True or False; got {_short.repr(value)}")
+    return bool(value)
+
+
+def as_unit(value: Any, name: str = "unit") -> str | None:
+    """A declared position unit (:data:`splinetraj.units.UNITS`) or None."""
+    if value is None:
+        return None
+    if not isinstance(value, str) or value not in UNITS:
+        allowed = ", ".join(repr(u) for u in UNITS)
+        raise UnitError(f"`{name}` must be one of {allowed} or None; got {_short.repr(value)}")
+    return value
+
+
+def as_joint_names(value: Any, n_joints: int, name: str = "joint_names") -> tuple[str, ...] | None:
+    """Joint names: None, or `n_joints` distinct non-empty strings."""
+    if value is None:
+        return None
+    if isinstance(value, (str, bytes, Mapping)) or not isinstance(value, Iterable):
+        raise InputError(f"`{name}` must be a sequence of strings; got {_short.repr(value)}")
+    names = tuple(value)
+    for i, n in enumerate(names):
+        if not isinstance(n, str) or not n.strip():
+            raise InputError(f"`{name}[{i}]` must be a non-empty string; got {_short.repr(n)}")
+    if len(names) != n_joints:
+        raise InputError(
+            f"`{name}` must have one name per joint ({n_joints}); got {len(names)}: "
+            f"{_short.repr(list(names))}"
+        )
+    if len(set(names)) != len(names):
+        dup = next(n for n in names if names.count(n) > 1)
+        raise InputError(f"`{name}` must be distinct; {dup!r} appears twice")
+    return names
+
+
+#: Deepest nesting of lists and mappings accepted in ``Trajectory.info``.
+MAX_INFO_DEPTH = 32
+
+
+class FrozenDict(dict):  # type: ignore[type-arg]
+    """A dict that refuses changes (``json.dumps`` and ``==`` with dicts still work)."""
+
+    def _refuse(self, *args: Any, **kwargs: Any) -> None:
+        raise TypeError("this mapping is read-only (part of an immutable trajectory)")
+
+    __setitem__ = __delitem__ = __ior__ = _refuse  # type: ignore[assignment]
+    clear = pop = popitem = setdefault = update = _refuse  # type: ignore[assignment]
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (FrozenDict, (dict(self),))
+
+
+class FrozenList(list):  # type: ignore[type-arg]
+    """A list that refuses changes (``==`` with lists and ``json.dumps`` still work)."""
+
+    def _refuse(self, *args: Any, **kwargs: Any) -> None:
+        raise TypeError("this list is read-only (part of an immutable trajectory)")
+
+    __setitem__ = __delitem__ = __iadd__ = __imul__ = _refuse  # type: ignore[assignment]
+    append = clear = extend = insert = pop = remove = reverse = sort = _refuse  # type: ignore
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (FrozenList, (list(self),))
+
+
+def frozen(value: Any, name: str = "info", depth: int = 0) -> Any:
+    """A deeply immutable copy of plain data: mappings become :class:`FrozenDict`,
+    lists :class:`FrozenList` (tuples stay tuples, sets become frozensets); writable
+    arrays are copied and flagged read-only. Already frozen containers are reused."""
+    if isinstance(value, (FrozenDict, FrozenList)):
+        return value  # built by this function: frozen all the way down
+    if depth > MAX_INFO_DEPTH:
+        raise InputError(f"`{name}` is nested deeper than {MAX_INFO_DEPTH} levels")
+    if isinstance(value, np.ndarray):
+        if value.flags.writeable:
+            value = value.copy()
+            value.setflags(write=False)
+        return value
+    if isinstance(value, Mapping):
+        return FrozenDict({k: frozen(v, f"{name}[{k!r}]", depth + 1) for k, v in value.items()})
+    if isinstance(value, list):
+        return FrozenList(frozen(v, f"{name}[{i}]", depth + 1) for i, v in enumerate(value))
+    if isinstance(value, tuple):
+        return tuple(frozen(v, f"{name}[{i}]", depth + 1) for i, v in enumerate(value))
+    if isinstance(value, (set, frozenset)):
+        return frozenset(value)
+    return value
+
+
+@contextlib.contextmanager
+def overflow_guard(what: str = "the knot data") -> Iterator[None]:
+    """For a producer's arithmetic on validated input: numpy's floating-point warnings
+    are silenced and Python's overflow errors become :class:`IllConditionedError`,
+    because the producer then checks its result (``Trajectory._require_finite``:
+    position..jerk finite on every segment), which is where an overflow that matters
+    shows (e.g. intervals of 1e-103 s, whose derivatives exceed 1e308)."""
+    try:
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore", under="ignore"):
+            yield
+    except (OverflowError, ZeroDivisionError, FloatingPointError) as exc:
+        raise IllConditionedError(
+            f"{what} overflow double precision ({exc}); rescale `times` or `positions`"
+        ) from None
 
 
 def check_finite(arr: NDArray[np.float64], name: str) -> None:
@@ -263,33 +387,76 @@ def as_segment_tables(
            NDArray[np.bool_]]:
     """Validate a trajectory's tables (the :class:`~splinetraj.Trajectory` constructor):
     returns read-only copies ``(breaks, blocks, segment_block, segment_index, via)``."""
-    breaks = np.asarray(breakpoints, dtype=np.float64)
+    from .segments import SegmentBlock
+
+    breaks = as_times(breakpoints, "breakpoints")
     n_seg = breaks.shape[0] - 1
-    if breaks.ndim != 1 or n_seg < 1:
-        raise InputError(f"`breakpoints` must be 1-D with >= 2 entries; got {breaks.shape}")
-    if not np.all(np.isfinite(breaks)) or np.any(np.diff(breaks) <= 0):
-        raise InputError("`breakpoints` must be finite and strictly increasing")
-    seg_block = np.asarray(segment_block, dtype=np.intp)
-    seg_index = np.asarray(segment_index, dtype=np.intp)
-    if seg_block.shape != (n_seg,) or seg_index.shape != (n_seg,):
-        raise InputError("`segment_block` and `segment_index` need one entry per segment")
+    if isinstance(blocks, (str, bytes, Mapping)) or not isinstance(blocks, Iterable):
+        raise InputError(f"`blocks` must be a sequence of segment blocks; got {_short.repr(blocks)}")
     blocks = tuple(blocks)
-    if not blocks or len({b.n_joints for b in blocks}) != 1:
-        raise InputError("`blocks` must be non-empty and agree on the number of joints")
+    if not blocks or not all(isinstance(b, SegmentBlock) for b in blocks):
+        raise InputError("`blocks` must be a non-empty sequence of segment blocks")
+    if len({b.n_joints for b in blocks}) != 1:
+        raise InputError(
+            f"`blocks` must agree on the number of joints; got {[b.n_joints for b in blocks]}"
+        )
+    seg_block = _index_array(segment_block, "segment_block", n_seg, len(blocks))
+    seg_index = _index_array(segment_index, "segment_index", n_seg, None)
     for k, b in enumerate(blocks):
-        sel = seg_index[seg_block == k]
-        if sel.size and (sel.min() < 0 or sel.max() >= b.n_segments):
-            raise InputError(f"`segment_index` out of range for block {k}")
+        over = (seg_block == k) & (seg_index >= b.n_segments)
+        if over.any():
+            i = int(np.argmax(over))
+            raise InputError(
+                f"`segment_index[{i}]`={int(seg_index[i])} is out of range for block {k} "
+                f"({b.n_segments} segments)"
+            )
     if via is None:
         via_arr = np.ones(n_seg + 1, dtype=bool)
     else:
-        via_arr = np.asarray(via, dtype=bool)
-        if via_arr.shape != (n_seg + 1,):
-            raise InputError("`via` needs one entry per breakpoint")
+        via_arr = np.asarray(via)
+        if via_arr.dtype != np.bool_ or via_arr.shape != (n_seg + 1,):
+            raise InputError(
+                f"`via` must be {n_seg + 1} booleans (one per breakpoint); got "
+                f"{via_arr.dtype} data of shape {via_arr.shape}"
+            )
     out = [breaks.copy(), seg_block.copy(), seg_index.copy(), via_arr.copy()]
     for arr in out:
         arr.setflags(write=False)
     return out[0], blocks, out[1], out[2], out[3]
+
+
+def as_labels(
+    method: Any, info: Any, scalar_joint: Any, unit: Any, joint_names: Any, n_joints: int
+) -> tuple[str, Any, bool, str | None, tuple[str, ...] | None]:
+    """Validate a trajectory's `method` (a string), `info` (a mapping or None),
+    `scalar_joint` (a bool, True for one joint only), `unit` and `joint_names`."""
+    if not isinstance(method, str):
+        raise InputError(f"`method` must be a string; got {_short.repr(method)}")
+    if info is not None and not isinstance(info, Mapping):
+        raise InputError(f"`info` must be a mapping; got {type(info).__name__}")
+    scalar = as_bool(scalar_joint, "scalar_joint")
+    if scalar and n_joints != 1:
+        raise InputError(
+            f"`scalar_joint` is True but the blocks have {n_joints} joints (results drop "
+            "the joint axis only for one joint)"
+        )
+    return method, info, scalar, as_unit(unit), as_joint_names(joint_names, n_joints)
+
+
+def _index_array(value: Any, name: str, n: int, upper: int | None) -> NDArray[np.intp]:
+    """`n` integer indices in ``0..upper-1`` (``upper`` None: no upper bound)."""
+    arr = np.asarray(value)
+    if arr.dtype.kind not in "iu" or arr.shape != (n,):
+        raise InputError(
+            f"`{name}` must be {n} integers (one per segment); got {arr.dtype} data of "
+            f"shape {arr.shape}"
+        )
+    bad = arr < 0 if upper is None else (arr < 0) | (arr >= upper)
+    if bad.any():
+        i = int(np.argmax(bad))
+        rng = "must be >= 0" if upper is None else f"must be in 0..{upper - 1}"
+        raise InputError(f"`{name}[{i}]` {rng}; got {int(arr[i])}")
+    return arr.astype(np.intp)
 
 
 def as_sample_times(
@@ -430,3 +597,78 @@ def as_ros_topic(value: Any, name: str = "topic") -> str:
             f"got {value!r}"
         )
     return value
+
+
+# ============================================================ file fields
+_KINDS = {"float": "fiu", "int": "iu", "bool": "b"}
+_WORDS = {"float": "numbers", "int": "integers", "bool": "true/false values"}
+
+
+def _problem(value: Any, name: str, kind: str, depth: int = 0) -> str | None:
+    """The first element of nested lists `value` that is not of `kind`, or a ragged
+    row, as a message naming its index; None if there is none (error path only)."""
+    if depth > MAX_INFO_DEPTH:
+        return f"field `{name.split('[')[0]}`: nested deeper than {MAX_INFO_DEPTH} levels"
+    if isinstance(value, (list, tuple)):
+        if len({isinstance(v, (list, tuple)) for v in value}) > 1:
+            return f"field `{name}`: mixes lists and single values"
+        lengths = {len(v) for v in value if isinstance(v, (list, tuple))}
+        if len(lengths) > 1:
+            return f"field `{name}`: rows of different lengths {sorted(lengths)[:4]}"
+        for i, v in enumerate(value):
+            msg = _problem(v, f"{name}[{i}]", kind, depth + 1)
+            if msg:
+                return msg
+        return None
+    if kind == "bool":
+        ok = isinstance(value, bool)
+    elif isinstance(value, bool):
+        ok = False
+    elif kind == "int":
+        ok = isinstance(value, int) and abs(value) < 2**62
+    else:
+        ok = isinstance(value, float) or (isinstance(value, int) and abs(value) < 2**1023)
+    if ok:
+        return None
+    if kind != "bool" and isinstance(value, int) and not isinstance(value, bool):
+        return f"field `{name}`: a {len(str(abs(value)))}-digit integer is out of range"
+    want = {"float": "a number", "int": "an integer", "bool": "true or false"}[kind]
+    return f"field `{name}`: expected {want}; got {_short.repr(value)}"
+
+
+def field_array(
+    value: Any, name: str, *, kind: str = "float", ndim: int | None = None
+) -> NDArray[Any]:
+    """A rectangular array of `kind` (``'float'``: finite numbers; ``'int'``;
+    ``'bool'``) from parsed file data, or :class:`FileFormatError` naming the field
+    and the first bad element (a string, null, a huge integer, NaN or infinity, a
+    ragged row, too deep nesting)."""
+    if not isinstance(value, (list, tuple)):
+        raise FileFormatError(
+            f"field `{name}`: expected a list of {_WORDS[kind]}; got {_short.repr(value)}"
+        )
+    try:
+        arr: NDArray[Any] | None = np.asarray(value)
+    except (TypeError, ValueError, OverflowError, RecursionError):
+        arr = None
+    if arr is None or arr.dtype.kind not in _KINDS[kind] or (arr.size == 0 and kind != "float"):
+        if arr is not None and arr.size == 0:
+            arr = arr.astype(np.intp if kind == "int" else bool)
+        else:
+            raise FileFormatError(
+                _problem(value, name, kind)
+                or f"field `{name}`: expected a rectangular list of {_WORDS[kind]}"
+            )
+    if ndim is not None and arr.ndim != ndim:
+        raise FileFormatError(
+            f"field `{name}`: expected {ndim} nested level(s) of lists; got shape {arr.shape}"
+        )
+    if kind == "int" and arr.size and np.abs(arr).max() >= 2**62:
+        raise FileFormatError(_problem(value, name, kind) or f"field `{name}`: out of range")
+    if kind == "float":
+        arr = arr.astype(np.float64)
+        bad = ~np.isfinite(arr)
+        if bad.any():
+            idx = "".join(f"[{int(i)}]" for i in np.argwhere(bad)[0])
+            raise FileFormatError(f"field `{name}{idx}`: non-finite value {fmt(arr[bad][0])}")
+    return arr

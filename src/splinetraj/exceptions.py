@@ -18,6 +18,7 @@ __all__ = [
     "LimitsError",
     "InfeasibleLimitsError",
     "FileFormatError",
+    "UnitError",
     "SplinetrajWarning",
     "UnlimitedQuantityWarning",
     "CompiledKernelsWarning",
@@ -68,6 +69,12 @@ class InfeasibleLimitsError(SplinetrajError, RuntimeError):
 
 class FileFormatError(InputError):
     """A file is malformed; the message names the file, the line or field and the rule."""
+
+
+class UnitError(InputError):
+    """Two declared position units that cannot be converted into each other (e.g. a
+    trajectory in m checked against limits in rad), or a unit that is not one of
+    :data:`splinetraj.units.UNITS`; the message names both units."""
 
 
 class SplinetrajWarning(UserWarning):

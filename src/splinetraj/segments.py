@@ -30,6 +30,7 @@ from numpy.typing import NDArray
 from . import _kernels
 from ._quadrature import gauss_legendre
 from ._subcells import subcell_bounds
+from ._validation import field_array
 from .exceptions import InputError
 
 __all__ = [
@@ -389,7 +390,10 @@ class PolynomialBlock(SegmentBlock):
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> PolynomialBlock:
-        return cls(np.array(data["coefficients"], dtype=np.float64))
+        c = field_array(data.get("coefficients"), "coefficients", ndim=3)
+        if 0 in c.shape:
+            raise ValueError(f"coefficients must be non-empty; got shape {c.shape}")
+        return cls(c)
 
 
 

@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _kernels
-from ._outputs import Samples, TrajectoryOutputs
+from ._outputs import Samples, TrajectoryOutputs, check_segments_finite
 from ._pieces import Flat, Pieces, flatten, knot_window, splice_end
 from ._pieces import splice as splice_pieces
 from ._validation import (
@@ -32,6 +32,7 @@ from ._validation import (
     as_finite_scalar,
     as_float_array,
     as_integer,
+    as_labels,
     as_sample_times,
     as_segment_tables,
     as_segment_times,
@@ -39,6 +40,7 @@ from ._validation import (
     as_state_out,
     as_time,
     fmt,
+    frozen,
 )
 from .exceptions import InputError, TimeDomainError
 from .segments import PolynomialBlock, SegmentBlock, evaluate_blocks, readonly
@@ -72,6 +74,12 @@ class Trajectory(TrajectoryOutputs):
         Producer-specific read-only data (e.g. the extra knots of a cubic).
     scalar_joint : bool
         True when results drop the joint axis (knots were given as 1-D).
+    unit : {'rad', 'deg', 'm'}, optional
+        The position unit, if declared (:mod:`splinetraj.units`); derivatives are in
+        unit/s**r. Checks and scalings against limits in another declared unit convert
+        rad <-> deg exactly and refuse any other pair.
+    joint_names : sequence of str, optional
+        One distinct name per joint, if declared (reports, errors and files use them).
 
     Notes
     -----
@@ -94,7 +102,8 @@ class Trajectory(TrajectoryOutputs):
     (2,)
     """
 
-    __slots__ = ("_flat_", "_pieces_", "_method", "_info", "_scalar_joint", "_n_joints")
+    __slots__ = ("_flat_", "_pieces_", "_method", "_info", "_scalar_joint", "_n_joints",
+                 "_unit", "_joint_names")
 
     def __init__(
         self,
@@ -107,12 +116,13 @@ class Trajectory(TrajectoryOutputs):
         method: str = "custom",
         info: Mapping[str, Any] | None = None,
         scalar_joint: bool = False,
+        unit: str | None = None,
+        joint_names: Sequence[str] | None = None,
     ) -> None:
+        tables = as_segment_tables(breakpoints, blocks, segment_block, segment_index, via)
         self._set(
-            *as_segment_tables(breakpoints, blocks, segment_block, segment_index, via),
-            method,
-            info,
-            scalar_joint,
+            *tables,
+            *as_labels(method, info, scalar_joint, unit, joint_names, tables[1][0].n_joints),
         )
 
     def _set(
@@ -125,14 +135,18 @@ class Trajectory(TrajectoryOutputs):
         method: str,
         info: Mapping[str, Any] | None,
         scalar_joint: bool,
+        unit: str | None = None,
+        joint_names: tuple[str, ...] | None = None,
         single: bool | None = None,
     ) -> None:
         self._flat_: Flat | None = Flat(breaks, blocks, seg_block, seg_index, via, single)
         self._pieces_: Pieces | None = None
         self._method = str(method)
-        self._info = MappingProxyType(dict(info or {}))
+        self._info = frozen(info or {})  # deeply read-only, options included
         self._scalar_joint = bool(scalar_joint)
         self._n_joints = blocks[0].n_joints
+        self._unit = unit
+        self._joint_names = joint_names
 
     # A flat segment table, or (made by `splice`) pieces of the tables of others,
     # flattened on first use by evaluation (see `_pieces`).
@@ -165,11 +179,13 @@ class Trajectory(TrajectoryOutputs):
         method: str,
         info: Mapping[str, Any] | None,
         scalar_joint: bool,
+        unit: str | None = None,
+        joint_names: tuple[str, ...] | None = None,
     ) -> Trajectory:
         """Producers' constructor: one block holding every segment in order, inputs
         already validated by the producer (no checks, no copies: `breaks` and the arrays
         in `info` must be fresh arrays that nobody else holds; they are flagged
-        read-only)."""
+        read-only; `unit` and `joint_names` validated)."""
         for val in (info or {}).values():
             if isinstance(val, np.ndarray):
                 val.setflags(write=False)
@@ -184,6 +200,8 @@ class Trajectory(TrajectoryOutputs):
             method,
             info,
             scalar_joint,
+            unit,
+            joint_names,
             single=True,
         )
         return self
@@ -196,6 +214,8 @@ class Trajectory(TrajectoryOutputs):
         coefficients: ArrayLike,
         *,
         method: str = "polynomial",
+        unit: str | None = None,
+        joint_names: Sequence[str] | None = None,
     ) -> Trajectory:
         """A trajectory from polynomial coefficients in local time.
 
@@ -204,6 +224,15 @@ class Trajectory(TrajectoryOutputs):
         breakpoints : (n_segments + 1,) array, seconds.
         coefficients : (n_segments, degree + 1) or (n_segments, degree + 1, n_joints) array
             ``coefficients[i, k]`` multiplies ``(t - t_i)**k`` on segment ``i``.
+        unit, joint_names : optional
+            As in the class parameters.
+
+        Raises
+        ------
+        InputError
+            Bad breakpoints, shapes, non-finite coefficients, labels.
+        IllConditionedError
+            Coefficients whose position..jerk overflow on their segments.
 
         Examples
         --------
@@ -226,9 +255,11 @@ class Trajectory(TrajectoryOutputs):
         check_finite(c, "coefficients")
         # `breaks` is a fresh validated copy (as_times); the coefficients are copied so
         # that the caller's array is not flagged read-only.
-        return cls._trusted(
-            breaks, PolynomialBlock(c.copy()), method=method, info=None, scalar_joint=scalar
-        )
+        labels = as_labels(method, None, scalar, unit, joint_names, c.shape[2])
+        traj = cls._trusted(breaks, PolynomialBlock(c.copy()), method=labels[0], info=None,
+                            scalar_joint=scalar, unit=labels[3], joint_names=labels[4])
+        traj._require_finite("`coefficients`")
+        return traj
 
     # ------------------------------------------------------------ properties
     @property
@@ -301,6 +332,16 @@ class Trajectory(TrajectoryOutputs):
         return self._scalar_joint
 
     @property
+    def unit(self) -> str | None:
+        """The declared position unit (``'rad'``, ``'deg'``, ``'m'``) or None."""
+        return self._unit
+
+    @property
+    def joint_names(self) -> tuple[str, ...] | None:
+        """The declared joint names (one per joint) or None."""
+        return self._joint_names
+
+    @property
     def method(self) -> str:
         return self._method
 
@@ -330,9 +371,10 @@ class Trajectory(TrajectoryOutputs):
         return self._seg_index
 
     def __repr__(self) -> str:
+        unit = f", unit={self._unit!r}" if self._unit is not None else ""
         return (
             f"Trajectory(method={self._method!r}, n_joints={self._n_joints}, "
-            f"n_segments={self.n_segments}, t=[{self.t_start:g}, {self.t_end:g}] s)"
+            f"n_segments={self.n_segments}, t=[{self.t_start:g}, {self.t_end:g}] s{unit})"
         )
 
     # ------------------------------------------------------------ evaluation
@@ -572,49 +614,6 @@ class Trajectory(TrajectoryOutputs):
             return pieces.segment_state(as_integer(index, "index", 1, n) - 1, None, m)
         return pieces.segment_state(as_integer(index, "index", 0, n - 1), 0.0, m)
 
-    # ------------------------------------------------------------ conversion
-    def time_scaled(self, factor: float) -> Trajectory:
-        """The same path traversed `factor` times slower (``factor > 1``: slower).
-
-        Breakpoints become ``t_0 + factor * (t_i - t_0)``; derivative ``r`` is
-        divided by ``factor**r`` (velocity 1/k, acceleration 1/k**2, jerk 1/k**3).
-        ``info`` keeps only ``'producer'`` and ``'options'`` (they describe the
-        original plan) and records the cumulative factor as ``'time_stretch'``;
-        values derived from the old timing are dropped rather than left stale.
-
-        Examples
-        --------
-        >>> from splinetraj import cubic_spline
-        >>> traj = cubic_spline([0, 1, 2], [0, 1, 0])
-        >>> slow = traj.time_scaled(2.0)
-        >>> slow.duration, float(slow.evaluate(2.0))
-        (4.0, 1.0)
-        >>> float(slow.evaluate(0.0, 2) / traj.evaluate(0.0, 2))
-        0.25
-        """
-        k = as_finite_scalar(factor, "factor", positive=True)
-        t0 = self._breaks[0]
-        return Trajectory(
-            t0 + k * (self._breaks - t0),
-            [b.scale_time(k) for b in self._blocks],
-            self._seg_block,
-            self._seg_index,
-            via=self._via,
-            method=self._method,
-            info=self._stretched_info(k),
-            scalar_joint=self._scalar_joint,
-        )
-
-    def _stretched_info(self, k: float) -> dict[str, Any]:
-        """`info` of a `time_scaled` copy: values derived from the old timing (knot
-        derivatives, costs, time scales) would be stale, so only the producer and its
-        options are kept, with the cumulative stretch factor."""
-        info: dict[str, Any] = {
-            key: self._info[key] for key in ("producer", "options") if key in self._info
-        }
-        info["time_stretch"] = k * float(self._info.get("time_stretch", 1.0))
-        return info
-
     # ------------------------------------------------------------ splice
     def splice(
         self,
@@ -664,9 +663,11 @@ class Trajectory(TrajectoryOutputs):
         if sh < 0.0:
             raise InputError(f"`shift` must be >= 0 s; got {shift!r}")
         start, start_via, end = splice_end(pieces, t_new, sh)
+        check_segments_finite(block, np.diff(t_new), "the new segments", self.joint_label)
         return self._splice_window(
-            block, readonly(np.array(t_new)), t_new, start, start_via, end, sh, str(method),
-            dict(info or {}),
+            block, readonly(np.array(t_new)), t_new, start, start_via, end, sh,
+            as_labels(method, info, False, None, None, block.n_joints)[0],
+            dict(frozen(info or {})),
         )
 
     def _splice_window(
@@ -677,7 +678,9 @@ class Trajectory(TrajectoryOutputs):
         once per via point): old segments ``0..start-1`` (the last cut at ``times[0]``
         unless that is breakpoint `start`, whose via flag is `start_via`), the block
         over `times` (also the read-only array `breaks`, kept), the old segments from
-        breakpoint `end` on, `shift` s later. Unchecked; `info` is kept, not copied."""
+        breakpoint `end` on, `shift` s later. Unchecked; `info` is kept, not copied (its
+        values must be immutable: the mapping is read-only). Unit and joint names are
+        this trajectory's."""
         new, flat = splice_pieces(
             self._pieces(), block, breaks, times, start, start_via, end, shift
         )
@@ -688,6 +691,8 @@ class Trajectory(TrajectoryOutputs):
         obj._info = MappingProxyType(info)
         obj._scalar_joint = self._scalar_joint
         obj._n_joints = self._n_joints
+        obj._unit = self._unit
+        obj._joint_names = self._joint_names
         return obj
 
     def _knot_window(self, k: int, m: int) -> tuple[Any, ...]:

@@ -56,6 +56,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._quadrature import gauss_legendre
+from .._validation import field_array
 from ..exceptions import IllConditionedError, InputError
 from ..segments import SegmentBlock, readonly, register_block
 from ._eval_kernels import (
@@ -436,10 +437,10 @@ class TrigonometricBlock(SegmentBlock):
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> TrigonometricBlock:
         return cls(
-            np.array(data["theta"], dtype=np.float64),
-            np.array(data["time_scale"], dtype=np.float64),
-            np.array(data["order"], dtype=np.intp),
-            np.array(data["coefficients"], dtype=np.float64),
+            field_array(data.get("theta"), "theta", ndim=1),
+            field_array(data.get("time_scale"), "time_scale", ndim=1),
+            field_array(data.get("order"), "order", kind="int", ndim=1),
+            field_array(data.get("coefficients"), "coefficients", ndim=3),
         )
 
     def cost(
