@@ -618,7 +618,7 @@ def test_check_with_urdf_and_robots(capsys: pytest.CaptureFixture[str], tmp_path
     assert rc == 0, out
     assert f"limits: URDF {urdf}, joints matched by name" in out
     assert "converted URDF limits rad -> deg (x 180/pi)" in out
-    assert "not checked (no limit given): position of joint 0; acceleration; jerk" in out
+    assert "not checked (no limit given): position of joint 0 (shoulder_pan_joint); acceleration; jerk" in out
     tight = _urdf_for_two(tmp_path, 'lower="-1.0" upper="0"')
     rc, out, _ = run(capsys, "check", two_file, "--limits", tight)
     assert rc == 1 and "position of joint 1" in out

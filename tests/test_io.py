@@ -339,7 +339,7 @@ def test_load_errors(tmp_path: Path) -> None:
     d = traj.to_dict()
     d["joint_names"] = ["a", "b"]
     p = _write(tmp_path, "n.json", json.dumps(d))
-    with pytest.raises(FileFormatError, match=r"n.json: field `joint_names`: expected 1 names"):
+    with pytest.raises(FileFormatError, match=r"n.json: .*field `joint_names`: .*one name per joint \(1\)"):
         load_trajectory(p)
     d = traj.to_dict()
     d["unit"] = "mm"

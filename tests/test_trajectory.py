@@ -250,7 +250,7 @@ def test_constructor_validation():
     blk = PolynomialBlock(np.zeros((2, 4, 1)))
     with pytest.raises(InputError, match="strictly increasing"):
         Trajectory([0.0, 1.0, 1.0], [blk], [0, 0], [0, 1])
-    with pytest.raises(InputError, match="one entry per segment"):
+    with pytest.raises(InputError, match="one per segment"):
         Trajectory([0.0, 1.0, 2.0], [blk], [0], [0])
     with pytest.raises(InputError, match="out of range"):
         Trajectory([0.0, 1.0, 2.0], [blk], [0, 0], [0, 5])

@@ -280,8 +280,8 @@ def test_check_says_what_urdf_limits_leave_unchecked(tmp_path: Path) -> None:
     traj = cubic_spline([0.0, 1.0, 2.0], [[0.0, 0.0], [1.0, 50.0], [0.0, 100.0]])
     report = check_limits(traj, lim)
     assert report.ok
-    assert report.unchecked == ("position of joint 1", "velocity of joint 1", "acceleration",
-                                "jerk")
+    assert report.unchecked == ("position of joint 1 (spin)", "velocity of joint 1 (spin)",
+                                "acceleration", "jerk")
     assert "not checked (no limit given): position of joint 1; velocity of joint 1; " \
            "acceleration; jerk" in report.summary()
     assert float(report.ratios["position"][:, 1].max()) == 0.0

@@ -282,7 +282,12 @@ class TrajectoryOutputs:
         :func:`check_segments_finite`)."""
         breaks, seg_block, seg_index = self.breakpoints, self.segment_block, self.segment_index
         h = np.diff(breaks)
-        for k, block in enumerate(self.blocks):
+        blocks = self.blocks
+        if len(blocks) == 1:  # every segment in the one block (the producers' case)
+            check_segments_finite(blocks[0], h, source, self.joint_label, rows=seg_index,
+                                  segments=np.arange(h.size), breaks=breaks)
+            return
+        for k, block in enumerate(blocks):
             segs = np.flatnonzero(seg_block == k)
             if segs.size:
                 check_segments_finite(block, h[segs], source, self.joint_label,
@@ -461,6 +466,17 @@ def check_segments_finite(
     `source` names the cause in the message; `label(j)` names joint ``j``; `segments`
     and `breaks` give the segments' indices and times in the trajectory.
     """
+    if isinstance(block, PolynomialBlock) and lengths.size:
+        # |derivative r <= 3| <= (deg + 1) max|c| deg**3 max(h, 1)**deg: finite when small
+        # (over all of the block's rows when `rows` are as many: a bound all the same)
+        c = block.coefficients
+        c = c if rows is None or rows.size == c.shape[0] else c[rows]
+        deg = max(c.shape[1] - 1, 1)
+        with np.errstate(over="ignore", invalid="ignore"):
+            top = max(float(c.max()), -float(c.min()))
+            bound = top * (deg + 1) * deg**3 * max(float(lengths.max()), 1.0) ** deg
+        if bound < 1e300:  # False for NaN and inf
+            return
     idx = np.arange(lengths.size, dtype=np.intp) if rows is None else rows
     two = np.repeat(idx, 2)
     x = np.zeros(two.size)

@@ -9,6 +9,7 @@ segments are then cubic (or quintic) Hermite polynomials in local time.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -16,7 +17,15 @@ from scipy.linalg import lapack, solve_banded
 
 from . import _kernels
 from ._hermite import hermite_unit
-from ._validation import as_boundary, as_choice, as_knots, as_times
+from ._validation import (
+    as_boundary,
+    as_choice,
+    as_joint_names,
+    as_knots,
+    as_times,
+    as_unit,
+    overflow_guard,
+)
 from .exceptions import InputError
 from .limits.replan import register_replanner
 from .segments import PolynomialBlock
@@ -39,6 +48,8 @@ def cubic_spline(
     start_acceleration: ArrayLike | None = None,
     end_acceleration: ArrayLike | None = None,
     acceleration_method: str = "quintic_ends",
+    unit: str | None = None,
+    joint_names: Sequence[str] | None = None,
 ) -> Trajectory:
     """Clamped cubic spline through via points (paper eqs 1-3).
 
@@ -73,6 +84,11 @@ def cubic_spline(
           knots are in ``info['extra_knot_times']`` and
           ``info['extra_knot_positions']`` and are not via points
           (``knot_times`` lists only the given knots).
+    unit : {'rad', 'deg', 'm'}, optional
+        The position unit, recorded on the trajectory (checks against limits in
+        another declared unit convert rad <-> deg or refuse; :mod:`splinetraj.units`).
+    joint_names : sequence of str, optional
+        One distinct name per joint, recorded on the trajectory (reports, files).
 
     Returns
     -------
@@ -87,7 +103,10 @@ def cubic_spline(
         Non-increasing, repeated or non-finite times; NaN or infinite positions
         or boundary values; mismatched shapes; fewer than two knots; only one of
         the end accelerations; an unknown `acceleration_method` (checked whether or
-        not end accelerations are given).
+        not end accelerations are given); an unknown unit, wrong joint names.
+    IllConditionedError
+        Knot data whose velocity..jerk overflow double precision (e.g. intervals of
+        1e-103 s).
 
     Notes
     -----
@@ -117,6 +136,7 @@ def cubic_spline(
     v0 = as_boundary(start_velocity, nj, "start_velocity")
     vn = as_boundary(end_velocity, nj, "end_velocity")
     method = as_choice(acceleration_method, "acceleration_method", ACCELERATION_METHODS)
+    labels = (as_unit(unit), as_joint_names(joint_names, nj))
     if (start_acceleration is None) != (end_acceleration is None):
         missing = "end_acceleration" if end_acceleration is None else "start_acceleration"
         raise InputError(
@@ -125,11 +145,12 @@ def cubic_spline(
         )
     options: dict[str, object] = {"start_velocity": v0.tolist(), "end_velocity": vn.tolist()}
     if start_acceleration is None or end_acceleration is None:  # both None, by the check above
-        v = _clamped_velocities(t, q, v0, vn)
-        coeffs = _cubic_hermite(t, q, v)
+        with overflow_guard():  # the result is checked for finiteness
+            v = _clamped_velocities(t, q, v0, vn)
+            coeffs = _cubic_hermite(t, q, v)
         return _polynomial_trajectory(
             t, coeffs, "cubic", scalar, {"producer": "cubic_spline", "options": options,
-                                         "knot_velocities": v}
+                                         "knot_velocities": v}, labels
         )
     a0 = as_boundary(start_acceleration, nj, "start_acceleration")
     an = as_boundary(end_acceleration, nj, "end_acceleration")
@@ -138,7 +159,9 @@ def cubic_spline(
         acceleration_method=method,
     )
     make = _quintic_ends if method == "quintic_ends" else _extra_knots
-    return make(t, q, v0, vn, a0, an, scalar, {"producer": "cubic_spline", "options": options})
+    with overflow_guard():
+        return make(t, q, v0, vn, a0, an, scalar,
+                    {"producer": "cubic_spline", "options": options}, labels)
 
 
 # --------------------------------------------------------------------- helpers
@@ -148,16 +171,21 @@ def _polynomial_trajectory(
     method: str,
     scalar: bool,
     info: dict[str, object],
+    labels: tuple[str | None, tuple[str, ...] | None],
     via: NDArray[np.bool_] | None = None,
 ) -> Trajectory:
-    return Trajectory._trusted(
+    traj = Trajectory._trusted(
         breaks,  # a fresh array made by this module (as_times copies the user's)
         PolynomialBlock(coeffs),
         via=via,
         method=method,
         info=info,
         scalar_joint=scalar,
+        unit=labels[0],
+        joint_names=labels[1],
     )
+    traj._require_finite("the knot data (`times`, `positions`, boundary values)")
+    return traj
 
 
 def _clamped_velocities(
@@ -216,6 +244,7 @@ def _quintic_ends(
     an: FloatArray,
     scalar: bool,
     producer_info: dict[str, object],
+    labels: tuple[str | None, tuple[str, ...] | None],
 ) -> Trajectory:
     h = np.diff(t)
     n = h.size
@@ -259,6 +288,7 @@ def _quintic_ends(
         "cubic_quintic_ends",
         scalar,
         {**producer_info, "knot_velocities": v, "start_acceleration": a0, "end_acceleration": an},
+        labels,
     )
 
 
@@ -405,6 +435,7 @@ def _extra_knots(
     an: FloatArray,
     scalar: bool,
     producer_info: dict[str, object],
+    labels: tuple[str | None, tuple[str, ...] | None],
 ) -> Trajectory:
     n = t.size - 1
     nj = q.shape[1]
@@ -484,6 +515,7 @@ def _extra_knots(
             "start_acceleration": a0,
             "end_acceleration": an,
         },
+        labels,
         via=via,
     )
 

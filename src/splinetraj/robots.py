@@ -1,4 +1,7 @@
-"""Published joint limits of common arms, as :class:`~splinetraj.limits.Limits` (radians).
+"""Published joint limits of common arms, as :class:`~splinetraj.limits.Limits` declared in
+radians (``unit="rad"``: a trajectory declared in degrees is checked against them converted
+exactly, one declared in metres is refused; one without a declared unit is taken to be in
+radians).
 
 Values are copied from the manufacturers' documents named next to each constant;
 check them against the documentation of your robot's firmware version before
@@ -31,6 +34,7 @@ FRANKA_PANDA = Limits(
     max_acceleration=[15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0],
     max_jerk=[7500.0, 3750.0, 5000.0, 6250.0, 7500.0, 10000.0, 10000.0],
     joint_names=[f"panda_joint{k}" for k in range(1, 8)],
+    unit="rad",
 )
 
 #: Universal Robots UR5e, 6 joints. Sources: Universal Robots, "UR5e Technical
@@ -54,6 +58,7 @@ UR5E = Limits(
     max_velocity=[math.pi] * 6,
     joint_names=["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint",
                  "wrist_2_joint", "wrist_3_joint"],
+    unit="rad",
 )
 
 #: The robots by the names ``--limits`` accepts.

@@ -341,7 +341,9 @@ def read_urdf_limits(
                     "nothing is converted for it"
                 )
     values = [_joint_limits(p, j) for j in selected]
-    return {
+    kinds = {j.type == "prismatic" for j in selected}
+    return {  # one declared unit when the joints share one (rad, or m for prismatic)
+        "unit": None if len(kinds) > 1 else ("m" if True in kinds else "rad"),
         "joint_names": [j.name for j in selected],
         "min_position": [v[0] for v in values],
         "max_position": [v[1] for v in values],

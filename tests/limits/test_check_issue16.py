@@ -62,7 +62,7 @@ def test_unlimited_acceleration_warns_and_shrink_default_is_the_same() -> None:
     q = 0.1 * np.array([[0.0] * 6, [1.0, -1.0, 1.0, 0.5, 0.2, 0.0],
                         [1.5, -0.5, 0.2, 0.0, 0.0, 1.0], [0.0] * 6])
     traj = cubic_spline(t, q)  # slow: uniform could speed it up
-    with pytest.warns(UnlimitedQuantityWarning, match=r"acceleration of joint 0, joint 1"):
+    with pytest.warns(UnlimitedQuantityWarning, match=r"acceleration of joint 0 \(shoulder_pan_joint\), joint 1"):
         out = scale_to_limits(traj, UR5E)
     assert out.duration == traj.duration
     with pytest.warns(UnlimitedQuantityWarning):

@@ -37,7 +37,10 @@ class Violation:
         negative excursion), position unit / s**r.
     ratio : float
         ``value / limit`` (> 1; for positions: the excursion from the centre of the
-        range over the half range). ``ratio - 1`` is the relative excess.
+        range over the half range). ``ratio - 1`` is the relative excess; ``inf`` for
+        a NaN or infinite value (which never passes).
+    joint_name : str or None
+        The joint's name, when the trajectory or the limits declare names.
     """
 
     quantity: str
@@ -47,10 +50,12 @@ class Violation:
     value: float
     limit: float
     ratio: float
+    joint_name: str | None = None
 
     def __str__(self) -> str:
+        who = f"joint {self.joint}" + (f" ({self.joint_name})" if self.joint_name else "")
         return (
-            f"{self.quantity} of joint {self.joint} is {self.value:.6g} at t={self.time:.6g} s "
+            f"{self.quantity} of {who} is {self.value:.6g} at t={self.time:.6g} s "
             f"(segment {self.segment}); limit {self.limit:.6g}, ratio {self.ratio:.4f}"
         )
 
@@ -68,6 +73,8 @@ class LimitsCheck:
     ratios : mapping quantity -> (n_segments, n_joints) array
         Fraction of the limit used (1 = at the limit); the margin is ``1 - ratio``.
     limits : Limits
+        The limits as checked: in the trajectory's unit and joint order
+        (:meth:`Limits.for_trajectory`).
     rtol : float
         A ratio above ``1 + rtol`` is a violation.
     """
@@ -96,14 +103,19 @@ class LimitsCheck:
         lines = []
         status = "OK" if self.ok else f"{len(self.violations)} violation(s)"
         lines.append(f"limits check: {status} (largest ratio {self.max_ratio():.4f})")
-        lines.append(f"{'quantity':<13}{'joint':>5}{'min':>13}{'max':>13}{'ratio':>9}")
+        names = self.limits.joint_names
+        if self.limits.unit:
+            lines[0] += f"; values in {self.limits.unit}, {self.limits.unit}/s^r"
+        width = max([5] + [len(n) + 1 for n in names or ()])
+        lines.append(f"{'quantity':<13}{'joint':>{width}}{'min':>13}{'max':>13}{'ratio':>9}")
         for q, ext in self.extremes.items():
             ratio = self.ratios[q].max(axis=0)
             lo, hi = ext.min_value.min(axis=0), ext.max_value.max(axis=0)
             for j in range(ratio.size):
                 flag = "  !" if ratio[j] > 1.0 + self.rtol else ""
+                who = names[j] if names else str(j)
                 lines.append(
-                    f"{q:<13}{j:>5}{lo[j]:>13.6g}{hi[j]:>13.6g}{ratio[j]:>9.4f}{flag}"
+                    f"{q:<13}{who:>{width}}{lo[j]:>13.6g}{hi[j]:>13.6g}{ratio[j]:>9.4f}{flag}"
                 )
         unchecked = self.unchecked
         if unchecked:
@@ -135,7 +147,7 @@ def _unlimited(limits: Limits, n_joints: int | None) -> tuple[str, ...]:
             out.append(q)
         elif n_joints is not None:
             free = np.flatnonzero(~np.isfinite(np.broadcast_to(hi, (n_joints,))))
-            out += [f"{q} of joint {int(j)}" for j in free]
+            out += [f"{q} of {limits.joint_label(int(j))}" for j in free]
     return tuple(out)
 
 
@@ -175,8 +187,11 @@ def check_limits(trajectory: Trajectory, limits: Limits, *, rtol: float = 1e-12)
     Raises
     ------
     LimitsError
-        If `limits` is not a :class:`Limits` or has per-joint entries for another
-        number of joints.
+        If `limits` is not a :class:`Limits`, has per-joint entries for another
+        number of joints, or lacks a joint the trajectory names.
+    UnitError
+        Trajectory and limits declare different units other than rad/deg (rad <-> deg
+        is converted exactly: :meth:`Limits.for_trajectory`).
     InputError
         If `trajectory` is not a :class:`Trajectory` or `rtol` is negative.
 
@@ -217,7 +232,9 @@ def check_limits(trajectory: Trajectory, limits: Limits, *, rtol: float = 1e-12)
     if rtol < 0:
         raise InputError(f"`rtol` must be >= 0; got {rtol!r}")
     n_j = traj.n_joints
-    lim._check_joints(n_j)
+    lim = lim.for_trajectory(traj)
+    if traj.joint_names is not None and lim.joint_names is None:
+        lim = lim.with_limits(joint_names=traj.joint_names)  # reports name the joints
     orders = ((0,) if lim.max_position is not None else ()) + lim.derivative_orders
     ext = _extremes(traj, orders)
     extremes: dict[str, Extremes] = {}
@@ -255,7 +272,8 @@ def check_limits(trajectory: Trajectory, limits: Limits, *, rtol: float = 1e-12)
                     ratio = val[s, j] / lim_arr[j]
                 found.append(
                     Violation(q, int(j), int(s), float(tim[s, j]), float(val[s, j]),
-                              float(lim_arr[j]), float(ratio))
+                              float(lim_arr[j]), float(ratio),
+                              lim.joint_names[int(j)] if lim.joint_names else None)
                 )
     found.sort(key=lambda v: (v.time, QUANTITIES.index(v.quantity), v.joint))
     return LimitsCheck(
@@ -263,7 +281,12 @@ def check_limits(trajectory: Trajectory, limits: Limits, *, rtol: float = 1e-12)
     )
 
 
-def _with_info(traj: Trajectory, extra: Mapping[str, Any]) -> Trajectory:
+def _with_info(
+    traj: Trajectory, extra: Mapping[str, Any], like: Trajectory | None = None
+) -> Trajectory:
+    """`traj` with `extra` info entries, and the unit and joint names of `like` (the
+    trajectory it was re-planned from) where it has none."""
+    src = traj if like is None else like
     return Trajectory(
         traj.breakpoints,
         traj.blocks,
@@ -273,6 +296,8 @@ def _with_info(traj: Trajectory, extra: Mapping[str, Any]) -> Trajectory:
         method=traj.method,
         info={**traj.info, **extra},
         scalar_joint=traj.scalar_joint,
+        unit=traj.unit or src.unit,
+        joint_names=traj.joint_names or src.joint_names,
     )
 
 
@@ -283,7 +308,8 @@ def _raise_positions(traj: Trajectory, lim: Limits, original: Trajectory | None 
     exception carries `traj` for inspection."""
     if lim.max_position is None:
         return
-    lim_p = Limits(min_position=lim.min_position, max_position=lim.max_position)
+    lim_p = Limits(min_position=lim.min_position, max_position=lim.max_position,
+                   joint_names=lim.joint_names, unit=lim.unit)
     pos = check_limits(traj, lim_p)
     if pos.ok:
         return

@@ -40,6 +40,7 @@ converged point gains less than `tolerance`), not a proven global one.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from functools import lru_cache
 from typing import Any
 
@@ -47,7 +48,7 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 
-from .._validation import as_float_array, as_knots, as_order, as_times
+from .._validation import as_float_array, as_joint_names, as_knots, as_order, as_times, as_unit
 from ..exceptions import InfeasibleLimitsError, InputError, LimitsError
 from ..trajectory import Trajectory
 from .check import check_limits
@@ -470,6 +471,8 @@ def min_time_spline(
     times: ArrayLike | None = None,
     tolerance: float = 1e-3,
     max_iterations: int = 40,
+    unit: str | None = None,
+    joint_names: Sequence[str] | None = None,
 ) -> Trajectory:
     """The shortest rest-to-rest trigonometric spline through `positions` within `limits`.
 
@@ -498,6 +501,11 @@ def min_time_spline(
         row). In (0, 0.1).
     max_iterations : int
         Largest number of LP steps of the search (>= 1).
+    unit, joint_names : optional
+        The unit of `positions` and the joint names (as in
+        :func:`~splinetraj.cubic_spline`); `limits` are matched to them
+        (:meth:`~splinetraj.Limits.for_trajectory`: rad <-> deg converted, joints by
+        name). Default: those of `limits`. The result declares them.
 
     Returns
     -------
@@ -546,8 +554,8 @@ def min_time_spline(
     nj = q.shape[1]
     if not isinstance(limits, Limits):
         raise LimitsError(f"`limits` must be a splinetraj.Limits; got {type(limits).__name__}")
-    lim = limits
-    lim._check_joints(nj)
+    lim = limits._matched(nj, as_unit(unit), as_joint_names(joint_names, nj))
+    names = as_joint_names(joint_names, nj) or lim.joint_names
     m = as_order(order, "order", _ORDERS[0], _ORDERS[-1])
     extra = as_order(extra_knots, "extra_knots", 0, _MAX_EXTRA)
     iters = as_order(max_iterations, "max_iterations", 1, 10_000)
@@ -611,7 +619,8 @@ def min_time_spline(
                      finish="search point")
         if report.ok:
             return _trajectory(breaks, search.via, d, m, scalar, options,
-                               {"min_time": stats, "limits_plan": {"check_rounds": 1}})
+                               {"min_time": stats, "limits_plan": {"check_rounds": 1}}
+                               ).labelled(unit=lim.unit, joint_names=names)
         if any(v.quantity == "position" for v in report.violations):
             break
         # velocity..jerk only: the exact uniform factor (derivative r scales as k**-r)
@@ -627,7 +636,8 @@ def min_time_spline(
                      finish="fixed-time QP")
         try:
             return _plan_at(breaks, search.via, d, ~search.free, m, lim, scalar,
-                            options=options, start=d, extra_info={"min_time": stats})
+                            options=options, start=d, extra_info={"min_time": stats}
+                            ).labelled(unit=lim.unit, joint_names=names)
         except InfeasibleLimitsError as exc:
             last = exc
     raise InfeasibleLimitsError(  # pragma: no cover - not reached on the benchmark sets

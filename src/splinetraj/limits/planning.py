@@ -532,10 +532,12 @@ def plan_trig(t: FloatArray, q: FloatArray, mo: int, p: int, mode: str,
     return kd, built, {"constrained": True, **report}
 
 
-def limits_argument(value: Any, n_joints: int) -> Limits:
-    """Validate a `limits` argument for `n_joints` joints: a :class:`Limits`, or the
-    plain mapping :func:`limits_fields` writes into ``info['options']`` (so that
-    re-planning from saved options works)."""
+def limits_argument(value: Any, n_joints: int, unit: str | None = None,
+                    joint_names: Any = None) -> Limits:
+    """Validate a `limits` argument for `n_joints` joints in `unit` named `joint_names`:
+    a :class:`Limits`, or the plain mapping :func:`limits_fields` writes into
+    ``info['options']`` (so that re-planning from saved options works); returned
+    matched to the joints and unit (:meth:`Limits.for_trajectory`)."""
     from collections.abc import Mapping
 
     from ..exceptions import LimitsError
@@ -547,8 +549,7 @@ def limits_argument(value: Any, n_joints: int) -> Limits:
             raise LimitsError(f"`limits` mapping has an unknown field: {exc}") from None
     if not isinstance(value, Limits):
         raise LimitsError(f"`limits` must be a splinetraj.Limits; got {type(value).__name__}")
-    value._check_joints(n_joints)
-    return value
+    return value._matched(n_joints, unit, joint_names)
 
 
 def limits_fields(lim: Limits) -> dict[str, Any]:
@@ -558,4 +559,6 @@ def limits_fields(lim: Limits) -> dict[str, Any]:
                  "min_acceleration", "min_jerk", "min_position", "max_position"):
         val = getattr(lim, name)
         out[name] = None if val is None else np.asarray(val).tolist()
+    out["unit"] = lim.unit
+    out["joint_names"] = None if lim.joint_names is None else list(lim.joint_names)
     return out

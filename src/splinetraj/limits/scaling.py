@@ -9,7 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._validation import as_choice, as_finite_scalar
-from ..exceptions import InputError, LimitsError, UnlimitedQuantityWarning
+from ..exceptions import IllConditionedError, InputError, LimitsError, UnlimitedQuantityWarning
 from ..trajectory import Trajectory
 from .check import _as_limits, _as_trajectory, _raise_positions, _unlimited, _with_info
 from .extremes import _needed_factors
@@ -95,7 +95,13 @@ def scale_to_limits(
     Raises
     ------
     LimitsError
-        Malformed `limits`, or no velocity, acceleration or jerk limit.
+        Malformed `limits`, or no velocity, acceleration or jerk limit; limits for
+        other joints (by count, or by name when both declare names).
+    UnitError
+        Limits and trajectory in declared units other than rad/deg that differ
+        (rad <-> deg is converted exactly; the result keeps the trajectory's unit).
+    IllConditionedError
+        A uniform factor that double precision cannot carry out (e.g. limits 1e300).
     InfeasibleLimitsError
         Position limits crossed by the path; or (per interval) no timing found
         that meets the limits, e.g. fixed boundary velocities above the velocity
@@ -192,7 +198,7 @@ def scale_to_limits(
     traj = _as_trajectory(trajectory)
     lim = _as_limits(limits)
     method = as_choice(method, "method", SCALING_METHODS)
-    lim._check_joints(traj.n_joints)
+    lim = lim.for_trajectory(traj)
     if not lim.derivative_orders:
         raise LimitsError(
             "`limits` need at least one of `max_velocity`, `max_acceleration`, `max_jerk` "
@@ -217,7 +223,7 @@ def scale_to_limits(
     else:
         out = _scale_per_interval(traj, lim, bool(shrink), tol, int(max_iterations), polish)
     record = {**out.info["limits_scaling"], "unlimited": _unlimited(lim, traj.n_joints)}
-    return _with_info(out, {"limits_scaling": record})
+    return _with_info(out, {"limits_scaling": record}, like=traj)
 
 
 def _warn_unlimited(lim: Limits, traj: Trajectory) -> None:
@@ -226,7 +232,7 @@ def _warn_unlimited(lim: Limits, traj: Trajectory) -> None:
     acc = lim.upper("acceleration", traj.n_joints)
     free = np.arange(traj.n_joints) if acc is None else np.flatnonzero(~np.isfinite(acc))
     if free.size:
-        names = ", ".join(f"joint {int(j)}" for j in free[:6])
+        names = ", ".join(lim.joint_label(int(j), traj.joint_names) for j in free[:6])
         warnings.warn(
             f"`limits` leave the acceleration of {names} unlimited: the scaled trajectory "
             "may accelerate as hard as the other limits allow; give `max_acceleration` "
@@ -242,7 +248,13 @@ def _scale_uniform(traj: Trajectory, lim: Limits, shrink: bool) -> Trajectory:
     if f == 0.0:  # nothing moves: every factor meets the limits
         f = 1.0
     k = f if shrink else max(f, 1.0)
-    out = traj.time_scaled(k) if k != 1.0 else traj
+    try:
+        out = traj.time_scaled(k) if k != 1.0 else traj
+    except IllConditionedError as exc:
+        raise IllConditionedError(
+            f"uniform scaling needs the factor k={k!r} (limits far from the motion's "
+            f"scale?), which double precision cannot carry out: {exc}"
+        ) from None
     return _with_info(
         out, {"limits_scaling": {"method": "uniform", "factor": k, "converged": True}}
     )

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -10,8 +9,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._validation import as_choice, as_float_array
+from .._validation import as_choice, as_float_array, as_unit
 from ..exceptions import InputError, LimitsError
+from ..units import conversion_factor
 
 __all__ = ["Limits", "QUANTITIES"]
 
@@ -19,6 +19,9 @@ FloatArray = NDArray[np.float64]
 
 #: The checked quantities, indexed by derivative order.
 QUANTITIES = ("position", "velocity", "acceleration", "jerk")
+
+_FIELDS = ("max_velocity", "max_acceleration", "max_jerk", "min_velocity", "min_acceleration",
+           "min_jerk", "min_position", "max_position")
 
 
 def _limit_array(value: ArrayLike | None, name: str, sign: int) -> FloatArray | None:
@@ -75,7 +78,14 @@ class Limits:
     joint_names : sequence of str, optional
         One distinct name per joint (fixes the number of joints); limits read from
         a URDF (:meth:`from_urdf`) or of a known robot carry them, and
-        :meth:`for_joints` selects joints by name.
+        :meth:`for_joints` selects joints by name. When the limits and a trajectory
+        both declare names, checks match the trajectory's joints by name
+        (:meth:`for_trajectory`).
+    unit : {'rad', 'deg', 'm'}, optional
+        The position unit of every field (derivative r: unit/s**r). Checked against a
+        trajectory's declared unit: rad <-> deg converted exactly, any other pair
+        refused (:meth:`in_unit`); undeclared on either side: taken as the same.
+        :mod:`splinetraj.robots` and :meth:`from_urdf` declare ``'rad'``.
 
     Raises
     ------
@@ -116,10 +126,15 @@ class Limits:
     min_position: ArrayLike | None = None
     max_position: ArrayLike | None = None
     joint_names: Sequence[str] | None = None
+    unit: str | None = None
     _joint_count: int | None = field(default=None, init=False, repr=False)
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
+        try:
+            set_(self, "unit", as_unit(self.unit))
+        except InputError as exc:
+            raise LimitsError(str(exc)) from None
         for q in ("velocity", "acceleration", "jerk"):
             hi = _limit_array(getattr(self, f"max_{q}"), f"max_{q}", +1)
             lo = _limit_array(getattr(self, f"min_{q}"), f"min_{q}", -1)
@@ -136,10 +151,7 @@ class Limits:
         set_(self, "max_position", hi_p)
         n_joints: int | None = None
         first = ""
-        for name in (
-            "max_velocity", "max_acceleration", "max_jerk", "min_velocity",
-            "min_acceleration", "min_jerk", "min_position", "max_position",
-        ):
+        for name in _FIELDS:
             arr = getattr(self, name)
             if arr is None or arr.ndim == 0:
                 continue
@@ -195,6 +207,65 @@ class Limits:
         """Derivative orders that have limits (1 velocity, 2 acceleration, 3 jerk)."""
         return tuple(r for r, q in enumerate(QUANTITIES)
                      if r >= 1 and getattr(self, f"max_{q}") is not None)
+
+    def in_unit(self, unit: str | None) -> Limits:
+        """These limits expressed in `unit`: the same object if the units agree or one is
+        undeclared; converted exactly (every field x 180/pi or pi/180) between rad and
+        deg; :class:`~splinetraj.exceptions.UnitError` for any other pair, naming both.
+
+        Examples
+        --------
+        >>> Limits(max_velocity=3.141592653589793, unit="rad").in_unit("deg").max_velocity
+        array(180.)
+        """
+        factor = conversion_factor(self.unit, as_unit(unit), "limits")
+        if factor == 1.0:
+            return self
+        fields: dict[str, Any] = {f: getattr(self, f) for f in _FIELDS}
+        for f, val in fields.items():
+            if val is not None:
+                fields[f] = val * factor
+        return Limits(**fields, unit=unit, joint_names=self.joint_names)
+
+    def for_trajectory(self, trajectory: Any) -> Limits:
+        """These limits for `trajectory`'s joints, in its unit: joints matched by name
+        when both declare names (selected and ordered as the trajectory's,
+        :meth:`for_joints`), else by count; rad <-> deg converted exactly (:meth:`in_unit`).
+
+        Raises
+        ------
+        LimitsError
+            Per-joint limits for another number of joints, or a trajectory joint name
+            the limits do not have.
+        UnitError
+            Declared units that differ and are not rad/deg.
+
+        Examples
+        --------
+        >>> from splinetraj import cubic_spline
+        >>> traj = cubic_spline([0, 1], [0.0, 90.0], unit="deg", joint_names=["b"])
+        >>> lim = Limits(max_velocity=[1.0, 3.141592653589793], joint_names=["a", "b"],
+        ...              unit="rad")
+        >>> lim.for_trajectory(traj).max_velocity.tolist(), lim.for_trajectory(traj).unit
+        ([180.0], 'deg')
+        """
+        return self._matched(trajectory.n_joints, trajectory.unit, trajectory.joint_names)
+
+    def _matched(
+        self, n_joints: int, unit: str | None, joint_names: Sequence[str] | None
+    ) -> Limits:
+        """:meth:`for_trajectory` for a trajectory still to be planned."""
+        lim = self
+        names = None if joint_names is None else tuple(joint_names)
+        if names is not None and lim.joint_names is not None and lim.joint_names != names:
+            lim = lim.for_joints(names)
+        lim._check_joints(n_joints)
+        return lim.in_unit(unit)
+
+    def joint_label(self, j: int, names: Sequence[str] | None = None) -> str:
+        """How messages name joint `j`: by `names` or else this set's ``joint_names``."""
+        names = names or self.joint_names
+        return f"joint {j} ({names[j]})" if names else f"joint {j}"
 
     def _check_joints(self, n_joints: int) -> None:
         if self._joint_count is not None and self._joint_count != n_joints:
@@ -315,19 +386,16 @@ class Limits:
                 f"{', '.join(known)}"
             )
         idx = [known.index(n) for n in names]
-        fields: dict[str, Any] = {"joint_names": list(names)}
+        fields: dict[str, Any] = {"joint_names": list(names), "unit": self.unit}
         for f in self.__dataclass_fields__:
             val = getattr(self, f)
-            if f[0] != "_" and f != "joint_names" and val is not None:
+            if f in _FIELDS and val is not None:
                 fields[f] = val if val.ndim == 0 else val[idx]
         return Limits(**fields)
 
     def to_degrees(self) -> Limits:
-        """These limits, given in radians (angular joints), in degrees: every bound
-        times 180/pi (positions and their rates alike; time stays in seconds)."""
-        scale = 180.0 / math.pi
-        fields = {f: getattr(self, f) for f in self.__dataclass_fields__ if f[0] != "_"}
-        for f, val in fields.items():
-            if f != "joint_names" and val is not None:
-                fields[f] = val * scale
-        return Limits(**fields)
+        """These limits, in radians (angular joints; declared ``'rad'`` or undeclared),
+        in degrees: every bound times 180/pi (positions and their rates alike; time
+        stays in seconds), declared ``'deg'``. Limits declared in ``'m'`` are refused
+        (:class:`~splinetraj.exceptions.UnitError`)."""
+        return (self if self.unit else self.with_limits(unit="rad")).in_unit("deg")

@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._validation import as_choice, as_float_array, check_finite, fmt
-from ..exceptions import InfeasibleLimitsError, InputError, ReplanError
+from ..exceptions import InfeasibleLimitsError, InputError, LimitsError, ReplanError
 from ..limits.spec import QUANTITIES, Limits
 from ..segments import PolynomialBlock
 from ..trajectory import Trajectory
@@ -190,6 +190,12 @@ class Replanner:
         self._equalize = bool(equalize)
         self._method = method
         self._n_knots = trajectory.n_knots
+        if limits is not None:
+            if not isinstance(limits, Limits):
+                raise LimitsError(
+                    f"`limits` must be a splinetraj.Limits; got {type(limits).__name__}"
+                )
+            limits = limits.for_trajectory(trajectory)  # its unit, its joints by name
         self._limits = limits
         if limits is None:
             self._lim, self._wide, self._active = None, None, _NO_LIMITS
@@ -257,6 +263,13 @@ class Replanner:
             raise InputError(
                 f"`trajectory` has {trajectory.n_joints} joints; this replanner's limits "
                 f"and buffers are for {self._nj}"
+            )
+        if self._limits is not None and (trajectory.unit, trajectory.joint_names) != (
+                self._traj.unit, self._traj.joint_names):
+            raise InputError(
+                f"`trajectory` declares unit {trajectory.unit!r} and joints "
+                f"{trajectory.joint_names}; this replanner's limits are for unit "
+                f"{self._traj.unit!r} and joints {self._traj.joint_names} (make a new Replanner)"
             )
         new = object.__new__(Replanner)
         for name in ("_m", "_nj", "_equalize", "_method", "_limits", "_lim", "_wide", "_active",

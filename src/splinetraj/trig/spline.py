@@ -9,6 +9,7 @@ given. Both return a :class:`~splinetraj.Trajectory` of one
 from __future__ import annotations
 
 import warnings
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -17,11 +18,14 @@ from numpy.typing import ArrayLike, NDArray
 from .._validation import (
     as_choice,
     as_float_array,
+    as_joint_names,
     as_knots,
     as_order,
     as_time_scale,
     as_times,
+    as_unit,
     check_finite,
+    overflow_guard,
 )
 from ..exceptions import InputError, LimitsError
 from ..limits.replan import register_replanner
@@ -55,15 +59,20 @@ def default_time_scale(times: ArrayLike, order: int = 4) -> float:
 
 
 def _trajectory(
-    t: FloatArray, block: TrigonometricBlock, m: int, scalar: bool, info: dict[str, Any]
+    t: FloatArray, block: TrigonometricBlock, m: int, scalar: bool, info: dict[str, Any],
+    labels: tuple[str | None, tuple[str, ...] | None],
 ) -> Trajectory:
-    return Trajectory._trusted(
+    traj = Trajectory._trusted(
         t,  # validated by as_times, which returns a fresh array
         block,
         method=f"trig{m}",
         info=info,
         scalar_joint=scalar,
+        unit=labels[0],
+        joint_names=labels[1],
     )
+    traj._require_finite("the knot data (`times`, positions and derivatives, `time_scale`)")
+    return traj
 
 
 def trig_segments(
@@ -72,6 +81,8 @@ def trig_segments(
     order: int = 4,
     *,
     time_scale: float | None = None,
+    unit: str | None = None,
+    joint_names: Sequence[str] | None = None,
 ) -> Trajectory:
     """Trigonometric segments of order `order` through given knot derivatives (Definition 1).
 
@@ -137,9 +148,11 @@ def trig_segments(
     s = as_time_scale(time_scale)
     if s is None:
         s = default_scale(t, m)
-    block = build_block(np.diff(t), kd, m, s)
+    labels = (as_unit(unit), as_joint_names(joint_names, kd.shape[2]))
+    with overflow_guard():  # the result is checked for finiteness
+        block = build_block(np.diff(t), kd, m, s)
     info = {"producer": "trig_segments", "knot_derivatives": kd.copy(), "time_scale": s}
-    return _trajectory(t, block, m, scalar, info)
+    return _trajectory(t, block, m, scalar, info, labels)
 
 
 def trig_spline(
@@ -155,6 +168,8 @@ def trig_spline(
     optimize_order: int | None = None,
     time_scale: float | None = None,
     limits: Any = None,
+    unit: str | None = None,
+    joint_names: Sequence[str] | None = None,
 ) -> Trajectory:
     """Trigonometric spline of order `order` through via points (paper Section 2.3).
 
@@ -259,11 +274,12 @@ def trig_spline(
     t = as_times(times, "times")
     q, scalar = as_knots(positions, t.size, "positions")
     nj = q.shape[1]
+    labels = (as_unit(unit), as_joint_names(joint_names, nj))
     lim = None
     if limits is not None:
         from ..limits.planning import limits_argument
 
-        lim = limits_argument(limits, nj)
+        lim = limits_argument(limits, nj, *labels)
     m = as_order(order, "order", MIN_ORDER, MAX_ORDER)
     mode = as_choice(optimize_with, "optimize_with", OPTIMIZE_WITH)
     s_given = as_time_scale(time_scale)
@@ -296,9 +312,10 @@ def trig_spline(
         end_values = np.zeros((2, mo, nj))  # ends pinned, interior free
         end_values[0, 1:], end_values[1, 1:] = ends
         p = OBJECTIVES[objective]
-        kd_opt, cost, exact = solve_knot_derivatives(
-            t, q, mo, p, mode, None, end_values, s_given, m
-        )
+        with overflow_guard():
+            kd_opt, cost, exact = solve_knot_derivatives(
+                t, q, mo, p, mode, None, end_values, s_given, m
+            )
         if lim is not None:
             from ..limits.planning import plan_trig
 
@@ -340,7 +357,8 @@ def trig_spline(
         cost, exact = np.empty(0), False
         options.update(derivatives=given.tolist(), objective=objective, optimize_order=None,
                        start_derivatives=None, end_derivatives=None)
-    block, cost = spline_block(t, kd, m, OBJECTIVES[objective], s, cost, exact)
+    with overflow_guard():
+        block, cost = spline_block(t, kd, m, OBJECTIVES[objective], s, cost, exact)
     info = {
         "producer": "trig_spline",
         "options": options,
@@ -354,7 +372,7 @@ def trig_spline(
 
         options["limits"] = limits_fields(lim)
         info["limits_plan"] = plan_report
-    return _trajectory(t, block, m, scalar, info)
+    return _trajectory(t, block, m, scalar, info, labels)
 
 
 def _as_end_derivatives(value: Any, name: str, m: int, mo: int, nj: int) -> FloatArray:
