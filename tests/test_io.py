@@ -339,14 +339,15 @@ def test_load_errors(tmp_path: Path) -> None:
     d = traj.to_dict()
     d["joint_names"] = ["a", "b"]
     p = _write(tmp_path, "n.json", json.dumps(d))
-    with pytest.raises(FileFormatError, match=r"n.json: .*field `joint_names`: .*one name per joint \(1\)"):
+    with pytest.raises(FileFormatError,
+                       match=r"n.json: .*field `joint_names`: .*one name per joint \(1\)"):
         load_trajectory(p)
     d = traj.to_dict()
     d["unit"] = "mm"
     p = _write(tmp_path, "u.json", json.dumps(d))
-    with pytest.raises(FileFormatError, match=r"u.json: field `unit`: unknown unit 'mm'"):
+    with pytest.raises(FileFormatError, match=r"u.json: .*field `unit`: .*'mm'"):
         load_trajectory(p)
-    with pytest.raises(FileFormatError, match=r"2 joint names for a trajectory with 1 joints"):
+    with pytest.raises(FileFormatError, match=r"x.json: .*one name per joint \(1\); got 2"):
         save_trajectory(tmp_path / "x.json", traj, joint_names=["a", "b"])
 
 

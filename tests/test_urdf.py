@@ -282,7 +282,7 @@ def test_check_says_what_urdf_limits_leave_unchecked(tmp_path: Path) -> None:
     assert report.ok
     assert report.unchecked == ("position of joint 1 (spin)", "velocity of joint 1 (spin)",
                                 "acceleration", "jerk")
-    assert "not checked (no limit given): position of joint 1; velocity of joint 1; " \
+    assert "not checked (no limit given): position of joint 1 (spin); velocity of joint 1 (spin); " \
            "acceleration; jerk" in report.summary()
     assert float(report.ratios["position"][:, 1].max()) == 0.0
     fast = cubic_spline([0.0, 0.2], [[0.0, 0.0], [3.0, 0.0]])

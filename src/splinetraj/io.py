@@ -358,14 +358,16 @@ def save_trajectory(
         Destination, conventionally ``*.json``.
     trajectory : Trajectory
     joint_names : sequence of str, optional
-        One per joint.
-    unit : {'rad', 'deg'}, optional
-        The position unit of the trajectory.
+        One per joint. Default: the trajectory's own (``trajectory.joint_names``).
+    unit : {'rad', 'deg', 'm'}, optional
+        The position unit. Default: the trajectory's own (``trajectory.unit``); a
+        different one is refused (nothing is converted).
 
     Raises
     ------
     FileFormatError
-        Wrong number of joint names or an unknown unit.
+        Wrong number of joint names, an unknown unit or one that differs from the
+        trajectory's.
 
     Examples
     --------
@@ -379,17 +381,11 @@ def save_trajectory(
     ...                                        == traj.sample(rate=50).position).all())
     (('j1',), 'rad', True)
     """
-    data = trajectory.to_dict()
-    if joint_names is not None:
-        names = [str(n) for n in joint_names]
-        if len(names) != trajectory.n_joints:
-            raise FileFormatError(
-                f"{path}: {len(names)} joint names for a trajectory with "
-                f"{trajectory.n_joints} joints (wrong number of joints)"
-            )
-        data["joint_names"] = names
-    if unit is not None:
-        data["unit"] = _check_unit(unit, f"{path}: `unit`")
+    try:  # the trajectory's own labels, or these (a declared unit is never changed)
+        labelled = trajectory.labelled(unit=unit, joint_names=joint_names)
+    except InputError as exc:
+        raise FileFormatError(f"{path}: {exc}") from None
+    data = labelled.to_dict()
     # One top-level field per line: readable and diff-able, and fast to write
     # (json.dumps with indent is several times slower on long trajectories).
     text = "{\n" + ",\n".join(f" {json.dumps(k)}: {json.dumps(v)}" for k, v in data.items())
@@ -419,18 +415,7 @@ def load_trajectory(path: str | os.PathLike[str]) -> SavedTrajectory:
         traj = Trajectory.from_dict(data)
     except FileFormatError as exc:
         raise FileFormatError(f"{p}: {exc}") from None
-    names = data.get("joint_names")
-    if names is not None:
-        if not isinstance(names, list) or len(names) != traj.n_joints:
-            raise FileFormatError(
-                f"{p}: field `joint_names`: expected {traj.n_joints} names (one per joint); "
-                f"got {names!r}"
-            )
-        names = tuple(str(n) for n in names)
-    unit = data.get("unit")
-    if unit is not None:
-        unit = _check_unit(unit, f"{p}: field `unit`")
-    return SavedTrajectory(traj, names, unit, str(p))
+    return SavedTrajectory(traj, traj.joint_names, traj.unit, str(p))
 
 
 # ================================================================== samples
