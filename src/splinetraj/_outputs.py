@@ -474,7 +474,7 @@ def check_segments_finite(
         deg = max(c.shape[1] - 1, 1)
         with np.errstate(over="ignore", invalid="ignore"):
             top = max(float(c.max()), -float(c.min()))
-            bound = top * (deg + 1) * deg**3 * max(float(lengths.max()), 1.0) ** deg
+            bound = top * (deg + 1) * deg**3 * np.float64(max(float(lengths.max()), 1.0)) ** deg
         if bound < 1e300:  # False for NaN and inf
             return
     idx = np.arange(lengths.size, dtype=np.intp) if rows is None else rows
