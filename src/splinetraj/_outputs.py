@@ -16,8 +16,7 @@ that the rebuilt trajectory evaluates bit for bit as the saved one.
 from __future__ import annotations
 
 import json
-from collections.abc import Mapping
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any, NamedTuple, Protocol, TypeVar, cast
 
 import numpy as np

@@ -383,18 +383,19 @@ def as_segment_tables(
     segment_block: ArrayLike,
     segment_index: ArrayLike,
     via: ArrayLike | None,
+    block_type: type,
 ) -> tuple[NDArray[np.float64], tuple[Any, ...], NDArray[np.intp], NDArray[np.intp],
            NDArray[np.bool_]]:
     """Validate a trajectory's tables (the :class:`~splinetraj.Trajectory` constructor):
     returns read-only copies ``(breaks, blocks, segment_block, segment_index, via)``."""
-    from .segments import SegmentBlock
-
     breaks = as_times(breakpoints, "breakpoints")
     n_seg = breaks.shape[0] - 1
     if isinstance(blocks, (str, bytes, Mapping)) or not isinstance(blocks, Iterable):
-        raise InputError(f"`blocks` must be a sequence of segment blocks; got {_short.repr(blocks)}")
+        raise InputError(
+            f"`blocks` must be a sequence of segment blocks; got {_short.repr(blocks)}"
+        )
     blocks = tuple(blocks)
-    if not blocks or not all(isinstance(b, SegmentBlock) for b in blocks):
+    if not blocks or not all(isinstance(b, block_type) for b in blocks):
         raise InputError("`blocks` must be a non-empty sequence of segment blocks")
     if len({b.n_joints for b in blocks}) != 1:
         raise InputError(

@@ -119,11 +119,10 @@ class Trajectory(TrajectoryOutputs):
         unit: str | None = None,
         joint_names: Sequence[str] | None = None,
     ) -> None:
-        tables = as_segment_tables(breakpoints, blocks, segment_block, segment_index, via)
-        self._set(
-            *tables,
-            *as_labels(method, info, scalar_joint, unit, joint_names, tables[1][0].n_joints),
-        )
+        tables = as_segment_tables(breakpoints, blocks, segment_block, segment_index, via,
+                                   SegmentBlock)
+        n_joints = tables[1][0].n_joints
+        self._set(*tables, *as_labels(method, info, scalar_joint, unit, joint_names, n_joints))
 
     def _set(
         self,
@@ -255,9 +254,9 @@ class Trajectory(TrajectoryOutputs):
         check_finite(c, "coefficients")
         # `breaks` is a fresh validated copy (as_times); the coefficients are copied so
         # that the caller's array is not flagged read-only.
-        labels = as_labels(method, None, scalar, unit, joint_names, c.shape[2])
-        traj = cls._trusted(breaks, PolynomialBlock(c.copy()), method=labels[0], info=None,
-                            scalar_joint=scalar, unit=labels[3], joint_names=labels[4])
+        name, _, _, u, names = as_labels(method, None, scalar, unit, joint_names, c.shape[2])
+        traj = cls._trusted(breaks, PolynomialBlock(c.copy()), method=name, info=None,
+                            scalar_joint=scalar, unit=u, joint_names=names)
         traj._require_finite("`coefficients`")
         return traj
 
