@@ -638,12 +638,13 @@ def _problem(value: Any, name: str, kind: str, depth: int = 0) -> str | None:
 
 
 def field_array(
-    value: Any, name: str, *, kind: str = "float", ndim: int | None = None
+    value: Any, name: str, *, kind: str = "float", ndim: int | None = None,
+    nonempty: bool = False,
 ) -> NDArray[Any]:
     """A rectangular array of `kind` (``'float'``: finite numbers; ``'int'``;
     ``'bool'``) from parsed file data, or :class:`FileFormatError` naming the field
     and the first bad element (a string, null, a huge integer, NaN or infinity, a
-    ragged row, too deep nesting)."""
+    ragged row, too deep nesting; with `nonempty`, an empty axis)."""
     if not isinstance(value, (list, tuple)):
         raise FileFormatError(
             f"field `{name}`: expected a list of {_WORDS[kind]}; got {_short.repr(value)}"
@@ -664,6 +665,8 @@ def field_array(
         raise FileFormatError(
             f"field `{name}`: expected {ndim} nested level(s) of lists; got shape {arr.shape}"
         )
+    if nonempty and 0 in arr.shape:
+        raise FileFormatError(f"field `{name}`: expected no empty list; got shape {arr.shape}")
     if kind == "int" and arr.size and np.abs(arr).max() >= 2**62:
         raise FileFormatError(_problem(value, name, kind) or f"field `{name}`: out of range")
     if kind == "float":

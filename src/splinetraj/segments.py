@@ -390,11 +390,7 @@ class PolynomialBlock(SegmentBlock):
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> PolynomialBlock:
-        c = field_array(data.get("coefficients"), "coefficients", ndim=3)
-        if 0 in c.shape:
-            raise ValueError(f"coefficients must be non-empty; got shape {c.shape}")
-        return cls(c)
-
+        return cls(field_array(data.get("coefficients"), "coefficients", ndim=3, nonempty=True))
 
 
 #: A trajectory made by :meth:`~splinetraj.Trajectory.splice` holds at most this many

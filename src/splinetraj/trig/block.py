@@ -440,7 +440,7 @@ class TrigonometricBlock(SegmentBlock):
             field_array(data.get("theta"), "theta", ndim=1),
             field_array(data.get("time_scale"), "time_scale", ndim=1),
             field_array(data.get("order"), "order", kind="int", ndim=1),
-            field_array(data.get("coefficients"), "coefficients", ndim=3),
+            field_array(data.get("coefficients"), "coefficients", ndim=3, nonempty=True),
         )
 
     def cost(
