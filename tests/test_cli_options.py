@@ -7,7 +7,7 @@ one ``Error``/``Usage`` line, nothing written); valid runs write finite output.
 
 from __future__ import annotations
 
-import re
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -16,19 +16,11 @@ from splinetraj import cubic_spline
 from splinetraj.cli import MAX_SAMPLES, main
 from splinetraj.io import save_trajectory
 
+CliRun = Callable[..., tuple[int, str, str]]  # the `cli` fixture (conftest.py)
+
 T = [0.0, 1.0, 2.5, 3.0, 4.0]
 Q2 = [[0.0, 10.0], [1.0, 12.0], [0.5, 8.0], [2.0, 9.0], [1.0, 10.0]]
 
-
-def run(capsys: pytest.CaptureFixture[str], *args: object) -> tuple[int, str, str]:
-    rc = main([str(a) for a in args])
-    out, err = capsys.readouterr()
-    assert "Traceback" not in out + err, err
-    assert "internal error" not in err, err
-    assert rc in (0, 1, 2)
-    if rc:
-        assert err.startswith(("Error", "Usage")), err
-    return rc, out, err
 
 
 def _traj_file(tmp_path: Path) -> Path:
@@ -37,31 +29,19 @@ def _traj_file(tmp_path: Path) -> Path:
     return p
 
 
-def _no_nonfinite_in(path: Path) -> None:
-    """No NaN or infinity written (as Python, JSON or YAML spell them)."""
-    bad = re.search(r"(?<![a-z])(nan|inf|infinity|\.nan|\.inf)(?![a-z])", path.read_text().lower())
-    assert bad is None, f"{bad.group(0) if bad else ''} in {path.name}"
-
-
-COMMANDS = [
-    ("info",), ("sample", "--rate", "20", "--out", "{out}.csv"),
-    ("check", "--limits", "{limits}"), ("export-ros", "--rate", "50", "--out", "{out}.yaml"),
-    ("replan", "--index", "2", "--position", "1,11", "--now", "0.5", "--out", "{out}.json"),
-]
-
-
-@pytest.mark.parametrize("command", COMMANDS, ids=[c[0] for c in COMMANDS])
 def test_every_command_on_a_valid_file_writes_finite_output(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str], command: tuple[str, ...]
+    tmp_path: Path, cli: CliRun, assert_finite_file: Callable[[Path], None],
+    saved_command: tuple[str, ...],
 ) -> None:
     traj = _traj_file(tmp_path)
     limits = tmp_path / "lim.yaml"
     limits.write_text("unit: deg\nmax_velocity: 100\n")
     out = tmp_path / "out"
-    args = [a.format(out=out, limits=limits) for a in command]
-    assert run(capsys, args[0], traj, *args[1:])[0] == 0
+    args = [a.format(out=out, limits=limits) for a in saved_command]
+    assert cli(args[0], traj, *args[1:])[0] == 0
     for f in tmp_path.glob("out*"):
-        _no_nonfinite_in(f)
+        if f.suffix != ".png":
+            assert_finite_file(f)
 
 
 BAD_OPTIONS = [
@@ -83,31 +63,31 @@ BAD_OPTIONS = [
 
 
 @pytest.mark.parametrize("command", BAD_OPTIONS, ids=["-".join(c[:3]) for c in BAD_OPTIONS])
-def test_bad_option_values_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+def test_bad_option_values_exit_2(tmp_path: Path, cli: CliRun,
                                   command: tuple[str, ...]) -> None:
     traj = _traj_file(tmp_path)
     out = tmp_path / "out"
     args = [a.format(out=out) for a in command]
-    rc, _, err = run(capsys, args[0], traj, *args[1:])
+    rc, _, err = cli(args[0], traj, *args[1:])
     assert rc == 2, err
     assert not list(tmp_path.glob("out*"))
 
 
-def test_rate_bound_names_the_limit(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_rate_bound_names_the_limit(tmp_path: Path, cli: CliRun) -> None:
     traj = _traj_file(tmp_path)
     rate = (MAX_SAMPLES - 2) / 4.0  # exactly MAX_SAMPLES samples over 4 s is allowed ...
-    _, _, err = run(capsys, "sample", traj, "--rate", repr(rate * 1.01), "--out",
+    _, _, err = cli("sample", traj, "--rate", repr(rate * 1.01), "--out",
                     tmp_path / "o.csv")
     assert "per command" in err and "--rate" in err, err  # ... 1 % more is not
 
 
-def test_plan_rate_bound_and_simulate_nan(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_plan_rate_bound_and_simulate_nan(tmp_path: Path, cli: CliRun) -> None:
     via = tmp_path / "v.yaml"
     via.write_text("unit: deg\ntimes: [0, 1, 2]\npositions: [0, 1, 0]\n")
-    assert run(capsys, "plan", via, "--rate", "1e12", "--out", tmp_path / "o.csv")[0] == 2
-    assert run(capsys, "plan", via, "--rate", "nan", "--out", tmp_path / "o.csv")[0] == 2
-    assert run(capsys, "simulate", "--rate", "nan", "--out", tmp_path / "sim")[0] == 2
-    assert run(capsys, "simulate", "--settle", "inf", "--out", tmp_path / "sim")[0] == 2
+    assert cli("plan", via, "--rate", "1e12", "--out", tmp_path / "o.csv")[0] == 2
+    assert cli("plan", via, "--rate", "nan", "--out", tmp_path / "o.csv")[0] == 2
+    assert cli("simulate", "--rate", "nan", "--out", tmp_path / "sim")[0] == 2
+    assert cli("simulate", "--settle", "inf", "--out", tmp_path / "sim")[0] == 2
     assert not (tmp_path / "o.csv").exists()
 
 
