@@ -98,24 +98,20 @@ class LimitsCheck:
         return max((float(r.max()) for r in self.ratios.values()), default=0.0)
 
     def summary(self, max_lines: int = 20) -> str:
-        """A readable table: per quantity and joint the peak, the limit, the ratio;
-        then the violations (at most `max_lines`)."""
+        """A readable table: per quantity and joint (by index) the peak, the limit, the
+        ratio; then what was not checked and the violations (at most `max_lines`), which
+        name the joints by name where known."""
         lines = []
         status = "OK" if self.ok else f"{len(self.violations)} violation(s)"
         lines.append(f"limits check: {status} (largest ratio {self.max_ratio():.4f})")
-        names = self.limits.joint_names
-        if self.limits.unit:
-            lines[0] += f"; values in {self.limits.unit}, {self.limits.unit}/s^r"
-        width = max([5] + [len(n) + 1 for n in names or ()])
-        lines.append(f"{'quantity':<13}{'joint':>{width}}{'min':>13}{'max':>13}{'ratio':>9}")
+        lines.append(f"{'quantity':<13}{'joint':>5}{'min':>13}{'max':>13}{'ratio':>9}")
         for q, ext in self.extremes.items():
             ratio = self.ratios[q].max(axis=0)
             lo, hi = ext.min_value.min(axis=0), ext.max_value.max(axis=0)
             for j in range(ratio.size):
                 flag = "  !" if ratio[j] > 1.0 + self.rtol else ""
-                who = names[j] if names else str(j)
                 lines.append(
-                    f"{q:<13}{who:>{width}}{lo[j]:>13.6g}{hi[j]:>13.6g}{ratio[j]:>9.4f}{flag}"
+                    f"{q:<13}{j:>5}{lo[j]:>13.6g}{hi[j]:>13.6g}{ratio[j]:>9.4f}{flag}"
                 )
         unchecked = self.unchecked
         if unchecked:

@@ -580,8 +580,8 @@ def min_time_spline(
     if np.any(moving & ~bounded):
         jj = int(np.flatnonzero(moving & ~bounded)[0])
         raise LimitsError(
-            f"joint {jj} moves but has no finite velocity, acceleration or jerk limit: nothing "
-            "bounds how fast it may go, so there is no shortest motion"
+            f"{lim.joint_label(jj, names)} moves but has no finite velocity, acceleration or "
+            "jerk limit: nothing bounds how fast it may go, so there is no shortest motion"
         )
     if lim.max_position is not None:
         lo_p, hi_p = lim.lower("position", nj), lim.upper("position", nj)
@@ -590,8 +590,8 @@ def min_time_spline(
         if bad.any():
             k, jj = (int(x) for x in np.argwhere(bad)[0])
             raise InfeasibleLimitsError(
-                f"via point {k} of joint {jj} is {float(q[k, jj])!r}, outside the joint range "
-                f"[{float(lo_p[jj])!r}, {float(hi_p[jj])!r}]"
+                f"via point {k} of {lim.joint_label(jj, names)} is {float(q[k, jj])!r}, outside "
+                f"the joint range [{float(lo_p[jj])!r}, {float(hi_p[jj])!r}]"
             )
     if times is not None:
         t_in = as_times(times, "times")

@@ -362,7 +362,8 @@ def solve_within_limits(ft: FixedTimes, lim: Limits, start: FloatArray | None = 
             bad = ~dep & ((const > hi + 1e-12 * abs(hi)) | (const < lo - 1e-12 * abs(lo)))
             if bad.any():
                 k = int(np.argmax(bad))
-                _raise_pinned(ft, jp.j, r, int(seg_s[k]), float(x_s[k]), float(const[k]), lo, hi)
+                _raise_pinned(ft, lim.joint_label(jp.j), r, int(seg_s[k]), float(x_s[k]),
+                              float(const[k]), lo, hi)
     seed: list[FloatArray | None] = [
         None if start is None else np.asarray(start[:, :, jp.j]).reshape(-1) * units
         for jp in joints
@@ -388,7 +389,7 @@ def solve_within_limits(ft: FixedTimes, lim: Limits, start: FloatArray | None = 
                 qp_solves += 1
                 x_new = _solve_qp(jp.H, jp.g, a, lo_v, hi_v)
                 if x_new is None:
-                    _raise_infeasible(ft, jp, limits)
+                    _raise_infeasible(ft, jp, limits, lim.joint_label(jp.j))
                 jp.x = x_cur = x_new
                 jp.dirty = False
         for jp in joints:
@@ -432,19 +433,19 @@ def _where(ft: FixedTimes, s: int, x: float) -> str:
     return f"segment {s} (t = {float(ft.breaks[s]) + x:.6g} s)"
 
 
-def _raise_pinned(ft: FixedTimes, j: int, r: int, s: int, x: float, value: float, lo: float,
+def _raise_pinned(ft: FixedTimes, who: str, r: int, s: int, x: float, value: float, lo: float,
                   hi: float) -> NoReturn:
     q = QUANTITIES[r]
     lim_v = hi if value > hi else lo
     raise InfeasibleLimitsError(
-        f"joint {j}: the pinned knot data alone put its {q} at {value:.6g} in "
+        f"{who}: the pinned knot data alone put its {q} at {value:.6g} in "
         f"{_where(ft, s, x)}, beyond the limit {lim_v:.6g}; no choice of the free knot "
         "derivatives changes that (check the boundary values and the via points)"
     )
 
 
-def _raise_infeasible(ft: FixedTimes, jp: _Joint, limits: dict[int, tuple[FloatArray, FloatArray]]
-                      ) -> NoReturn:
+def _raise_infeasible(ft: FixedTimes, jp: _Joint, limits: dict[int, tuple[FloatArray, FloatArray]],
+                      who: str) -> NoReturn:
     """Phase 1: the smallest uniform excess ``sigma`` of joint `jp`'s limits (over its
     working set) and the binding row; raise naming them."""
     from scipy.optimize import linprog
@@ -464,7 +465,7 @@ def _raise_infeasible(ft: FixedTimes, jp: _Joint, limits: dict[int, tuple[FloatA
                   method="highs")
     if res.status != 0 or res.x is None:
         raise InfeasibleLimitsError(
-            f"joint {jp.j}: no knot derivatives keep it inside its joint range at these times"
+            f"{who}: no knot derivatives keep it inside its joint range at these times"
             " (segments longer than theta = pi are not monotone at rest); lengthen or split "
             "the intervals"
         )
@@ -477,7 +478,7 @@ def _raise_infeasible(ft: FixedTimes, jp: _Joint, limits: dict[int, tuple[FloatA
     _, hi_j, scale = _bounds(limits[r], r, jp.j, 0.0)
     ratio = 1.0 + sigma / max(hi_j / scale, 1e-300)
     raise InfeasibleLimitsError(
-        f"joint {jp.j} cannot meet its {q} limit ({hi_j:.6g}) at these knot times: in "
+        f"{who} cannot meet its {q} limit ({hi_j:.6g}) at these knot times: in "
         f"{_where(ft, s, x)} its {q} must reach at least {ratio:.4g}"
         f" times the limit whatever the knot derivatives; lengthen segment {s} or plan with "
         "splinetraj.limits.min_time_spline"
@@ -549,7 +550,10 @@ def limits_argument(value: Any, n_joints: int, unit: str | None = None,
             raise LimitsError(f"`limits` mapping has an unknown field: {exc}") from None
     if not isinstance(value, Limits):
         raise LimitsError(f"`limits` must be a splinetraj.Limits; got {type(value).__name__}")
-    return value._matched(n_joints, unit, joint_names)
+    value = value._matched(n_joints, unit, joint_names)
+    if joint_names is not None and value.joint_names is None:  # errors name the joints
+        value = value.with_limits(joint_names=joint_names)
+    return value
 
 
 def limits_fields(lim: Limits) -> dict[str, Any]:

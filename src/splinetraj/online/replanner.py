@@ -539,7 +539,8 @@ class Replanner:
                     limit = float(hi[j] if v > hi[j] else lo[j])
                     raise InfeasibleLimitsError(
                         f"cannot meet the limits: {what} already violates them: "
-                        f"{QUANTITIES[r]} of joint {j} is {v:.6g} at t={t:.6g} s "
+                        f"{QUANTITIES[r]} of {self._traj.joint_label(j)} is {v:.6g} at "
+                        f"t={t:.6g} s "
                         f"(limit {limit:.6g}); no stretch of the window changes it, the "
                         "trajectory is unchanged"
                     )
