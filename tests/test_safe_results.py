@@ -122,3 +122,9 @@ def test_scale_to_limits_1e300_is_a_no_op_without_shrink() -> None:
     out = scale_to_limits(traj, Limits(max_velocity=1e300, max_acceleration=1e300))
     assert out.duration == traj.duration
     assert check_limits(out, Limits(max_velocity=1e300)).ok
+
+
+@pytest.mark.parametrize("text", [5, None, ["{}"]], ids=["int", "none", "list"])
+def test_from_json_refuses_non_text(text: Any) -> None:
+    with pytest.raises(InputError, match=r"`text` must be a JSON string"):
+        Trajectory.from_json(text)

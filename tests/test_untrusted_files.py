@@ -317,3 +317,29 @@ def test_oversized_input_file_is_refused(tmp_path: Path, monkeypatch: pytest.Mon
     p.write_text("# unit: deg\ntime,a\n" + "".join(f"{i},{i}\n" for i in range(100)))
     with pytest.raises(FileFormatError, match=r"input files are limited to"):
         read_via_points(p)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[
+    HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@given(kind=st.sampled_from(sorted(_SAVED)), data=st.data(),
+       command=st.sampled_from(["info", "sample", "check", "export-ros"]))
+def test_saved_mutations_in_the_cli(tmp_path: Path, cli: CliRun,
+                                    assert_finite_file: Callable[[Path], None], kind: str,
+                                    data: st.DataObject, command: str) -> None:
+    """The mutations above through the commands that read TRAJ: exit 0 with finite
+    output, or exit 1 with one `Error:` line (the `cli` fixture checks: no traceback,
+    no internal error), never a half-written output."""
+    path = data.draw(st.sampled_from(_PATHS[kind]))
+    traj = tmp_path / "m.json"
+    traj.write_text(json.dumps(_set(_SAVED[kind], path, data.draw(_junk))))
+    limits = tmp_path / "lim.yaml"
+    limits.write_text("unit: deg\nmax_velocity: 100\n")
+    out = tmp_path / ("o.csv" if command == "sample" else "o.yaml")
+    out.unlink(missing_ok=True)
+    extra = {"info": [], "sample": ["--rate", "20", "--out", out], "check": ["--limits", limits],
+             "export-ros": ["--rate", "20", "--out", out]}[command]
+    rc, _, _ = cli(command, traj, *extra)
+    if rc == 0 and out.exists():
+        assert_finite_file(out)
+    elif rc:
+        assert not out.exists()

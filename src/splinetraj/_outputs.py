@@ -326,7 +326,9 @@ class TrajectoryOutputs:
 
     @classmethod
     def from_json(cls: type[_T], text: str) -> _T:
-        """Inverse of :meth:`to_json`."""
+        """Inverse of :meth:`to_json` (untrusted text: see :meth:`from_dict`)."""
+        if not isinstance(text, (str, bytes, bytearray)):
+            raise InputError(f"`text` must be a JSON string; got {type(text).__name__}")
         try:
             data = json.loads(text)
         except json.JSONDecodeError as exc:
