@@ -280,11 +280,11 @@ class TrajectoryOutputs:
         ends of every segment; `source` names what caused it (see
         :func:`check_segments_finite`)."""
         breaks, seg_block, seg_index = self.breakpoints, self.segment_block, self.segment_index
-        h = np.diff(breaks)
+        h = breaks[1:] - breaks[:-1]
         blocks = self.blocks
         if len(blocks) == 1:  # every segment in the one block (the producers' case)
             check_segments_finite(blocks[0], h, source, self.joint_label, rows=seg_index,
-                                  segments=np.arange(h.size), breaks=breaks)
+                                  breaks=breaks)
             return
         for k, block in enumerate(blocks):
             segs = np.flatnonzero(seg_block == k)
@@ -473,11 +473,10 @@ def check_segments_finite(
         c = block.coefficients
         c = c if rows is None or rows.size == c.shape[0] else c[rows]
         deg = max(c.shape[1] - 1, 1)
-        with np.errstate(over="ignore", invalid="ignore"):
-            top = max(float(c.max()), -float(c.min()))
-            bound = top * (deg + 1) * deg**3 * np.float64(max(float(lengths.max()), 1.0)) ** deg
-        if bound < 1e300:  # False for NaN and inf
-            return
+        h = max(float(lengths.max()), 1.0)
+        # Python floats: products overflow to inf, not to an exception (h**deg might)
+        if h < 1e30 and max(float(c.max()), -float(c.min())) * (deg + 1) * deg**3 * h**deg < 1e300:
+            return  # False for NaN and inf
     idx = np.arange(lengths.size, dtype=np.intp) if rows is None else rows
     two = np.repeat(idx, 2)
     x = np.zeros(two.size)
