@@ -118,7 +118,7 @@ def resolve_limits(
     from .io import read_limits
 
     fields: dict[str, Any] = dict(read_limits(path, len(names), unit))
-    return Limits(**fields), []
+    return Limits(**fields, unit=unit), []  # in the trajectory's unit (read_limits checks)
 
 
 def _in_unit(lim: Limits, unit: str, notes: list[str]) -> tuple[Limits, list[str]]:
