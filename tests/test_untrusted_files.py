@@ -145,8 +145,8 @@ def test_limits_file_cases(tmp_path: Path, cli: CliRun, text: str,
 @pytest.mark.parametrize("text", [
     "[" * 100_000 + "]" * 100_000,           # deeper than the parser's stack
     '{"format": "splinetraj.trajectory", "version": ' + "1" * 5000 + "}",  # > 4300 digits
-    "", "{",
-], ids=["deep", "5000-digits", "empty", "truncated"])
+    "", "{", "NaN", "null", "[]", '"text"', "1e999",
+], ids=["deep", "5000-digits", "empty", "truncated", "nan", "null", "list", "string", "inf"])
 def test_saved_json_text(text: str) -> None:
     with pytest.raises(FileFormatError):
         Trajectory.from_json(text)
