@@ -128,3 +128,17 @@ def test_scale_to_limits_1e300_is_a_no_op_without_shrink() -> None:
 def test_from_json_refuses_non_text(text: Any) -> None:
     with pytest.raises(InputError, match=r"`text` must be a JSON string"):
         Trajectory.from_json(text)
+
+
+def test_check_limits_on_a_vanishing_segment() -> None:
+    """A segment of 1e-169 s (a replanned window starting just after a breakpoint, found
+    by tests/online/test_replanner.py's random requests): h**3 underflows, and the
+    extremes computed in unit local time divided 0 by 0 (NaN, a violation). They are
+    evaluated in local time itself there: finite, and the check passes."""
+    c = [[0.0, 1.0, 0.5, 0.1], [1e-169, 1.0, 0.5, 0.1]]
+    traj = Trajectory.from_polynomials([0.0, 1e-169, 1.0], c)
+    report = check_limits(traj, Limits(max_velocity=10.0, max_acceleration=10.0, max_jerk=10.0))
+    assert report.ok
+    for e in report.extremes.values():
+        assert np.all(np.isfinite(e.max_value)) and np.all(np.isfinite(e.min_value))
+    np.testing.assert_allclose(report.extremes["jerk"].max_value[:, 0], [0.6, 0.6], rtol=1e-15)

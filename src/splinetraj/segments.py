@@ -33,16 +33,8 @@ from ._subcells import subcell_bounds
 from ._validation import field_array
 from .exceptions import InputError
 
-__all__ = [
-    "SegmentBlock",
-    "PolynomialBlock",
-    "BLOCK_TYPES",
-    "block_type",
-    "register_block",
-    "derivative_factors",
-    "compact_blocks",
-    "MAX_BLOCKS",
-]
+__all__ = ["SegmentBlock", "PolynomialBlock", "BLOCK_TYPES", "block_type", "register_block",
+           "derivative_factors", "compact_blocks", "MAX_BLOCKS"]
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
@@ -568,7 +560,12 @@ def _polynomial_extremes(
         s = np.concatenate([ends, roots], axis=2)
         valid = ~np.isnan(s)
         s_eval = np.where(valid, s, 0.0)
-        vals = _horner(gr, s_eval) / (h[:, None, None] ** r)
+        hr = h[:, None, None] ** r
+        tiny = ~(hr[:, 0, 0] > 0.0)  # h**r underflows (h below ~1e-100 s): evaluate in x
+        vals = _horner(gr, s_eval) / np.where(tiny[:, None, None], 1.0, hr)
+        if tiny.any():
+            cr = coeffs[tiny, r:, :] * derivative_factors(deg, r)[None, :, None]
+            vals[tiny] = _horner(cr, s_eval[tiny] * h[tiny, None, None])
         hi = np.where(valid, vals, -np.inf)
         lo = np.where(valid, vals, np.inf)
         if not times:  # the scaling loop needs the values only
