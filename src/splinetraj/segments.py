@@ -560,12 +560,11 @@ def _polynomial_extremes(
         s = np.concatenate([ends, roots], axis=2)
         valid = ~np.isnan(s)
         s_eval = np.where(valid, s, 0.0)
-        hr = h[:, None, None] ** r
-        tiny = ~(hr[:, 0, 0] > 0.0)  # h**r underflows (h below ~1e-100 s): evaluate in x
-        vals = _horner(gr, s_eval) / np.where(tiny[:, None, None], 1.0, hr)
+        tiny = ~(h**r > 0.0)  # h**r underflows (h below ~1e-100 s): evaluate in x itself
+        vals = _horner(gr, s_eval) / np.where(tiny, 1.0, h**r)[:, None, None]
         if tiny.any():
-            cr = coeffs[tiny, r:, :] * derivative_factors(deg, r)[None, :, None]
-            vals[tiny] = _horner(cr, s_eval[tiny] * h[tiny, None, None])
+            vals[tiny] = _horner(coeffs[tiny, r:, :] * derivative_factors(deg, r)[None, :, None],
+                                 s_eval[tiny] * h[tiny, None, None])
         hi = np.where(valid, vals, -np.inf)
         lo = np.where(valid, vals, np.inf)
         if not times:  # the scaling loop needs the values only
