@@ -707,3 +707,20 @@ def test_simulate_saved_trajectory(capsys: pytest.CaptureFixture[str], tmp_path:
     assert rc == 2 and "--examples" in err
     rc, _, err = run(capsys, "simulate", "--unit", "deg", "--out", out)
     assert rc == 2 and "--unit" in err
+
+
+def test_warnings_print_as_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A library warning reaches a CLI user as one ``Warning:`` line, not Python's
+    file/line/source format (issue 16: UnlimitedQuantityWarning through `scale`)."""
+    from splinetraj import cubic_spline
+
+    path = tmp_path / "c.json"
+    path.write_text(cubic_spline([0.0, 1.0, 2.0], [0.0, 1.0, 0.0]).to_json())
+    (tmp_path / "v.yaml").write_text("max_velocity: 10\n")
+    code = main(["scale", str(path), "--limits", str(tmp_path / "v.yaml"),
+                 "--out", str(tmp_path / "s.json")])
+    err = capsys.readouterr().err
+    assert code == 0
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert lines == [lines[0]] and lines[0].startswith("Warning: `limits` leave the acceleration")
+    assert "scaling.py" not in err and "UnlimitedQuantityWarning" not in err

@@ -4,7 +4,8 @@ joint names, units, output suffixes); every message names the option."""
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+import warnings
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, cast
 
@@ -19,11 +20,30 @@ if TYPE_CHECKING:  # the CLI loads io (and the numerics) only inside its command
     from .trajectory import Trajectory
 
 __all__ = ["FLOATS", "NAMES", "LIMITS_SOURCE", "POSITIVE", "FINITE", "TRAJ_PATH", "OUT_PATH",
-           "MAX_SAMPLES"]
+           "MAX_SAMPLES", "with_one_line_warnings"]
 
 #: Most samples (or ROS points) one command computes and writes: a resource bound
 #: (1e7 rows of a CSV with 7 joints are about 2.5 GB), reported as a bad option value.
 MAX_SAMPLES = 10_000_000
+
+
+def _show_warning(message: Warning | str, category: type[Warning], filename: str,
+                  lineno: int, file: Any = None, line: str | None = None) -> None:
+    """A warning as the CLI's users read it: one ``Warning:`` line on stderr (not
+    Python's file, line number and source line); splinetraj's own warnings without
+    their class name, which says nothing the message does not."""
+    from .exceptions import SplinetrajWarning
+
+    kind = "" if issubclass(category, SplinetrajWarning) else f"{category.__name__}: "
+    click.echo(f"Warning: {kind}{message}", err=True)
+
+
+def with_one_line_warnings(func: Callable[..., Any], /, *args: Any, **kwargs: Any) -> Any:
+    """``func(*args, **kwargs)`` with every warning shown by `_show_warning` (the
+    previous hook is restored afterwards; exceptions propagate)."""
+    with warnings.catch_warnings():
+        warnings.showwarning = _show_warning
+        return func(*args, **kwargs)
 
 
 class FloatList(click.ParamType):

@@ -56,6 +56,7 @@ from ._cli_params import (
     _unit,
     _unit_for_plot,
     _write_trajectory_output,
+    with_one_line_warnings,
 )
 from ._cli_robot import (
     bag_options,
@@ -664,7 +665,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """
     args = list(sys.argv[1:] if argv is None else argv)
     try:
-        rv = cli.main(args=args, prog_name="splinetraj", standalone_mode=False)
+        rv = with_one_line_warnings(cli.main, args=args, prog_name="splinetraj",
+                                    standalone_mode=False)
     except click.exceptions.UsageError as exc:
         exc.show()
         return 2

@@ -236,7 +236,7 @@ def _warn_unlimited(lim: Limits, traj: Trajectory) -> None:
         warnings.warn(
             f"`limits` leave the acceleration of {names} unlimited: the scaled trajectory "
             "may accelerate as hard as the other limits allow; give `max_acceleration` "
-            "(robots.UR5E has none published)",
+            "(a vendor may publish none, as for robots.UR5E)",
             UnlimitedQuantityWarning,
             stacklevel=3,
         )
