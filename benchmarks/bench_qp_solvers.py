@@ -23,7 +23,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from splinetraj.limits.planning import (
+from splinetraj.robots import FRANKA_PANDA
+from splinetraj.trig.limited import (
     _MARGIN,
     _assemble,
     _joint_problems,
@@ -31,7 +32,6 @@ from splinetraj.limits.planning import (
     for_trig,
     solve_within_limits,
 )
-from splinetraj.robots import FRANKA_PANDA
 
 QMIN = np.asarray(FRANKA_PANDA.min_position)
 QMAX = np.asarray(FRANKA_PANDA.max_position)

@@ -34,7 +34,7 @@ _WHERE = {
     "LimitsCheck": "limits",
     "check_limits": "limits",
     "scale_to_limits": "limits",
-    "min_time_spline": "limits.min_time",
+    "min_time_spline": "trig.min_time",
     "SetpointStream": "online.stream",
     "Setpoint": "online.stream",
     "ReplaceResult": "online.stream",
@@ -64,11 +64,11 @@ __all__ = [
 if TYPE_CHECKING:  # the names as static tools see them
     from .cubic import cubic_spline
     from .limits import Limits, LimitsCheck, check_limits, scale_to_limits
-    from .limits.min_time import min_time_spline
     from .online import Replanner, replace_via_point
     from .online.stream import ReplaceResult, Setpoint, SetpointStream
     from .trajectory import Samples, Trajectory
     from .trig import min_jerk_derivatives, trig_segments, trig_spline
+    from .trig.min_time import min_time_spline
 
 
 def __getattr__(name: str) -> Any:

@@ -129,5 +129,22 @@ def test_fastest_refuses_non_rest_boundary_values_in_the_file(capsys, tmp_path):
 def test_scale_per_interval_of_a_min_time_result_exits_1(capsys, tmp_path, fastest_file):
     rc, _, err = run(capsys, "scale", fastest_file, "--limits", LIMITS, "--method",
                      "per-interval", "--out", tmp_path / "x.json")
-    assert rc == 1 and "method='uniform'" in err
+    assert rc == 1 and "method='uniform'" in err and "cannot be re-planned per interval" in err
     assert np.isfinite(load_trajectory(fastest_file).trajectory.duration)
+    assert not (tmp_path / "x.json").exists()
+
+
+def test_a_fresh_process_explains_the_per_interval_refusal(tmp_path, fastest_file):
+    # the registered refusal of min_time_spline is found without its module imported
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; from splinetraj.cli import main; "
+        "sys.exit(main(['scale', sys.argv[1], '--limits', sys.argv[2], '--method', "
+        "'per-interval', '--out', sys.argv[3]]))"
+    )
+    run = subprocess.run([sys.executable, "-c", code, str(fastest_file), str(LIMITS),
+                          str(tmp_path / "x.json")], capture_output=True, text=True)
+    assert run.returncode == 1, run.stderr
+    assert "cannot be re-planned per interval" in run.stderr + run.stdout

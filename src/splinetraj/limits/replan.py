@@ -20,7 +20,7 @@ __all__ = ["register_replanner", "Replanner"]
 Replanner = Callable[..., Trajectory]
 
 #: producer name -> function(times, positions, **options); each producer registers
-#: its own (cubic.py, trig/spline.py).
+#: its own (cubic.py, trig/spline.py, trig/min_time.py).
 _REPLANNERS: dict[str, Replanner] = {}
 
 #: The package's own producers and the module that registers each. ``import
@@ -29,6 +29,7 @@ _REPLANNERS: dict[str, Replanner] = {}
 _BUILTIN_PRODUCER_MODULES = {
     "cubic_spline": "splinetraj.cubic",
     "trig_spline": "splinetraj.trig.spline",
+    "min_time_spline": "splinetraj.trig.min_time",
 }
 
 

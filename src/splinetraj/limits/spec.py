@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -399,3 +399,34 @@ class Limits:
         stays in seconds), declared ``'deg'``. Limits declared in ``'m'`` are refused
         (:class:`~splinetraj.exceptions.UnitError`)."""
         return (self if self.unit else self.with_limits(unit="rad")).in_unit("deg")
+
+
+def limits_argument(value: Any, n_joints: int, unit: str | None = None,
+                    joint_names: Any = None) -> Limits:
+    """Validate a `limits` argument for `n_joints` joints in `unit` named `joint_names`:
+    a :class:`Limits`, or the plain mapping :func:`limits_fields` writes into
+    ``info['options']`` (so that re-planning from saved options works); returned
+    matched to the joints and unit (:meth:`Limits.for_trajectory`)."""
+    if isinstance(value, Mapping):
+        try:
+            value = Limits(**{k: v for k, v in value.items() if v is not None})
+        except TypeError as exc:
+            raise LimitsError(f"`limits` mapping has an unknown field: {exc}") from None
+    if not isinstance(value, Limits):
+        raise LimitsError(f"`limits` must be a splinetraj.Limits; got {type(value).__name__}")
+    value = value._matched(n_joints, unit, joint_names)
+    if joint_names is not None and value.joint_names is None:  # errors name the joints
+        value = value.with_limits(joint_names=joint_names)
+    return value
+
+
+def limits_fields(lim: Limits) -> dict[str, Any]:
+    """The fields of a Limits as plain (JSON-able) values."""
+    out = {}
+    for name in ("max_velocity", "max_acceleration", "max_jerk", "min_velocity",
+                 "min_acceleration", "min_jerk", "min_position", "max_position"):
+        val = getattr(lim, name)
+        out[name] = None if val is None else np.asarray(val).tolist()
+    out["unit"] = lim.unit
+    out["joint_names"] = None if lim.joint_names is None else list(lim.joint_names)
+    return out

@@ -8,6 +8,10 @@ The trigonometric segment family, in one folder:
   acceleration in closed form (:func:`min_jerk_derivatives`);
 * :mod:`~splinetraj.trig.spline`: the producers :func:`trig_segments` and
   :func:`trig_spline`;
+* :mod:`~splinetraj.trig.limited`: knot derivatives within actuator limits at fixed
+  times (one QP per joint, exact);
+* :mod:`~splinetraj.trig.min_time`: the producer :func:`~splinetraj.min_time_spline`,
+  the shortest spline within the limits;
 * ``_kernels``, ``_eval_kernels``, ``_knot_kernels``: their compiled kernels.
 """
 

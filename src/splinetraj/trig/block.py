@@ -468,6 +468,13 @@ def default_scale(t: FloatArray, m: int) -> float:
     return n * math.pi / (m * float(t[-1] - t[0]))
 
 
+def range_safe_scale(t: FloatArray, m: int) -> float | None:
+    """``pi / h_max`` if eq (7) gives some segment of order `m` at knot times `t` a
+    ``theta > pi`` (then it is smaller), else None (eq (7) stands)."""
+    h_max = float(np.max(np.diff(t)))
+    return math.pi / h_max if default_scale(t, m) * h_max > math.pi else None
+
+
 def check_theta(theta: FloatArray, m: int, s: float) -> None:
     """Raise for segments that do not exist or cannot be computed accurately."""
     bad = ~(theta < TWO_PI) | ~(theta > 0)

@@ -193,7 +193,8 @@ def min_jerk_derivatives(
     mask, values = _as_fixed(fixed, t.size, m, q.shape[1])
     kd, cost, exact = solve_knot_derivatives(t, q, m, p, mode, mask, values, s_given, mb)
     if limits is not None:
-        from ..limits.planning import limits_argument, plan_trig
+        from ..limits.spec import limits_argument
+        from .limited import plan_trig
 
         lim = limits_argument(limits, q.shape[1])
         kd_lim, _, report = plan_trig(t, q, m, p, mode, mask, values, s_given, mb, lim, kd, None)

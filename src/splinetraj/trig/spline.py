@@ -31,7 +31,7 @@ from ..exceptions import InputError, LimitsError
 from ..limits.replan import register_replanner
 from ..trajectory import Trajectory
 from ._kernels import MAX_ORDER, MIN_ORDER
-from .block import TrigonometricBlock, build_block, default_scale
+from .block import TrigonometricBlock, build_block, default_scale, range_safe_scale
 from .knots import (
     DEFAULT_OPTIMIZE_WITH,
     OBJECTIVES,
@@ -218,12 +218,18 @@ def trig_spline(
         order-4 minimum-jerk spline used on order-3 segments; the extra end
         derivatives of the order-4 problem are zero.
     time_scale : float, optional
-        ``s`` in rad/s; default eq (7) ``n pi / (m T_tot)`` for each order used.
+        ``s`` in rad/s; default eq (7) ``n pi / (m T_tot)`` for each order used. With
+        a joint range in `limits`, the default is capped at ``pi / h_max`` (the
+        longest interval) so that every segment has ``theta <= pi``: zero knot
+        derivatives then keep each segment between its knots, so the range can
+        always be met (used for the objective and the built spline alike; it
+        differs from eq (7) only when an interval is longer than ``order`` times
+        the mean interval; ``info['time_scale']`` says which was used).
     limits : Limits, optional
         Choose the knot derivatives within these limits (joint range, velocity,
         acceleration, jerk; only with an objective): the same objective, minimised
         subject to the limits on the returned spline, exactly (``check_limits``
-        passes; :mod:`splinetraj.limits.planning`). When the unconstrained optimum
+        passes; :mod:`splinetraj.trig.limited`). When the unconstrained optimum
         meets them it is returned unchanged. The times stay as given; limits they
         cannot meet raise :class:`~splinetraj.exceptions.InfeasibleLimitsError`.
 
@@ -277,14 +283,18 @@ def trig_spline(
     labels = (as_unit(unit), as_joint_names(joint_names, nj))
     lim = None
     if limits is not None:
-        from ..limits.planning import limits_argument
+        from ..limits.spec import limits_argument
 
         lim = limits_argument(limits, nj, *labels)
     m = as_order(order, "order", MIN_ORDER, MAX_ORDER)
     mode = as_choice(optimize_with, "optimize_with", OPTIMIZE_WITH)
     s_given = as_time_scale(time_scale)
-    s = default_scale(t, m) if s_given is None else s_given
     options: dict[str, Any] = {"order": m, "optimize_with": mode, "time_scale": s_given}
+    if s_given is None and lim is not None and lim.max_position is not None:
+        # every segment theta <= pi, where zero knot derivatives make it monotone: the
+        # joint range is then always feasible (docs/limits.md); eq (7) unless it exceeds
+        s_given = range_safe_scale(t, m)
+    s = default_scale(t, m) if s_given is None else s_given
     if isinstance(derivatives, str):  # the deprecated spelling of `objective`
         warnings.warn(
             "trig_spline(derivatives='min_jerk'|'min_acceleration') is deprecated; pass "
@@ -317,7 +327,7 @@ def trig_spline(
                 t, q, mo, p, mode, None, end_values, s_given, m
             )
         if lim is not None:
-            from ..limits.planning import plan_trig
+            from .limited import plan_trig
 
             kd_lim, _, plan_report = plan_trig(
                 t, q, mo, p, mode, None, end_values, s_given, m, lim, kd_opt, None
@@ -368,7 +378,7 @@ def trig_spline(
         "time_scale": s,
     }
     if lim is not None:
-        from ..limits.planning import limits_fields
+        from ..limits.spec import limits_fields
 
         options["limits"] = limits_fields(lim)
         info["limits_plan"] = plan_report

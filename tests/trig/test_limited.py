@@ -22,7 +22,7 @@ from splinetraj import (
 )
 from splinetraj.exceptions import InfeasibleLimitsError, InputError, LimitsError
 from splinetraj.knots import OBJECTIVES
-from splinetraj.limits.planning import (
+from splinetraj.trig.limited import (
     _MARGIN,
     _assemble,
     _joint_problems,
@@ -173,7 +173,7 @@ def test_the_constrained_optimum_meets_the_kkt_conditions(seed):
 
 def _sample_rows(ft, lim):
     """Every sample row of every limited derivative."""
-    from splinetraj.limits.planning import _sample_points
+    from splinetraj.trig.limited import _sample_points
 
     seg, x = _sample_points(ft)
     keys = []
@@ -413,6 +413,60 @@ def test_fuzzed_min_time_options_fail_with_input_errors(value, name):
         min_time_spline(Q2, LIM2, **kw)
 
 
-def test_per_interval_scaling_of_a_min_time_result_points_to_uniform(fast2):
-    with pytest.raises(InputError, match="method='uniform'"):
+def test_per_interval_scaling_of_a_min_time_result_says_why_not(fast2):
+    with pytest.raises(InputError, match="cannot be re-planned per interval") as err:
         scale_to_limits(fast2, LIM2, method="per_interval")
+    assert "method='uniform'" in str(err.value) and "min_time_spline(positions" in str(err.value)
+
+
+# ------------------------------------------------ the joint range for every interval length
+@settings(max_examples=60, deadline=None)
+@given(theta=st.floats(1e-3, np.pi), m=st.integers(3, 6), q1=st.floats(-1.0, 1.0))
+def test_zero_derivative_segments_are_monotone_up_to_theta_pi(theta, m, q1):
+    # the fact the range guarantee rests on: with zero knot derivatives a segment of
+    # theta <= pi moves monotonically from one knot to the other (dense samples)
+    seg = trig_spline([0.0, 1.0], [0.0, q1], order=m, derivatives=np.zeros((2, m - 1)),
+                      time_scale=theta)
+    ts = np.linspace(0.0, 1.0, 4001)
+    x, v = seg.evaluate(ts), seg.evaluate(ts, 1)
+    tol = 1e-12 * max(abs(q1), 1e-300)
+    assert x.min() >= min(0.0, q1) - tol and x.max() <= max(0.0, q1) + tol
+    assert np.all(v * np.sign(q1) >= -1e-9 * abs(q1))
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(data=st.data())
+def test_trig_spline_within_a_range_plans_on_any_intervals(data):
+    # one interval far longer than the others (eq (7) would give it theta > pi): the
+    # default time scale is capped at pi / h_max and the range is met, never refused
+    m = data.draw(st.integers(3, 5), label="order")
+    n = data.draw(st.integers(2, 5), label="intervals")
+    h = np.array(data.draw(st.lists(st.floats(0.25, 1.0), min_size=n, max_size=n), label="h"))
+    h[data.draw(st.integers(0, n - 1), label="long")] *= data.draw(st.floats(1.0, 12.0))
+    t = np.concatenate([[0.0], np.cumsum(h)])
+    # via points inside the range (not on it: next to a via point on the bound the
+    # 1e-9 margin of the QP's rows cannot hold; docs/limits.md)
+    q = np.array(data.draw(st.lists(st.lists(st.floats(-0.999, 0.999), min_size=2, max_size=2),
+                                    min_size=n + 1, max_size=n + 1), label="q"))
+    lim = Limits(min_position=[-1.0, -1.0], max_position=[1.0, 1.0])
+    traj = trig_spline(t, q, order=m, limits=lim)
+    assert check_limits(traj, lim).ok and sampled_inside(traj, lim)
+    np.testing.assert_allclose(traj.knot_positions, q, atol=1e-9)
+    theta = traj.info["time_scale"] * h
+    assert theta.max() <= np.pi * (1.0 + 1e-12)
+    if (np.pi * n / (m * t[-1])) * h.max() <= np.pi:  # eq (7) already fine: unchanged
+        assert traj.info["time_scale"] == pytest.approx(np.pi * n / (m * t[-1]), rel=1e-15)
+
+
+def test_range_refusal_names_the_long_segment_and_the_time_scale():
+    # a given time scale with theta > pi may leave no way inside: the error says why
+    lim = Limits(min_position=[-1.0], max_position=[1.0])
+    t, q = [0.0, 1.0, 2.0], [[0.99], [0.999], [-0.99]]
+    try:
+        traj = trig_spline(t, q, order=4, time_scale=3.9, limits=lim)
+    except InfeasibleLimitsError as exc:
+        assert "theta = 3.9 rad > pi" in str(exc) and "rad/s makes every theta <= pi" in str(exc)
+    else:
+        assert check_limits(traj, lim).ok
+    fine = trig_spline(t, q, order=4, limits=lim)
+    assert check_limits(fine, lim).ok

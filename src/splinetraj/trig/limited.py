@@ -43,10 +43,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..exceptions import InfeasibleLimitsError
+from ..limits.check import check_limits
+from ..limits.spec import QUANTITIES, Limits
 from ..trajectory import Trajectory
-from ..trig.block import TrigonometricBlock, _effective, _segment_coefficients, _segment_grams
-from .check import check_limits
-from .spec import QUANTITIES, Limits
+from .block import TrigonometricBlock, _effective, _segment_coefficients, _segment_grams
 
 __all__ = ["FixedTimes", "solve_within_limits", "SOLVER"]
 
@@ -204,11 +204,12 @@ def _rows(ft: FixedTimes, r: int, seg: NDArray[np.intp], x: FloatArray) -> Float
     return out
 
 
-def _depends(a: FloatArray) -> NDArray[np.bool_]:
-    """Rows that depend on the free unknowns (not only rounding: a value at a knot whose
-    data is pinned evaluates the other cardinal functions to ~1e-17, not 0)."""
-    size = np.abs(a).sum(axis=1)
-    return size > 1e-12 * max(float(size.max(initial=0.0)), 1e-300)
+def _depends(full: FloatArray, free: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """Rows of `full` that depend on the `free` unknowns (not only by rounding: a value
+    at a knot whose data is pinned evaluates the other cardinal functions to ~1e-17,
+    not 0), relative to each row's own size."""
+    size = np.abs(full[:, free]).sum(axis=1)
+    return size > 1e-12 * np.maximum(np.abs(full).sum(axis=1), 1e-300)
 
 
 def _limit_arrays(lim: Limits, n_joints: int) -> dict[int, tuple[FloatArray, FloatArray]]:
@@ -292,7 +293,7 @@ def _assemble(ft: FixedTimes, jp: _Joint, limits: dict[int, tuple[FloatArray, Fl
         lo, hi, scale = _bounds(limits[r], r, jp.j, margin)
         const = full @ jp.known
         a = full[:, jp.free]
-        dep = _depends(a)  # constant rows were checked up front
+        dep = _depends(full, jp.free)  # constant rows were checked up front
         a_parts.append(a[dep] / scale)
         lo_parts.append((lo - const[dep]) / scale)
         hi_parts.append((hi - const[dep]) / scale)
@@ -356,7 +357,7 @@ def solve_within_limits(ft: FixedTimes, lim: Limits, start: FloatArray | None = 
     qp_solves = 0
     for jp in joints:  # constant rows (pinned data only): infeasible before any QP
         for r, full in sample_rows.items():
-            dep = _depends(full[:, jp.free])
+            dep = _depends(full, jp.free)
             const = full @ jp.known
             lo, hi, _ = _bounds(limits[r], r, jp.j, 0.0)
             bad = ~dep & ((const > hi + 1e-12 * abs(hi)) | (const < lo - 1e-12 * abs(lo)))
@@ -380,7 +381,7 @@ def solve_within_limits(ft: FixedTimes, lim: Limits, start: FloatArray | None = 
                     for r, full in sample_rows.items():
                         lo, hi, _ = _bounds(limits[r], r, jp.j, 0.5 * _MARGIN)
                         v = full @ full_x
-                        dep = _depends(full[:, jp.free])
+                        dep = _depends(full, jp.free)
                         for kk in np.flatnonzero(dep & ((v > hi) | (v < lo))):
                             jp.add((r, int(seg_s[kk]), float(x_s[kk])))
                 if not jp.dirty:
@@ -464,10 +465,22 @@ def _raise_infeasible(ft: FixedTimes, jp: _Joint, limits: dict[int, tuple[FloatA
     res = linprog(c, A_ub=a_ub[ok], b_ub=b_ub[ok], bounds=[(None, None)] * n + [(0, None)],
                   method="highs")
     if res.status != 0 or res.x is None:
+        long = np.flatnonzero(ft.theta > math.pi)
+        if long.size:
+            i = int(long[0])
+            h_max = float(np.max(np.diff(ft.breaks)))
+            why = (f"segment {i} has theta = {float(ft.theta[i]):.6g} rad > pi (time scale "
+                   f"{float(ft.scale[i]):.6g} rad/s), and a segment longer than pi is not "
+                   f"monotone at rest; a time scale <= pi / {h_max:.6g} s = "
+                   f"{math.pi / h_max:.6g} rad/s makes every theta <= pi, where the range can "
+                   "always be met (trig_spline's default time scale does that when the limits "
+                   "hold a joint range)")
+        else:
+            why = ("the pinned end derivatives (start/end velocity...) leave the range whatever "
+                   "the free ones")
         raise InfeasibleLimitsError(
-            f"{who}: no knot derivatives keep it inside its joint range at these times"
-            " (segments longer than theta = pi are not monotone at rest); lengthen or split "
-            "the intervals"
+            f"{who}: no knot derivatives keep it inside its joint range at these "
+            f"times: {why}"
         )
     duals = np.zeros(b_ub.size)
     duals[ok] = -np.asarray(res.ineqlin.marginals)
@@ -475,13 +488,21 @@ def _raise_infeasible(ft: FixedTimes, jp: _Joint, limits: dict[int, tuple[FloatA
     r, s, x = rows[k]
     sigma = float(res.x[-1])
     q = QUANTITIES[r]
+    if sigma <= 1e-9:
+        raise InfeasibleLimitsError(
+            f"{who}: the QP found no knot derivatives within the limits at these times "
+            f"although they can be met to within rounding (binding: its {q} in "
+            f"{_where(ft, s, x)}); the 1e-9 margin of the constraints cannot hold there (a via "
+            "point on a bound, or very uneven intervals): move the via point inside or make "
+            "the intervals more even"
+        )
     _, hi_j, scale = _bounds(limits[r], r, jp.j, 0.0)
     ratio = 1.0 + sigma / max(hi_j / scale, 1e-300)
     raise InfeasibleLimitsError(
         f"{who} cannot meet its {q} limit ({hi_j:.6g}) at these knot times: in "
         f"{_where(ft, s, x)} its {q} must reach at least {ratio:.4g}"
         f" times the limit whatever the knot derivatives; lengthen segment {s} or plan with "
-        "splinetraj.limits.min_time_spline"
+        "splinetraj.min_time_spline"
     )
 
 
@@ -491,7 +512,7 @@ def for_trig(t: FloatArray, q: FloatArray, mo: int, p: int, mode: str,
              mb: int) -> FixedTimes:
     """The problem :func:`~splinetraj.knots.min_jerk_derivatives` solves in closed form
     (same arguments as its `_solve`), as a :class:`FixedTimes`."""
-    from ..trig.block import default_scale as _default_scale
+    from .block import default_scale as _default_scale
 
     n = t.size - 1
     h = np.diff(t)
@@ -531,38 +552,3 @@ def plan_trig(t: FloatArray, q: FloatArray, mo: int, p: int, mode: str,
         return kd_closed, block, {"constrained": False, "solver": SOLVER}
     kd, built, report = solve_within_limits(ft, lim, start=kd_closed)
     return kd, built, {"constrained": True, **report}
-
-
-def limits_argument(value: Any, n_joints: int, unit: str | None = None,
-                    joint_names: Any = None) -> Limits:
-    """Validate a `limits` argument for `n_joints` joints in `unit` named `joint_names`:
-    a :class:`Limits`, or the plain mapping :func:`limits_fields` writes into
-    ``info['options']`` (so that re-planning from saved options works); returned
-    matched to the joints and unit (:meth:`Limits.for_trajectory`)."""
-    from collections.abc import Mapping
-
-    from ..exceptions import LimitsError
-
-    if isinstance(value, Mapping):
-        try:
-            value = Limits(**{k: v for k, v in value.items() if v is not None})
-        except TypeError as exc:
-            raise LimitsError(f"`limits` mapping has an unknown field: {exc}") from None
-    if not isinstance(value, Limits):
-        raise LimitsError(f"`limits` must be a splinetraj.Limits; got {type(value).__name__}")
-    value = value._matched(n_joints, unit, joint_names)
-    if joint_names is not None and value.joint_names is None:  # errors name the joints
-        value = value.with_limits(joint_names=joint_names)
-    return value
-
-
-def limits_fields(lim: Limits) -> dict[str, Any]:
-    """The fields of a Limits as plain (JSON-able) values."""
-    out = {}
-    for name in ("max_velocity", "max_acceleration", "max_jerk", "min_velocity",
-                 "min_acceleration", "min_jerk", "min_position", "max_position"):
-        val = getattr(lim, name)
-        out[name] = None if val is None else np.asarray(val).tolist()
-    out["unit"] = lim.unit
-    out["joint_names"] = None if lim.joint_names is None else list(lim.joint_names)
-    return out

@@ -1,73 +1,55 @@
-"""The shortest trigonometric spline through via points within every limit.
+"""The search of :func:`~splinetraj.min_time_spline`: sequential linear programming.
 
-:func:`min_time_spline` times a rest-to-rest trigonometric spline of order ``m``
-through the via points, in order, so that the motion is as short as it can find while
-every limit holds: joint range, velocity, acceleration and jerk. Interval lengths and
-knot derivatives are both free, and free knots (``via_mask`` False) inside the
-intervals add segments whose positions are free too.
-
-The family: every segment has the normalised length ``theta = pi / m`` (eq (7) applied
-per segment: ``s_i = pi / (m h_i)``), so a segment's shape in unit local time
-``u = x / h_i`` does not depend on its length; derivative ``r`` at ``u`` is
-``h_i**-r sum_c U_c^(r)(u) h_i**c d_c`` over the Hermite data ``d_c`` of its two knots,
-with one fixed basis ``U`` (measured: the choice of ``theta`` in 0.3..2.5 changes the
-durations by < 1 %; ``theta <= pi`` keeps every segment at rest monotone).
+The unknowns are the segment lengths ``h`` and the free knot data ``d`` of a
+trigonometric spline whose segments all have ``theta = pi / m`` (see
+:mod:`splinetraj.trig.min_time`): derivative ``r`` at unit local time ``u`` is
+``h_i**-r sum_c U_c^(r)(u) h_i**c d_c``, smooth in ``(h, d)``.
 
 The search (sequential linear programming in the intervals and the knot data, measured
 against alternatives in docs/limits.md):
 
 1. start: per interval the slowest joint's rest-to-rest time for its displacement,
-   split equally among its segments, zero knot derivatives, then one uniform time
-   scaling to the limits (exact: derivative ``r`` scales as ``k**-r``);
+   split equally among its segments, knot velocities the harmonic mean of the adjacent
+   chord velocities (0 where a joint turns; all 0 if that leaves the joint range),
+   then one uniform time scaling to the limits (exact: derivative ``r`` scales as
+   ``k**-r``);
 2. linearise every limit at sample points (``_SAMPLES`` per segment) and at each
    segment's current extremes in ``(dh/h, d)`` and solve the LP "shortest total
-   duration" inside a trust region (HiGHS, :func:`scipy.optimize.linprog`); rows that
-   cannot reach their limit inside the trust region are left out;
+   duration" inside a trust region (HiGHS dual simplex through ``highspy``, rows by
+   row generation: :class:`RowGenerationLP`); rows that cannot reach their limit
+   inside the trust region are left out;
 3. the step is made feasible without the linearisation: positions by an LP in the
    knot data at the new intervals (exact there), velocity, acceleration and jerk by
    one uniform time scaling; it is kept if the total duration fell;
-4. stop when a step gains less than `tolerance` of the duration, or the trust region
-   has shrunk to nothing, or after `max_iterations`;
-5. finish exactly: at the final intervals (stretched by ``1 + _MARGIN``) the knot
-   derivatives are chosen by the fixed-time QP of :mod:`splinetraj.limits.planning`
-   (minimum jerk within the limits, ``check_limits`` as the arbiter); if it is
-   infeasible there, the intervals are stretched further until it is not.
+4. stop when two steps in a row gain less than `tolerance` of the duration, or the
+   trust region has shrunk below ``_TRUST_MIN``, or after `max_iterations`.
 
-The result is a local optimum of the discretised problem (an LP step from the
-converged point gains less than `tolerance`), not a proven global one.
+Measured (``python benchmarks/bench_limits.py --only-min-time``; docs/limits.md):
+the LP solves and the assembly of their rows take most of the time.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from functools import lru_cache
 from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
-from .._validation import as_float_array, as_joint_names, as_knots, as_order, as_times, as_unit
-from ..exceptions import InfeasibleLimitsError, InputError, LimitsError
-from ..trajectory import Trajectory
-from .check import check_limits
-from .planning import FixedTimes, per_segment_block, solve_within_limits
-from .spec import QUANTITIES, Limits
+from ..limits.spec import QUANTITIES, Limits
+from .limited import per_segment_block
 
-__all__ = ["min_time_spline"]
+__all__ = ["Search", "MARGIN", "rest_to_rest"]
 
 FloatArray = NDArray[np.float64]
 
-#: Orders accepted (rest to rest needs derivatives 1..m-1 at the ends; m = 2 cannot
-#: bound the jerk at knots).
-_ORDERS = (3, 4, 5, 6)
-
-#: Largest number of free knots per interval.
-_MAX_EXTRA = 8
-
 #: Samples per segment in the linearised problem (the extremes are added to them).
 _SAMPLES = 13
+
+#: Points whose extremes are kept (a step evaluates a few points several times).
+_CACHED_POINTS = 6
 
 #: Newton steps refining each segment's extremes in the search.
 _NEWTON = 3
@@ -75,20 +57,26 @@ _NEWTON = 3
 #: LP solves per step: the new point's violated extremes are added and the LP re-solved.
 _EXCHANGE = 3
 
+#: HiGHS options besides presolve off, measured on the search's own LPs (5 and 10 via
+#: points, captured from the benchmark): Devex pricing and no scaling (the rows are
+#: normalised by their limit already) solve them 1.3-1.9x faster than the defaults.
+_HIGHS_OPTIONS = {"simplex_dual_edge_weight_strategy": 1, "simplex_scale_strategy": 0}
+
+#: Rows of the LP given to HiGHS first (the smallest slacks; at least one per
+#: variable): the others are added when the solution violates them (the optimum is the
+#: full LP's, at about half the time on the benchmark sets).
+_LP_FIRST_ROWS = 0.1
+
 #: Relative margin of the limits in the search (the exact finish restores them).
-_MARGIN = 2e-4
+MARGIN = 2e-4
+
+#: Steps in a row that gain less than the tolerance before the search stops.
+_SMALL_STEPS = 2
 
 #: Trust region: initial and largest relative interval change; knot data may move by
 #: `_DATA_BOX` times the trust region, in units of the limit of their derivative.
-_TRUST0, _TRUST_MAX, _TRUST_MIN = 0.2, 0.5, 1e-4
+_TRUST0, _TRUST_MAX, _TRUST_MIN = 0.2, 0.5, 0.01
 _DATA_BOX = 1.0
-
-#: Exact checks of the search's point, each followed by its exact uniform stretch.
-_FINISH_ROUNDS = 4
-
-#: Stretch factors tried, in turn, when the fixed-time QP is infeasible at the found timing.
-_FINISH_STRETCH = (1.0, 1.001, 1.01, 1.05, 1.2, 1.5, 2.0, 4.0)
-
 
 @lru_cache(maxsize=8)
 def _unit_block(m: int) -> Any:
@@ -107,7 +95,7 @@ def _unit_basis(m: int, samples: FloatArray, derivatives: tuple[int, ...]) -> li
                                    np.ascontiguousarray(samples, dtype=np.float64), derivatives)
 
 
-def _rest_to_rest(dq: FloatArray, v: FloatArray, a: FloatArray, j: FloatArray) -> FloatArray:
+def rest_to_rest(dq: FloatArray, v: FloatArray, a: FloatArray, j: FloatArray) -> FloatArray:
     """Time-optimal rest-to-rest time of a double integrator (velocity, acceleration
     limits) or, without them, of a triple one (jerk), per entry; 0 where dq = 0."""
     dq = np.abs(dq)
@@ -120,7 +108,7 @@ def _rest_to_rest(dq: FloatArray, v: FloatArray, a: FloatArray, j: FloatArray) -
     return np.nan_to_num(np.maximum(t_va, t_j), nan=0.0)
 
 
-class _Search:
+class Search:
     """State and steps of the sequential LP (module docstring, steps 1-4)."""
 
     def __init__(self, q: FloatArray, lim: Limits, m: int, extra: int, h_via: FloatArray):
@@ -178,8 +166,12 @@ class _Search:
         self._c_of = np.concatenate([np.arange(m), np.arange(m)])  # derivative of data column
         self._end_of = np.repeat([0, 1], m)  # knot (0: left, 1: right) of data column
         self.basis = dict(zip(range(4), _unit_basis(m, self.u, (0, 1, 2, 3)), strict=True))
+        # every sample of every segment and joint, and the basis there (rows reuse it)
+        s_i, k_i, j_i = (a.ravel() for a in np.indices((n_seg, self.u.size, nj)))
+        self._samples = (s_i, self.u[k_i], j_i)
+        self._sample_basis = {r: b[k_i] for r, b in self.basis.items()}
         self.lp_solves = 0
-        self._ext_cache: tuple[tuple[bytes, bytes], Any] | None = None
+        self._ext_cache: dict[tuple[bytes, bytes], Any] = {}
 
     # ------------------------------------------------------------ evaluation
     def _y(self, h: FloatArray, d: FloatArray) -> FloatArray:
@@ -198,10 +190,11 @@ class _Search:
         where (unit local time): ``(u_max, v_max, u_min, v_min)``, each (S, J). From the
         best sample, refined by `_NEWTON` Newton steps on derivative r + 1 (a step
         that goes the wrong way is not taken; the result never falls below the best
-        sample). Cached for the last point."""
+        sample). Cached for the last `_CACHED_POINTS` points."""
         key = (h.tobytes(), d.tobytes())
-        if self._ext_cache is not None and self._ext_cache[0] == key:
-            return self._ext_cache[1]
+        got = self._ext_cache.get(key)
+        if got is not None:
+            return got
         y = self._y(h, d)
         n_seg, nj = self.n_seg, self.nj
         orders = self.orders
@@ -233,7 +226,9 @@ class _Search:
         v_out = np.where(better, val, sign * best).reshape(n_o, 2, n_seg, nj)
         out = {r: (u_out[a, 0], v_out[a, 0], u_out[a, 1], v_out[a, 1])
                for a, r in enumerate(orders)}
-        self._ext_cache = (key, out)
+        if len(self._ext_cache) >= _CACHED_POINTS:
+            self._ext_cache.pop(next(iter(self._ext_cache)))
+        self._ext_cache[key] = out
         return out
 
     def needed(self, h: FloatArray, d: FloatArray) -> float:
@@ -247,7 +242,7 @@ class _Search:
             with np.errstate(invalid="ignore", divide="ignore"):
                 ratio = np.maximum(np.where(np.isfinite(hi), v_max / hi, 0.0),
                                    np.where(np.isfinite(lo), v_min / lo, 0.0))
-            g = max(g, (float(ratio.max()) / (1.0 - _MARGIN)) ** (1.0 / r))
+            g = max(g, (float(ratio.max()) / (1.0 - MARGIN)) ** (1.0 / r))
         return g
 
     def positions_ok(self, h: FloatArray, d: FloatArray) -> bool:
@@ -255,7 +250,7 @@ class _Search:
             return True
         lo, hi, span = self.lims[0]
         _, p_max, _, p_min = self.extremes_of(h, d, 0)
-        tight = 0.5 * _MARGIN * span
+        tight = 0.5 * MARGIN * span
         return bool(np.all(p_max <= hi - tight) and np.all(p_min >= lo + tight))
 
     def extremes_of(self, h: FloatArray, d: FloatArray, r: int
@@ -273,12 +268,11 @@ class _Search:
         """Points where the limits are linearised: every sample of every segment and
         joint, and each segment's current extremes; per order r a list of
         ``(segment, unit time, joint)`` arrays."""
-        n_seg, nj, k_n = self.n_seg, self.nj, self.u.size
-        s_i, k_i, j_i = (a.ravel() for a in np.indices((n_seg, k_n, nj)))
+        n_seg, nj = self.n_seg, self.nj
         pts: dict[int, list[tuple[NDArray[np.intp], FloatArray, NDArray[np.intp]]]] = {}
         s_e, j_e = (a.ravel() for a in np.indices((n_seg, nj)))
         for r, (umax, _, umin, _) in self.extremes(h, d).items():
-            pts[r] = [(s_i, self.u[k_i], j_i),
+            pts[r] = [self._samples,
                       (np.concatenate([s_e, s_e]), np.concatenate([umax.ravel(), umin.ravel()]),
                        np.concatenate([j_e, j_e]))]
         return pts
@@ -290,11 +284,11 @@ class _Search:
         for r, (umax, vmax, umin, vmin) in self.extremes(h, d).items():
             lo, hi, scl = self.lims[r]
             if r == 0:
-                up = vmax > hi - 0.5 * _MARGIN * scl
-                down = vmin < lo + 0.5 * _MARGIN * scl
+                up = vmax > hi - 0.5 * MARGIN * scl
+                down = vmin < lo + 0.5 * MARGIN * scl
             else:
-                up = np.isfinite(hi) & (vmax > hi * (1.0 - 0.5 * _MARGIN))
-                down = np.isfinite(lo) & (vmin < lo * (1.0 - 0.5 * _MARGIN))
+                up = np.isfinite(hi) & (vmax > hi * (1.0 - 0.5 * MARGIN))
+                down = np.isfinite(lo) & (vmin < lo * (1.0 - 0.5 * MARGIN))
             s1, j1 = np.nonzero(up)
             s2, j2 = np.nonzero(down)
             if s1.size + s2.size:
@@ -317,7 +311,10 @@ class _Search:
         for r, groups in pts.items():
             lo, hi, scl = self.lims[r]
             for s_i, u_flat, j_i in groups:
-                (basis_rows,) = _unit_basis(m, u_flat, (r,))
+                if u_flat is self._samples[1]:
+                    basis_rows = self._sample_basis[r]
+                else:
+                    (basis_rows,) = _unit_basis(m, u_flat, (r,))
                 yp = y[s_i, :, j_i]
                 hr = h[s_i] ** -r
                 val = np.einsum("pc,pc->p", basis_rows, yp) * hr
@@ -334,9 +331,9 @@ class _Search:
                     bound = hi[j_i] if side > 0 else lo[j_i]
                     finite = np.isfinite(bound)
                     if r == 0:
-                        tight = bound - side * _MARGIN * scl[j_i]
+                        tight = bound - side * MARGIN * scl[j_i]
                     else:
-                        tight = bound * (1.0 - _MARGIN)
+                        tight = bound * (1.0 - MARGIN)
                     slack = side * (np.where(finite, tight, 0.0) - val) / scl[j_i]
                     keep = np.flatnonzero(finite & (slack <= reach))
                     if keep.size == 0:
@@ -366,8 +363,6 @@ class _Search:
         intervals (velocity..jerk elastic): the LP at the base points, re-solved with the
         new point's violated extremes added (linearised at the base point) until there
         are none or `_EXCHANGE` rounds have passed. Returns the new (h, d) or None."""
-        from scipy.optimize import linprog
-
         n_seg, nj, nf = self.n_seg, self.nj, self.nf
         soft = not with_h
         box = _DATA_BOX * trust
@@ -386,21 +381,19 @@ class _Search:
             lb[n_seg + nj * nf:] = 0.0
             ub[n_seg + nj * nf:] = np.inf
         out = None
+        lp = RowGenerationLP(c, lb, ub)
         for _ in range(_EXCHANGE):
             vals, rows, cols, rhs, n_rows = self._rows(h, d, pts, trust, box, with_h, soft)
-            a = sp.csr_matrix(
+            lp.add_candidates(sp.csr_matrix(
                 (np.concatenate(vals) if vals else np.zeros(0),
                  (np.concatenate(rows) if rows else np.zeros(0, dtype=np.intp),
                   np.concatenate(cols) if cols else np.zeros(0, dtype=np.intp))),
                 shape=(n_rows, n_var),
-            )
+            ), np.concatenate(rhs) if n_rows else np.zeros(0))
             self.lp_solves += 1
-            res = linprog(c, A_ub=a if n_rows else None,
-                          b_ub=np.concatenate(rhs) if n_rows else None,
-                          bounds=np.stack([lb, ub], axis=1), method="highs")
-            if res.status != 0 or res.x is None:
+            x = lp.solve()
+            if x is None:
                 return out
-            x = res.x
             h_new = h * (1.0 + x[:n_seg])
             d_new = d.copy()
             step = x[n_seg: n_seg + nj * nf].reshape(nj, nf)
@@ -411,12 +404,23 @@ class _Search:
                 new.pop(1, None), new.pop(2, None), new.pop(3, None)  # elastic there
             if not new:
                 break
-            for r, p in new.items():
-                pts.setdefault(r, []).append(p)
+            pts = {r: [p] for r, p in new.items()}  # only the new points' rows next round
         return out
 
     # ------------------------------------------------------------------ run
     def start(self) -> None:
+        # knot velocities: the harmonic mean of the adjacent chord velocities where a
+        # joint keeps its direction (0 where it turns); zero data if that leaves the range
+        d = self.d.copy()
+        chord = np.diff(d[:, 0], axis=0) / self.h[:, None]
+        left, right = chord[:-1], chord[1:]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            v = np.where(left * right > 0, 2.0 * left * right / (left + right), 0.0)
+        d[1:-1, 1] = np.where(self.free[1:-1, 1, None], v, 0.0)
+        cand = self.scaled(self.h, d, self.needed(self.h, d))
+        if self.positions_ok(*cand):
+            self.h, self.d = cand
+            return
         g = self.needed(self.h, self.d)
         if g > 0:
             self.h, self.d = self.scaled(self.h, self.d, g)
@@ -451,7 +455,7 @@ class _Search:
                 accepted += 1
                 trust = min(_TRUST_MAX, 2.0 * trust)
                 small = small + 1 if gain < tolerance * total else 0
-                if small >= 2:
+                if small >= _SMALL_STEPS:
                     break
             else:
                 trust *= 0.3
@@ -462,226 +466,59 @@ class _Search:
                 "search_duration": float(self.h.sum())}
 
 
-def min_time_spline(
-    positions: ArrayLike,
-    limits: Limits,
-    *,
-    order: int = 4,
-    extra_knots: int = 1,
-    times: ArrayLike | None = None,
-    tolerance: float = 1e-3,
-    max_iterations: int = 40,
-    unit: str | None = None,
-    joint_names: Sequence[str] | None = None,
-) -> Trajectory:
-    """The shortest rest-to-rest trigonometric spline through `positions` within `limits`.
+class RowGenerationLP:
+    """``argmin c x`` subject to candidate rows ``a x <= b`` and ``lb <= x <= ub``
+    (HiGHS dual simplex through ``highspy``, no presolve), by row generation: the
+    candidates of smallest slack first, then every candidate the solution violates,
+    until none is, so the optimum is the full LP's. Candidates added later (the
+    search's exchange rounds) re-solve from the last basis."""
 
-    Parameters
-    ----------
-    positions : (n_knots,) or (n_knots, n_joints) array_like
-        Via points, passed in this order (n_knots >= 2), inside the joint range of
-        `limits` if it has one. Unit: that of `limits` (radians for
-        :mod:`splinetraj.robots`).
-    limits : Limits
-        Every limit is met exactly (``check_limits`` passes): joint range, velocity,
-        acceleration and jerk; at least one of velocity, acceleration and jerk must be
-        finite for a moving joint, or nothing bounds the speed.
-    order : int
-        Order ``m`` of the segments, 3..6 (4: jerk continuous). Derivatives
-        ``1..m-1`` are zero at both ends.
-    extra_knots : int
-        Free knots inside every interval (0..8): their positions and derivatives are
-        chosen by the search, ``via_mask`` is False there. Default 1 (measured in
-        docs/limits.md: 5-15 % shorter than none on the benchmark sets).
-    times : (n_knots,) array_like, optional
-        Initial knot times (a starting timing for the search; the result starts at
-        ``times[0]``). Default: per interval the slowest joint's rest-to-rest time.
-    tolerance : float
-        Stop when a step shortens the motion by less than this fraction (twice in a
-        row). In (0, 0.1).
-    max_iterations : int
-        Largest number of LP steps of the search (>= 1).
-    unit, joint_names : optional
-        The unit of `positions` and the joint names (as in
-        :func:`~splinetraj.cubic_spline`); `limits` are matched to them
-        (:meth:`~splinetraj.Limits.for_trajectory`: rad <-> deg converted, joints by
-        name). Default: those of `limits`. The result declares them.
+    def __init__(self, c: FloatArray, lb: FloatArray, ub: FloatArray):
+        import highspy
 
-    Returns
-    -------
-    Trajectory
-        ``method`` ``f"trig{order}"``, via points at ``knot_times``, free knots in
-        between (``via_mask`` False). ``info``: ``'producer'`` (``'min_time_spline'``),
-        ``'options'`` (re-plan at other times: ``scale_to_limits(method=
-        'per_interval')``), ``'knot_derivatives'`` (every breakpoint), ``'min_time'``
-        (iterations, LP solves, the durations of the start, the search and the
-        result, and the stretch the exact finish needed) and ``'limits_plan'``.
+        self._inf = highspy.kHighsInf
+        self._optimal = highspy.HighsModelStatus.kOptimal
+        self.hs = hs = highspy.Highs()
+        hs.setOptionValue("output_flag", False)
+        hs.setOptionValue("presolve", "off")
+        for key, value in _HIGHS_OPTIONS.items():
+            hs.setOptionValue(key, value)
+        hs.addCols(c.size, c, lb, ub, 0, np.zeros(1, dtype=np.int32),
+                   np.zeros(0, dtype=np.int32), np.zeros(0))
+        self.n = c.size
+        self.pending: list[tuple[sp.csr_matrix, FloatArray]] = []
 
-    Raises
-    ------
-    InputError
-        Bad positions, order, extra_knots, times, tolerance or max_iterations;
-        positions that do not move.
-    LimitsError
-        `limits` malformed, for another number of joints, or without a velocity,
-        acceleration or jerk limit that bounds a moving joint.
-    InfeasibleLimitsError
-        A via point outside the joint range.
+    def _add(self, a: sp.csr_matrix, b: FloatArray) -> None:
+        self.hs.addRows(b.size, np.full(b.size, -self._inf), b, a.nnz,
+                        a.indptr[:-1].astype(np.int32), a.indices.astype(np.int32), a.data)
 
-    Notes
-    -----
-    The search and its measured quality are in the module docstring of
-    :mod:`splinetraj.limits.min_time` and in docs/limits.md (durations against TOPP-RA and
-    Drake on random Panda via points). Each segment is Definition 1's eq (5) with
-    ``theta = pi / m``, i.e. its own eq (7) time scale ``s_i = pi / (m h_i)``.
+    def add_candidates(self, a: sp.csr_matrix, b: FloatArray) -> None:
+        first = np.zeros(b.size, dtype=bool)
+        first[np.argsort(b, kind="stable")[:max(self.n, int(_LP_FIRST_ROWS * b.size))]] = True
+        if first.any():
+            self._add(a[first], b[first])
+        if not first.all():
+            self.pending.append((a[~first], b[~first]))
 
-    Examples
-    --------
-    >>> from splinetraj import Limits, check_limits
-    >>> lim = Limits(max_velocity=1.0, max_acceleration=2.0, max_jerk=20.0,
-    ...              min_position=-1.0, max_position=2.0)
-    >>> traj = min_time_spline([0.0, 1.0, 0.5], lim)
-    >>> check_limits(traj, lim).ok, traj.n_segments, traj.knot_positions.tolist()
-    (True, 4, [0.0, 1.0, 0.5])
-    """
-    q_in = as_float_array(positions, "positions")
-    if q_in.ndim not in (1, 2) or q_in.shape[0] < 2:
-        raise InputError(
-            f"`positions` must have shape (n_knots,) or (n_knots, n_joints) with n_knots >= 2; "
-            f"got shape {q_in.shape}"
-        )
-    q, scalar = as_knots(q_in, q_in.shape[0], "positions")
-    nj = q.shape[1]
-    if not isinstance(limits, Limits):
-        raise LimitsError(f"`limits` must be a splinetraj.Limits; got {type(limits).__name__}")
-    lim = limits._matched(nj, as_unit(unit), as_joint_names(joint_names, nj))
-    names = as_joint_names(joint_names, nj) or lim.joint_names
-    m = as_order(order, "order", _ORDERS[0], _ORDERS[-1])
-    extra = as_order(extra_knots, "extra_knots", 0, _MAX_EXTRA)
-    iters = as_order(max_iterations, "max_iterations", 1, 10_000)
-    tol_arr = as_float_array(tolerance, "tolerance")
-    if tol_arr.ndim != 0 or not (0.0 < float(tol_arr) < 0.1):
-        raise InputError(f"`tolerance` must be a scalar in (0, 0.1); got {tolerance!r}")
-    tol = float(tol_arr)
-    t0 = 0.0
-    dq = np.diff(q, axis=0)
-    moving = np.any(dq != 0.0, axis=0)
-    if not moving.any():
-        raise InputError("`positions` do not move: every via point is the same, nothing to time")
-    v, a, j = (np.full(nj, np.inf) if getattr(lim, f"max_{n}") is None
-               else np.broadcast_to(getattr(lim, f"max_{n}"), (nj,)).astype(float)
-               for n in ("velocity", "acceleration", "jerk"))
-    # asymmetric limits: the tighter side bounds the rest-to-rest estimate
-    for arr, name in ((v, "velocity"), (a, "acceleration"), (j, "jerk")):
-        lo_q = lim.lower(name, nj)
-        if lo_q is not None:
-            np.minimum(arr, np.abs(lo_q), out=arr)
-    bounded = np.isfinite(v) | np.isfinite(a) | np.isfinite(j)
-    if np.any(moving & ~bounded):
-        jj = int(np.flatnonzero(moving & ~bounded)[0])
-        raise LimitsError(
-            f"{lim.joint_label(jj, names)} moves but has no finite velocity, acceleration or "
-            "jerk limit: nothing bounds how fast it may go, so there is no shortest motion"
-        )
-    if lim.max_position is not None:
-        lo_p, hi_p = lim.lower("position", nj), lim.upper("position", nj)
-        assert lo_p is not None and hi_p is not None
-        bad = (q < lo_p) | (q > hi_p)
-        if bad.any():
-            k, jj = (int(x) for x in np.argwhere(bad)[0])
-            raise InfeasibleLimitsError(
-                f"via point {k} of {lim.joint_label(jj, names)} is {float(q[k, jj])!r}, outside "
-                f"the joint range [{float(lo_p[jj])!r}, {float(hi_p[jj])!r}]"
-            )
-    if times is not None:
-        t_in = as_times(times, "times")
-        if t_in.size != q.shape[0]:
-            raise InputError(
-                f"`times` must hold one time per via point ({q.shape[0]}); got {t_in.size}"
-            )
-        h_via = np.diff(t_in)
-        t0 = float(t_in[0])
-    else:
-        h_via = _rest_to_rest(dq, v[None, :], a[None, :], j[None, :]).max(axis=1)
-        floor = 1e-3 * float(h_via.max())
-        h_via = np.maximum(h_via, floor)
-    search = _Search(q, lim, m, extra, h_via)
-    search.start()
-    stats = search.run(tol, iters)
-    options = _options(m, extra, lim)
-    g = 1.0 + _MARGIN
-    for _ in range(_FINISH_ROUNDS):
-        h, d = search.scaled(search.h, search.d, g)
-        breaks = t0 + np.concatenate([[0.0], np.cumsum(h)])
-        traj = _trajectory(breaks, search.via, d, m, scalar, options, {})
-        report = check_limits(traj, lim)
-        stats.update(finish_stretch=g, duration=float(breaks[-1] - breaks[0]),
-                     finish="search point")
-        if report.ok:
-            return _trajectory(breaks, search.via, d, m, scalar, options,
-                               {"min_time": stats, "limits_plan": {"check_rounds": 1}}
-                               ).labelled(unit=lim.unit, joint_names=names)
-        if any(v.quantity == "position" for v in report.violations):
-            break
-        # velocity..jerk only: the exact uniform factor (derivative r scales as k**-r)
-        f = max(v.ratio ** (1.0 / QUANTITIES.index(v.quantity)) for v in report.violations)
-        g *= f * (1.0 + 1e-12)
-    # the joint range is crossed between the search's points: choose the knot data at
-    # these times by the exact fixed-time QP (minimum jerk within the limits)
-    last: InfeasibleLimitsError | None = None
-    for stretch in _FINISH_STRETCH:
-        h, d = search.scaled(search.h, search.d, g * stretch)
-        breaks = t0 + np.concatenate([[0.0], np.cumsum(h)])
-        stats.update(finish_stretch=g * stretch, duration=float(breaks[-1] - breaks[0]),
-                     finish="fixed-time QP")
-        try:
-            return _plan_at(breaks, search.via, d, ~search.free, m, lim, scalar,
-                            options=options, start=d, extra_info={"min_time": stats}
-                            ).labelled(unit=lim.unit, joint_names=names)
-        except InfeasibleLimitsError as exc:
-            last = exc
-    raise InfeasibleLimitsError(  # pragma: no cover - not reached on the benchmark sets
-        f"min_time_spline: the exact finish failed even with the found timing stretched "
-        f"{_FINISH_STRETCH[-1]}x: {last}"
-    )
+    def solve(self) -> FloatArray | None:
+        """The optimum over every candidate, or None if infeasible."""
+        while True:
+            self.hs.run()
+            if self.hs.getModelStatus() != self._optimal:
+                return None
+            x = np.asarray(self.hs.getSolution().col_value, dtype=np.float64)
+            rest = []
+            for a, b in self.pending:
+                bad = a @ x > b + 1e-9 * np.maximum(1.0, np.abs(b))
+                if bad.any():
+                    self._add(a[bad], b[bad])
+                    if not bad.all():
+                        rest.append((a[~bad], b[~bad]))
+                else:
+                    rest.append((a, b))
+            if len(rest) == len(self.pending) and all(
+                    r[1].size == p[1].size for r, p in zip(rest, self.pending, strict=True)):
+                return x
+            self.pending = rest
 
 
-def _trajectory(breaks: FloatArray, via: NDArray[np.bool_], d: FloatArray, m: int,
-                scalar: bool, options: dict[str, Any], extra_info: dict[str, Any]
-                ) -> Trajectory:
-    h = np.diff(breaks)
-    theta = np.full(h.size, math.pi / m)
-    block = per_segment_block(theta, theta / h, d, m)
-    info = {"producer": "min_time_spline", "options": options,
-            "knot_derivatives": np.array(d), **extra_info}
-    return Trajectory._trusted(np.array(breaks, dtype=np.float64), block, via=via.copy(),
-                               method=f"trig{m}", info=info, scalar_joint=scalar)
-
-
-def _options(m: int, extra: int, lim: Limits) -> dict[str, Any]:
-    """What was asked (a record: no re-planner reproduces a searched timing)."""
-    from .planning import limits_fields as _limits_fields
-
-    return {"order": m, "extra_knots": extra, "limits": _limits_fields(lim)}
-
-
-def _plan_at(breaks: FloatArray, via: NDArray[np.bool_], d: FloatArray,
-             pinned: NDArray[np.bool_], m: int, lim: Limits, scalar: bool,
-             options: dict[str, Any], start: FloatArray | None,
-             extra_info: dict[str, Any] | None = None) -> Trajectory:
-    """Minimum-jerk knot data of the family at `breaks` within `lim` (exact), with the
-    entries `pinned` (S+1, m) of `d` fixed."""
-    h = np.diff(breaks)
-    n_seg = h.size
-    theta = np.full(n_seg, math.pi / m)
-    scale = theta / h
-    nj = d.shape[2]
-    mask = np.repeat(pinned[:, :, None], nj, axis=2)
-    ft = FixedTimes(breaks=breaks, theta=theta, scale=scale, order=m, cost_theta=theta,
-                    cost_scale=scale, cost_order=m, power=3, mask=mask,
-                    values=np.where(mask, d, 0.0))
-    kd, block, report = solve_within_limits(ft, lim, start=start)
-    info = {"producer": "min_time_spline", "options": options, "knot_derivatives": kd,
-            "limits_plan": report, **(extra_info or {})}
-    return Trajectory._trusted(np.array(breaks, dtype=np.float64), block, via=via.copy(),
-                               method=f"trig{m}", info=info, scalar_joint=scalar)
