@@ -91,3 +91,23 @@ def test_stale_extension_is_not_used(monkeypatch) -> None:
     monkeypatch.setattr(_compiled, "source_hash", lambda: 12345)
     with pytest.warns(CompiledKernelsWarning, match="built from other kernel sources"):
         assert _compiled.aot_module.__wrapped__() is None
+
+
+def test_jit_cache_is_keyed_by_every_kernel_source(tmp_path) -> None:
+    """In JIT mode the kernels are cached in a folder named by the hash of all kernel
+    files, so a kernel inlining another file's kernel is never run from a stale cache."""
+    code = (
+        "import numpy as np\n"
+        "from splinetraj import _compiled, _kernels\n"
+        "assert _kernels.locate_one(np.arange(4.0), 1.5) == 1\n"
+        "print(f'{_compiled.source_hash():015x}')\n"
+    )
+    env = {**os.environ, "SPLINETRAJ_JIT": "1", "NUMBA_CACHE_DIR": str(tmp_path)}
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          env=env, check=True, timeout=600)
+    key = done.stdout.split()[-1]
+    assert key == f"{_compiled.source_hash():015x}"
+    cached = list((tmp_path / "splinetraj").rglob("*.nbi"))
+    assert cached and all(p.relative_to(tmp_path / "splinetraj").parts[0] == f"kernels-{key}"
+                          for p in cached)
+    assert any("locate_one" in p.name for p in cached)

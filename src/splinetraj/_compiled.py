@@ -15,7 +15,9 @@ Without the extension (a source tree on ``sys.path`` that was never built, a bui
 without a C compiler) or when it was built from other kernel sources than the ones
 on disk (its :func:`source_hash` differs: a kernel was edited), or with
 ``SPLINETRAJ_JIT=1`` in the environment, every kernel is ``numba.njit(cache=True)``
-and compiles on first use, cached on disk, as numba does. Both give the same bits:
+and compiles on first use, cached on disk in a folder named by :func:`source_hash`
+(:func:`jit_cache_dir`), so that kernels may inline kernels of other files without
+a stale cache after an edit. Both give the same bits:
 the same numba front end and LLVM optimisations, no fast-math, so no contraction or
 reassociation.
 
@@ -33,6 +35,7 @@ import contextlib
 import hashlib
 import importlib
 import os
+import shutil
 import sys
 import warnings
 from collections.abc import Callable, Iterator
@@ -47,6 +50,7 @@ __all__ = [
     "inline",
     "aot_module",
     "source_hash",
+    "jit_cache_dir",
     "watch_compilation",
     "build_extension",
 ]
@@ -55,7 +59,8 @@ F = TypeVar("F", bound=Callable[..., Any])
 
 #: Modules (relative to the package) that define kernels, in build order.
 KERNEL_MODULES = (
-    "_kernels", "_banded", "trig._kernels", "trig._eval_kernels", "trig._knot_kernels",
+    "_kernels", "_banded", "trig._kernels", "trig._gram_kernels", "trig._eval_kernels",
+    "trig._knot_kernels", "trig._window_kernels",
 )
 
 #: Name of the extension module built by ``setup.py``.
@@ -146,8 +151,36 @@ def inline(fn: F) -> F:
 
 def _jit(fn: F, inlining: Literal["never", "always"]) -> F:
     from numba import njit
+    from numba.core import config as _config
 
-    return cast(F, njit(cache=True, nogil=True, inline=inlining)(fn))
+    config = cast(Any, _config)  # its settings are module attributes set at import
+    # numba keys its disk cache by the kernel's own file: a kernel that calls a kernel
+    # of another file would keep its compiled copy of the callee when only the callee's
+    # file changes. Caching in a folder named by the hash of all kernel sources (as the
+    # extension is checked) makes every edit of any kernel file start a fresh cache.
+    user_dir = config.CACHE_DIR
+    config.CACHE_DIR = str(jit_cache_dir(user_dir))  # read when the dispatcher is made
+    try:
+        return cast(F, njit(cache=True, nogil=True, inline=inlining)(fn))
+    finally:
+        config.CACHE_DIR = user_dir
+
+
+@cache
+def jit_cache_dir(user_dir: str = "") -> Path:
+    """Where numba caches the JIT-compiled kernels: ``kernels-<source_hash>`` in the
+    package's ``__pycache__`` (or in ``$NUMBA_CACHE_DIR/splinetraj``, `user_dir`).
+
+    Editing any kernel file changes :func:`source_hash`, so no compiled kernel can be
+    stale against another file's kernel it inlines. Making a new in-tree folder removes
+    the package's folders of other hashes.
+    """
+    root = Path(user_dir) / "splinetraj" if user_dir else _PACKAGE / "__pycache__"
+    path = root / f"kernels-{source_hash():015x}"
+    if not user_dir and not path.exists():
+        for old in root.glob("kernels-*"):
+            shutil.rmtree(old, ignore_errors=True)
+    return path
 
 
 # ------------------------------------------------------------------ checks

@@ -24,7 +24,7 @@ from splinetraj.exceptions import IllConditionedError, InputError
 from splinetraj.knots import min_jerk_derivatives
 from splinetraj.trajectory import Trajectory
 from splinetraj.trig import ACCURACY, TrigonometricBlock, default_time_scale, theta_limits
-from splinetraj.trig._kernels import _nb_grams
+from splinetraj.trig._gram_kernels import _nb_grams
 from splinetraj.trig.block import _quadrature_size, _segment_grams
 
 EXAMPLE_Q = np.array([120.0, 60.0, 80.0, 120.0, 0.0])  # degrees, the paper's Section 3

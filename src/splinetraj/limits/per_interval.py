@@ -44,128 +44,232 @@ def _scale_per_interval(
     max_iterations: int,
     polish: bool | None,
 ) -> Trajectory:
-    replan, options = replanner_of(traj)
-    knots = np.asarray(traj.knot_times)
-    positions = np.asarray(traj.knot_positions)
-    h0 = np.diff(knots)
-    n_int = h0.size
+    """`scale_to_limits(method='per_interval')`: the steps of its Notes, in order."""
+    problem = _Problem(traj, lim, shrink, tol)
+    search = _FixedPoint(problem)
+    search.run(max_iterations)  # steps 1-4
+    finish = _finish(problem, search, polish)  # a repair if nothing was feasible; steps 5-7
+    if finish.best is None:
+        seg_f = _needed_factors(search.current, lim)
+        why = f"; the producer refused timings: {problem.refused[-1]}" if problem.refused else ""
+        raise InfeasibleLimitsError(
+            f"per-interval scaling found no timing within the limits after {search.iterations} "
+            f"re-plans (largest needed factor {float(seg_f.max()):.4g}); the producer's "
+            f"fixed boundary values may exceed a limit; try method='uniform'{why}"
+        )
+    _, h_best, result = finish.best
+    info = {
+        "limits_scaling": {
+            "method": "per_interval",
+            "interval_factors": (h_best / problem.h0).tolist(),
+            "stretched": (h_best > problem.h0).tolist(),
+            "ever_violated": search.ever.tolist(),
+            "iterations": search.iterations,
+            "converged": search.converged or finish.polished,
+            "uniform_steps": search.uniform_steps,
+            "polished": finish.polished,
+            "polish_replans": finish.polish_plans,
+            "polish_rounds": finish.polish_rounds,
+            "tightened": finish.tightened,
+            "fixed_point_duration": finish.fixed_point,
+            "tolerance": tol,
+            "shrink": shrink,
+        }
+    }
+    out = _with_info(result, info)
+    _raise_positions(out, lim, original=traj)
+    return out
 
-    refused: list[str] = []
 
-    def plan(h: FloatArray) -> Trajectory | None:
-        # Shift the original knot times by the accumulated stretch, so knots before
-        # the first changed interval keep their exact values. A timing the producer
-        # refuses (e.g. an ill-conditioned trigonometric segment) gives None.
-        shift = np.concatenate([[0.0], np.cumsum(h - h0)])
+#: A feasible timing: (total duration, interval lengths, re-planned trajectory).
+_Best = tuple[float, FloatArray, Trajectory]
+
+
+class _Problem:
+    """What the search re-plans: the producer at new interval lengths `h`, the
+    original lengths `h0`, the lower bounds and the limits."""
+
+    def __init__(self, traj: Trajectory, lim: Limits, shrink: bool, tol: float) -> None:
+        self.replan, self.options = replanner_of(traj)
+        self.knots = np.asarray(traj.knot_times)
+        self.positions = np.asarray(traj.knot_positions)
+        self.h0 = np.diff(self.knots)
+        self.n_int = self.h0.size
+        self.lim, self.shrink, self.tol = lim, shrink, tol
+        self.lower = self.h0.copy() if not shrink else np.full(self.n_int,
+                                                                1e-9 * float(self.h0.sum()))
+        self.refused: list[str] = []  # why the producer refused timings
+        self.first = self.replan(self.knots, self.positions, **self.options)
+        _check_reproduces(traj, self.first)
+
+    def plan(self, h: FloatArray) -> Trajectory | None:
+        """The producer's trajectory at interval lengths `h`, or None if it refuses them.
+
+        The original knot times are shifted by the accumulated stretch, so knots before
+        the first changed interval keep their exact values. A producer refuses e.g. an
+        ill-conditioned trigonometric segment, or (planning within limits) timings it
+        cannot meet."""
+        shift = np.concatenate([[0.0], np.cumsum(h - self.h0)])
         try:
-            return replan(knots + shift, positions, **options)
-        except (InputError, InfeasibleLimitsError) as exc:  # a producer planning within
-            refused.append(str(exc))  # limits refuses timings they cannot meet
+            return self.replan(self.knots + shift, self.positions, **self.options)
+        except (InputError, InfeasibleLimitsError) as exc:
+            self.refused.append(str(exc))
             return None
 
-    first = replan(knots, positions, **options)
-    _check_reproduces(traj, first)
-    lower = h0.copy() if not shrink else np.full(n_int, 1e-9 * float(h0.sum()))
-    free = np.zeros(n_int, dtype=bool) if not shrink else np.ones(n_int, dtype=bool)
-    ever = np.zeros(n_int, dtype=bool)
-    segment_interval = _interval_of_segments(first)
-    h = h0.copy()
-    current = first
-    best: tuple[float, FloatArray, Trajectory] | None = None
-    if shrink:
-        # Every interval is free: start from the uniformly scaled timing (feasible
-        # and exact for producers whose boundary values are zero), so the result is
-        # never longer than uniform scaling.
-        k = float(_needed_factors(first, lim).max())
-        if k > 0.0 and k != 1.0:
-            start = plan(h0 * k)
-            if start is not None:
-                h, current = h0 * k, start
-    target = 1.0 - 0.5 * tol
-    converged = False
-    iterations = 0
-    alpha = 1.0  # fraction of the step taken; halved when a step makes things worse
-    accepted: tuple[FloatArray, float, FloatArray] | None = None  # (h, merit, log step)
-    uniform_steps = 0
-    # Broyden's estimate of d log f / d log h; -I is the exact law of one interval
-    # scaled alone, the off-diagonal terms learn how re-planning couples intervals.
-    jac = -np.eye(n_int)
-    last: tuple[FloatArray, FloatArray] | None = None  # (log h, log f) of the last iterate
-    log_lower = np.log(lower)
-    last_ok: tuple[FloatArray, FloatArray] | None = None  # last planned point and its step
-    best_at = 0
-    current_or_none: Trajectory | None = current
-    least_bad: tuple[float, FloatArray] | None = None  # (merit, h) of the mildest violation
-    for iterations in range(1, max_iterations + 1):  # noqa: B007 (reported below)
-        if current_or_none is None:
-            # The producer refused the timing: retry the last step shorter.
-            alpha *= 0.5
-            jac = -np.eye(n_int)
-            last = None
-            if last_ok is None or alpha < 1.0 / 16.0:
-                break
-            h = np.where(free, np.maximum(last_ok[0] * np.exp(alpha * last_ok[1]), lower),
-                         last_ok[0])
-            current_or_none = plan(h)
-            continue
-        current = current_or_none
-        if current.n_segments != segment_interval.size:
-            segment_interval = _interval_of_segments(current)
-        f = np.zeros(n_int)
-        np.maximum.at(f, segment_interval, _needed_factors(current, lim))
+    def too_long(self, h: FloatArray) -> bool:
+        """A million times slower (and still violating): give up."""
+        return float(h.sum()) > _MAX_STRETCH * float(self.h0.sum())
+
+
+class _FixedPoint:
+    """The fixed-point iteration (steps 1-4 of `scale_to_limits`' Notes) and its state.
+
+    Each iterate is measured (`_measure`), then exactly one move plans the next
+    timing: retry a refused step shorter (`_retry_refused`), back off a step that made
+    the worst violation worse (`_back_off`), or take a Broyden-Newton step
+    (`_newton_step`); a move returns None to stop.
+    """
+
+    def __init__(self, problem: _Problem) -> None:
+        p = self.problem = problem
+        n = p.n_int
+        self.free = np.zeros(n, dtype=bool) if not p.shrink else np.ones(n, dtype=bool)
+        self.ever = np.zeros(n, dtype=bool)  # violated in some visited timing
+        self.segment_interval = _interval_of_segments(p.first)
+        self.h = p.h0.copy()
+        self.current = p.first  # the last trajectory the producer gave
+        if p.shrink:
+            # Every interval is free: start from the uniformly scaled timing (feasible
+            # and exact for producers whose boundary values are zero), so the result is
+            # never longer than uniform scaling.
+            k = float(_needed_factors(p.first, p.lim).max())
+            if k > 0.0 and k != 1.0:
+                start = p.plan(p.h0 * k)
+                if start is not None:
+                    self.h, self.current = p.h0 * k, start
+        self.target = 1.0 - 0.5 * p.tol
+        self.log_lower = np.log(p.lower)
+        self.converged = False
+        self.iterations = 0
+        self.alpha = 1.0  # fraction of the step taken; halved when a step makes things worse
+        self.accepted: tuple[FloatArray, float, FloatArray] | None = None  # (h, merit, step)
+        self.uniform_steps = 0
+        # Broyden's estimate of d log f / d log h; -I is the exact law of one interval
+        # scaled alone, the off-diagonal terms learn how re-planning couples intervals.
+        self.jac = -np.eye(n)
+        self.last: tuple[FloatArray, FloatArray] | None = None  # (log h, log f) of the last
+        self.last_ok: tuple[FloatArray, FloatArray] | None = None  # last planned h and step
+        self.best: _Best | None = None
+        self.best_at = 0
+        self.least_bad: tuple[float, FloatArray] | None = None  # (merit, h), mildest violation
+
+    def run(self, max_iterations: int) -> None:
+        planned: Trajectory | None = self.current
+        for self.iterations in range(1, max_iterations + 1):
+            if planned is None:
+                h = self._retry_refused()
+            else:
+                self.current = planned
+                h = self._move(planned)
+            if h is None:
+                return
+            self.h = h
+            planned = self.problem.plan(h)
+
+    def _reset_jacobian(self) -> None:
+        self.jac = -np.eye(self.problem.n_int)
+        self.last = None
+
+    def _retry_refused(self) -> FloatArray | None:
+        """The producer refused the timing: retry the last step shorter."""
+        self.alpha *= 0.5
+        self._reset_jacobian()
+        if self.last_ok is None or self.alpha < 1.0 / 16.0:
+            return None
+        h_ok, step = self.last_ok
+        return np.where(self.free, np.maximum(h_ok * np.exp(self.alpha * step),
+                                              self.problem.lower), h_ok)
+
+    def _move(self, current: Trajectory) -> FloatArray | None:
+        f, x, g = self._measure(current)
         violating = f > 1.0
-        ever |= violating
-        free |= violating
         merit = float(f.max())
-        if violating.any() and (least_bad is None or merit < least_bad[0]):
-            least_bad = (merit, h.copy())
+        if self.best is not None and self.iterations - self.best_at > _PATIENCE:
+            return None  # no shorter feasible timing for a while: keep the best one
+        if not violating.any():
+            if self._feasible(f):
+                self.converged = True
+                return None
+            self.accepted, self.alpha = None, 1.0
+        elif self.accepted is not None and merit > self.accepted[1] * (1.0 + 1e-9):
+            return self._back_off()
+        return self._newton_step(f, x, g, violating, merit)
+
+    def _measure(self, current: Trajectory) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Needed factor per interval `f`; updates the free and violated sets, the
+        mildest violation and the Broyden estimate. Returns ``(f, log h, log f)``."""
+        p, h = self.problem, self.h
+        if current.n_segments != self.segment_interval.size:
+            self.segment_interval = _interval_of_segments(current)
+        f = np.zeros(p.n_int)
+        np.maximum.at(f, self.segment_interval, _needed_factors(current, p.lim))
+        violating = f > 1.0
+        self.ever |= violating
+        self.free |= violating
+        merit = float(f.max())
+        if violating.any() and (self.least_bad is None or merit < self.least_bad[0]):
+            self.least_bad = (merit, h.copy())
         x = np.log(h)
         g = np.log(np.maximum(f, 1e-300))
-        if last is not None:
-            dx, dg = x - last[0], g - last[1]
+        if self.last is not None:
+            dx, dg = x - self.last[0], g - self.last[1]
             nrm = float(dx @ dx)
             if nrm > 0.0:
-                jac += np.outer(dg - jac @ dx, dx) / nrm
-        last = (x, g)
-        if best is not None and iterations - best_at > _PATIENCE:
-            break  # no shorter feasible timing for a while: keep the best one
-        if not violating.any():
-            total = float(h.sum())
-            if best is None or total < best[0]:
-                best = (total, h.copy(), current)
-                best_at = iterations
-            at_bound = h <= lower * (1.0 + 1e-12)
-            if not (free & ~at_bound & (f < 1.0 - tol)).any():
-                converged = True
-                break
-            accepted, alpha = None, 1.0
-        elif accepted is not None and merit > accepted[1] * (1.0 + 1e-9):
-            # The last step made the worst violation worse: retry it shorter; when that
-            # no longer helps, stretch every free interval alike (exact if all are free).
-            h_prev, merit_prev, step_prev = accepted
-            alpha *= 0.5
-            jac = -np.eye(n_int)
-            last = None
-            if alpha < 1.0 / 16.0:
-                uniform = np.where(free, np.log(merit_prev / target), 0.0)
-                h = np.where(free, h_prev * (merit_prev / target), h_prev)
-                accepted, alpha = None, 1.0
-                uniform_steps += 1
-                last_ok = (h_prev, uniform)
-            else:
-                h = np.where(free, np.maximum(h_prev * np.exp(alpha * step_prev), lower), h_prev)
-                last_ok = (h_prev, step_prev)
-            if float(h.sum()) > _MAX_STRETCH * float(h0.sum()):
-                break
-            current_or_none = plan(h)
-            continue
-        # Solve for the free intervals not held at their lower bound (a clamped
-        # interval whose limits are slack stays there).
-        active = free & ~((h <= lower * (1.0 + 1e-12)) & (f < target))
-        resid = g - np.log(target)
-        step = np.zeros(n_int)
+                self.jac += np.outer(dg - self.jac @ dx, dx) / nrm
+        self.last = (x, g)
+        return f, x, g
+
+    def _feasible(self, f: FloatArray) -> bool:
+        """Record a feasible timing; whether the search has converged (every free
+        interval not at its lower bound uses at least ``1 - tol`` of a limit)."""
+        p, h = self.problem, self.h
+        total = float(h.sum())
+        if self.best is None or total < self.best[0]:
+            self.best = (total, h.copy(), self.current)
+            self.best_at = self.iterations
+        at_bound = h <= p.lower * (1.0 + 1e-12)
+        return not (self.free & ~at_bound & (f < 1.0 - p.tol)).any()
+
+    def _back_off(self) -> FloatArray | None:
+        """The last step made the worst violation worse: retry it shorter; when that no
+        longer helps, stretch every free interval alike (exact if all are free)."""
+        assert self.accepted is not None
+        h_prev, merit_prev, step_prev = self.accepted
+        self.alpha *= 0.5
+        self._reset_jacobian()
+        free = self.free
+        if self.alpha < 1.0 / 16.0:
+            uniform = np.where(free, np.log(merit_prev / self.target), 0.0)
+            h = np.where(free, h_prev * (merit_prev / self.target), h_prev)
+            self.accepted, self.alpha = None, 1.0
+            self.uniform_steps += 1
+            self.last_ok = (h_prev, uniform)
+        else:
+            h = np.where(free, np.maximum(h_prev * np.exp(self.alpha * step_prev),
+                                          self.problem.lower), h_prev)
+            self.last_ok = (h_prev, step_prev)
+        return self._unless_too_long(h)
+
+    def _newton_step(self, f: FloatArray, x: FloatArray, g: FloatArray,
+                     violating: NDArray[np.bool_], merit: float) -> FloatArray | None:
+        """A Newton step in log h on the free intervals not held at their lower bound
+        (a clamped interval whose limits are slack stays there), towards ``f = target``."""
+        p, h, free = self.problem, self.h, self.free
+        active = free & ~((h <= p.lower * (1.0 + 1e-12)) & (f < self.target))
+        resid = g - np.log(self.target)
+        step = np.zeros(p.n_int)
         if active.any():
-            sub = jac[np.ix_(active, active)]
+            sub = self.jac[np.ix_(active, active)]
             try:
                 step[active] = -np.linalg.solve(sub, resid[active])
             except np.linalg.LinAlgError:
@@ -174,87 +278,76 @@ def _scale_per_interval(
                                                        np.abs(resid[active]).max()):
                 # A learnt coupling that asks a violating interval to shrink is not
                 # trusted: fall back to the exact single-interval law.
-                jac = -np.eye(n_int)
+                self.jac = -np.eye(p.n_int)
                 step[active] = resid[active]
         np.clip(step, np.log(0.1), np.log(10.0), out=step)
         if violating.any():
-            accepted = (h.copy(), merit, step)
-        last_ok = (h.copy(), step)
+            self.accepted = (h.copy(), merit, step)
+        self.last_ok = (h.copy(), step)
         # An interval that is not free keeps its bits.
-        h = np.where(free, np.exp(np.maximum(x + alpha * step, log_lower)), h)
-        if float(h.sum()) > _MAX_STRETCH * float(h0.sum()):
-            break  # a million times slower and still violating: give up (raised below)
-        current_or_none = plan(h)
-    if best is None and least_bad is not None:
+        h = np.where(free, np.exp(np.maximum(x + self.alpha * step, self.log_lower)), h)
+        return self._unless_too_long(h)
+
+    def _unless_too_long(self, h: FloatArray) -> FloatArray | None:
+        """`h` to plan next, or None (stop) if it is too long; it is the last iterate
+        either way (the polish is skipped after a too long one)."""
+        self.h = h
+        return None if self.problem.too_long(h) else h
+
+
+class _Finish:
+    """Steps 5-7 of `scale_to_limits`' Notes: the best timing and what was done to it."""
+
+    def __init__(self, best: _Best | None) -> None:
+        self.best = best
+        self.fixed_point = best[0] if best is not None else None
+        self.polished = False
+        self.tightened = False
+        self.polish_plans = 0
+        self.polish_rounds = 0
+
+    def tighten(self, problem: _Problem, free: NDArray[np.bool_]) -> None:
+        if self.best is None:
+            return
+        tight = _tighten(problem.plan, self.best[1], self.best[2], free, problem.lower,
+                         problem.lim)
+        if tight is not None and float(tight[0].sum()) < self.best[0]:
+            self.best = (float(tight[0].sum()), tight[0], tight[1])
+            self.tightened = True
+
+
+def _finish(problem: _Problem, search: _FixedPoint, polish: bool | None) -> _Finish:
+    """Repair a search without a feasible iterate, then tighten and polish the best."""
+    if search.best is None and search.least_bad is not None:
         # No feasible iterate (e.g. the budget ran out a few per cent short): stretch
         # the free intervals of the mildest violation until it is feasible (the needed
         # factor first, exact for homogeneous producers; see `_stretch_to_feasible`).
-        repaired = _stretch_to_feasible(plan, least_bad[1], least_bad[0], free, lim)
+        merit, h_bad = search.least_bad
+        repaired = _stretch_to_feasible(problem.plan, h_bad, merit, search.free, problem.lim)
         if repaired is not None:
-            best = (float(repaired[0].sum()), repaired[0], repaired[1])
-            ever |= repaired[2] & ~free  # they violated in a visited timing
-            free |= repaired[2]
-    polished = False
-    fixed_point = best[0] if best is not None else None
+            search.best = (float(repaired[0].sum()), repaired[0], repaired[1])
+            search.ever |= repaired[2] & ~search.free  # they violated in a visited timing
+            search.free |= repaired[2]
+    out = _Finish(search.best)
+    free = search.free
     if polish is None:
         # auto: whenever two or more intervals are free (one free interval at its
         # limit is already the shortest timing)
         polish = int(free.sum()) >= 2
-    polish_plans = 0
-    tightened = False
-    if best is not None:
-        # Tighten before polishing too, so the polish competes with (and starts from)
-        # the timing polish=False would return.
-        tight = _tighten(plan, best[1], best[2], free, lower, lim)
-        if tight is not None and float(tight[0].sum()) < best[0]:
-            best = (float(tight[0].sum()), tight[0], tight[1])
-            tightened = True
-    polish_rounds = 0
-    if polish and free.any() and float(h.sum()) <= _MAX_STRETCH * float(h0.sum()):
-        polish_rounds = 1  # one round (the trust region is centred on the best timing)
-        h_round = best[1] if best is not None else h
-        cand = _polish(plan, h_round, free, lower, lim)
+    # Tighten before polishing too, so the polish competes with (and starts from)
+    # the timing polish=False would return.
+    out.tighten(problem, free)
+    if polish and free.any() and not problem.too_long(search.h):
+        out.polish_rounds = 1  # one round (the trust region is centred on the best timing)
+        h_round = out.best[1] if out.best is not None else search.h
+        cand = _polish(problem.plan, h_round, free, problem.lower, problem.lim)
         if cand is not None:
-            polish_plans += cand[2]
-            if best is None or float(cand[0].sum()) < best[0] * (1 - 1e-12):
-                best = (float(cand[0].sum()), cand[0], cand[1])
-                polished = True
-                converged = True
-    if best is not None and polished:
-        tight = _tighten(plan, best[1], best[2], free, lower, lim)
-        if tight is not None and float(tight[0].sum()) < best[0]:
-            best = (float(tight[0].sum()), tight[0], tight[1])
-            tightened = True
-    if best is None:
-        seg_f = _needed_factors(current, lim)
-        why = f"; the producer refused timings: {refused[-1]}" if refused else ""
-        raise InfeasibleLimitsError(
-            f"per-interval scaling found no timing within the limits after {iterations} "
-            f"re-plans (largest needed factor {float(seg_f.max()):.4g}); the producer's "
-            f"fixed boundary values may exceed a limit; try method='uniform'{why}"
-        )
-    _, h_best, result = best
-    factors = h_best / h0
-    info = {
-        "limits_scaling": {
-            "method": "per_interval",
-            "interval_factors": factors.tolist(),
-            "stretched": (h_best > h0).tolist(),
-            "ever_violated": ever.tolist(),
-            "iterations": iterations,
-            "converged": converged,
-            "uniform_steps": uniform_steps,
-            "polished": polished,
-            "polish_replans": polish_plans,
-            "polish_rounds": polish_rounds,
-            "tightened": tightened,
-            "fixed_point_duration": fixed_point,
-            "tolerance": tol,
-            "shrink": shrink,
-        }
-    }
-    out = _with_info(result, info)
-    _raise_positions(out, lim, original=traj)
+            out.polish_plans += cand[2]
+            if out.best is None or float(cand[0].sum()) < out.best[0] * (1 - 1e-12):
+                out.best = (float(cand[0].sum()), cand[0], cand[1])
+                out.polished = True
+    if out.polished:
+        out.tighten(problem, free)
     return out
 
 

@@ -5,7 +5,7 @@ as a trajectory of their own (``s = n pi / (m T_w)``, so ``theta_1 + theta_2 = 2
 m``); the knot's free derivatives minimise the squared jerk. Everything, the Gram
 matrices, the min-jerk solve, the segments' (E, O) coefficients, their evaluation
 constants and derivative tables, comes from one compiled call
-(``trig._kernels.WINDOW_BY_ORDER``) writing into one buffer, from which the block is
+(``trig._window_kernels.WINDOW_BY_ORDER``) writing into one buffer, from which the block is
 a set of read-only views.
 
 The jerk Gram matrix ``G(theta)`` of a segment (in scaled data ``(h/2)**r y^(r)``) and
@@ -26,12 +26,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..trig._eval_kernels import window_limits
-from ..trig._kernels import (
+from ..trig._window_kernels import (
     N_CHEBYSHEV,
     WINDOW_BY_ORDER,
     hermite_inverses,
     window_layout,
+    window_limits,
     window_workspace_size,
 )
 from ..trig.block import TrigonometricBlock, _segment_grams, order_array

@@ -66,14 +66,8 @@ from ._eval_kernels import (
     _nb_state,
     _nb_state_at,
 )
-from ._kernels import (
-    _COEFFICIENTS_BY_ORDER,
-    _nb_coefficients,
-    _nb_cost,
-    _nb_derivative_sets,
-    _nb_grams,
-    _nb_setup,
-)
+from ._gram_kernels import _nb_cost, _nb_grams
+from ._kernels import _COEFFICIENTS_BY_ORDER, _nb_coefficients, _nb_derivative_sets, _nb_setup
 
 __all__ = [
     "TrigonometricBlock",
