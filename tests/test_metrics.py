@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from numpy.polynomial import polynomial as P
 from scipy.integrate import quad
 
-from splinetraj import Trajectory, cubic_spline
+from splinetraj import Trajectory, cubic_spline, trig_spline
 from splinetraj.exceptions import InputError, TimeDomainError
 from splinetraj.metrics import (
     FIGURES_OF_MERIT,
@@ -294,3 +294,21 @@ def test_trig_peaks_agree_with_dense_sampling(k):
         got = fn(traj)
         assert got >= dense * (1 - 1e-12)
         assert got == pytest.approx(dense, rel=1e-6)
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.floats(0.3, 7.7), st.sampled_from([3, 4]))
+def test_window_cutting_trig_segments_splits_peaks_and_integrals(cut, order):
+    """A window end inside a trigonometric segment: the part is searched by the blocks'
+    sampled search from an offset (issue 12); the two parts give the whole back."""
+    traj = trig_spline(EX1_T, KNOTS, order=order)
+    for fn in (jerk_integral, acceleration_integral):
+        parts = fn(traj, window=(0.0, cut)) + fn(traj, window=(cut, 8.0))
+        assert parts == pytest.approx(fn(traj), rel=1e-12)
+    for fn in (peak_velocity, peak_acceleration, peak_jerk, overshoot):
+        left, right = fn(traj, window=(0.0, cut)), fn(traj, window=(cut, 8.0))
+        assert max(left, right) == pytest.approx(fn(traj), rel=1e-12, abs=1e-12)
+        t = np.linspace(0.0, cut, 4001)
+        if fn is not overshoot:  # the left part's peak is at least what dense samples show
+            d = {peak_velocity: 1, peak_acceleration: 2, peak_jerk: 3}[fn]
+            assert left >= float(np.abs(traj.evaluate(t, d)).max()) * (1 - 1e-12)

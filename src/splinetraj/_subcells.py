@@ -29,6 +29,7 @@ def subcell_bounds(
     found: tuple[FloatArray, FloatArray, FloatArray, FloatArray],
     reach_hi: FloatArray,
     reach_lo: FloatArray,
+    offsets: FloatArray | None = None,
 ) -> None:
     """Bound derivative r over the suspect cells (segment, cell, joint) of
     `_sampled_extremes`, in place.
@@ -39,7 +40,8 @@ def subcell_bounds(
     mirror lower bound), with ``M3`` the block's bound of ``|derivative r + 3|``: a bound
     ``SUBCELLS**3`` times tighter than the whole cell's ``2 M3 delta**3`` (12x more from
     the constant). The sub-cell samples are values of the function, so they also update
-    the found extremes `found` = (max, max time, min, min time) in place."""
+    the found extremes `found` = (max, max time, min, min time) in place. `offsets`: as
+    in `_sampled_extremes`."""
     max_v, max_t, min_v, min_t = found
     n_cells = n_s - 1
     i_s, i_c, i_j = np.nonzero(suspect)
@@ -48,6 +50,8 @@ def subcell_bounds(
     k = SUBCELLS
     width = h[ps] / n_cells  # (P,)
     x = (pc[:, None] + np.linspace(0.0, 1.0, k + 1)[None, :]) * width[:, None]  # (P, k+1)
+    if offsets is not None:  # parts of segments from local time `offsets`
+        x = x + offsets[ps][:, None]
     f0, f1, f2 = (v.reshape(ps.size, k + 1, -1) for v in block.evaluate(
         np.repeat(rows[ps], k + 1), x.reshape(-1), (r, r + 1, r + 2)))
     d = (width / k)[:, None, None]

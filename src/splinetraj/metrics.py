@@ -13,29 +13,37 @@ trajectory built from 1-D knots).
 
 Accuracy
 --------
-* Extrema: each segment is sampled at :data:`SAMPLES_PER_SEGMENT` points
-  (both ends included, taken from the segment itself, i.e. one-sided limits at
-  knots) and every sampled local maximum is refined by bounded Brent search
-  on its bracket. The result agrees with the true extremum to far better than
-  1e-6 relative (the tests check 1e-9 against closed forms).
-* Integrals: Gauss-Legendre quadrature per segment, doubling the number of
-  nodes (from 16) until two successive results agree to 1e-14 relative. For
-  polynomial segments the first rule is already exact (16 nodes integrate
-  degree 31 exactly); trigonometric segments are entire functions for which
-  the rule converges geometrically.
+The segment blocks answer (:class:`~splinetraj.segments.SegmentBlock`), as for
+:func:`~splinetraj.check_limits`:
+
+* Extrema: :meth:`SegmentBlock.extremes <splinetraj.segments.SegmentBlock.extremes>`,
+  exact for polynomial segments (the ends and the real roots of the next
+  derivative), for trigonometric segments samples refined by safeguarded Newton steps
+  to the stationary points (to rounding; the tests check 1e-9 against closed forms).
+  Ends are one-sided limits at knots.
+* Integrals: :meth:`SegmentBlock.cost <splinetraj.segments.SegmentBlock.cost>`,
+  Gauss-Legendre rules exact to rounding for each family.
+
+A segment cut by the `window` (the window's ends inside it) is measured on its part:
+extrema by the blocks' sampled search on that part, integrals (and those of a family
+without an exact ``cost``) by Gauss-Legendre quadrature doubling the nodes (from 16)
+until two results agree to 1e-14 relative.
+
+Until issue 12 every segment was measured that way, with sampling plus bounded Brent
+search for the extrema; the block's numbers differ from those by rounding only (the
+paper's table, ``splinetraj reproduce``: at most 8.5e-14 relative, an overshoot that is
+a difference of two positions; 2.3e-16 to 3.1e-15 for peaks and integrals).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import minimize_scalar
 
 from ._quadrature import gauss_legendre
 from ._validation import as_finite_scalar
 from .exceptions import InputError, TimeDomainError
+from .segments import _sampled_extremes
 from .trajectory import Trajectory
 
 __all__ = [
@@ -61,15 +69,11 @@ FIGURES_OF_MERIT = (
     "acceleration_integral",
 )
 
-#: Samples per segment before the Brent refinement of the extrema.
-SAMPLES_PER_SEGMENT = 129
-
 _QUAD_START = 16
 _QUAD_MAX = 2048
 _QUAD_RTOL = 1e-14
 
 Window = tuple[float, float] | None
-SegmentFn = Callable[[FloatArray, int], FloatArray]
 
 
 # ----------------------------------------------------------------- helpers
@@ -98,61 +102,70 @@ def _window(traj: Trajectory, window: Window) -> tuple[float, float]:
     return t_a, t_b
 
 
-def _segment_fn(traj: Trajectory, seg: int) -> SegmentFn:
-    """Derivative ``d`` of segment `seg` at local times ``x`` -> (n, n_joints).
+class _Pieces:
+    """The parts of segments inside a window: segment, local start and length, and
+    whether the part is the whole segment."""
 
-    Evaluates the segment's own formula, so the ends give one-sided limits.
-    """
+    def __init__(self, traj: Trajectory, t_a: float, t_b: float, segments: range) -> None:
+        br = traj.breakpoints
+        seg = [i for i in segments if min(br[i + 1], t_b) > max(br[i], t_a)]
+        self.traj = traj
+        self.seg = np.array(seg, dtype=np.intp)
+        lo, hi = np.maximum(br[self.seg], t_a), np.minimum(br[self.seg + 1], t_b)
+        self.start = lo - br[self.seg]
+        self.length = hi - lo
+        self.whole = (lo == br[self.seg]) & (hi == br[self.seg + 1])
 
-    def f(x: FloatArray, d: int) -> FloatArray:
-        return traj.evaluate_segment(seg, x, d)
+    def extremes(self, derivative: int) -> tuple[FloatArray, FloatArray]:
+        """Largest and smallest value of `derivative` per piece and joint."""
+        traj, r = self.traj, derivative
+        n = self.seg.size
+        mx, mn = np.empty((n, traj.n_joints)), np.empty((n, traj.n_joints))
+        for k, rows, sel in self._by_block():
+            block = traj.blocks[k]
+            whole, cut = sel & self.whole, sel & ~self.whole
+            if whole.any():
+                got = block.extremes(rows[whole], self.length[whole], (r,), times=False)[r]
+                mx[whole], mn[whole] = got[0], got[2]
+            if cut.any():  # the blocks' sampled search, on the part inside the window
+                got = _sampled_extremes(block, rows[cut], self.length[cut], (r,),
+                                        self.start[cut])[r]
+                mx[cut], mn[cut] = got[0], got[2]
+        return mx, mn
 
-    return f
+    def cost(self, derivative: int) -> FloatArray:
+        """``int (y^(r))^2`` over the pieces, per joint."""
+        total = np.zeros(self.traj.n_joints)
+        by_quadrature = ~self.whole
+        for k, rows, sel in self._by_block():
+            block = self.traj.blocks[k]
+            whole = sel & self.whole
+            if whole.any():
+                try:
+                    total += block.cost(derivative, rows[whole], self.length[whole]).sum(axis=0)
+                except NotImplementedError:  # a family without an exact cost
+                    by_quadrature |= whole
+        for i in np.flatnonzero(by_quadrature):
+            total += _square_integral_on(self.traj, int(self.seg[i]), derivative,
+                                         float(self.start[i]), float(self.length[i]))
+        return total
 
-
-def _pieces_in(traj: Trajectory, t_a: float, t_b: float) -> list[tuple[int, float, float]]:
-    """Segments overlapping ``[t_a, t_b]`` as (segment, local start, local end)."""
-    br = traj.breakpoints
-    out = []
-    for i in range(traj.n_segments):
-        lo, hi = max(br[i], t_a), min(br[i + 1], t_b)
-        if hi > lo:
-            out.append((i, float(lo - br[i]), float(hi - br[i])))
-    return out
-
-
-def _max_on(f: SegmentFn, d: int, xa: float, xb: float, sign: float) -> FloatArray:
-    """Per joint, the maximum of ``sign * f^(d)`` over ``[xa, xb]``."""
-    x = np.linspace(xa, xb, SAMPLES_PER_SEGMENT)
-    g = sign * f(x, d)  # (n, nj)
-    best = g.max(axis=0)
-    # Sampled local maxima (strict on the left, so flat pieces give no candidates);
-    # an end sample that beats its neighbour is a candidate too, since the true
-    # maximum may lie between it and that neighbour.
-    n = x.shape[0]
-    pad = np.full((1, g.shape[1]), -np.inf)
-    gp = np.concatenate([pad, g, pad])
-    cand = (gp[1:-1] > gp[:-2]) & (gp[1:-1] >= gp[2:])
-    span = xb - xa
-    for k, j in zip(*np.nonzero(cand), strict=True):
-        lo, hi = x[max(k - 1, 0)], x[min(k + 1, n - 1)]
-
-        def neg(s: float, j: int = j) -> float:
-            return -float(sign * f(np.array([s]), d)[0, j])
-
-        res = minimize_scalar(
-            neg, bounds=(lo, hi), method="bounded", options={"xatol": 1e-13 * max(span, 1.0)}
-        )
-        best[j] = max(best[j], -float(res.fun))
-    return best
+    def _by_block(self) -> list[tuple[int, NDArray[np.intp], NDArray[np.bool_]]]:
+        """(block, row of every piece in its block, pieces in this block) per block."""
+        blocks = self.traj.segment_block[self.seg]
+        rows = self.traj.segment_index[self.seg]
+        return [(int(k), rows, blocks == k) for k in np.unique(blocks)]
 
 
-def _square_integral_on(f: SegmentFn, d: int, xa: float, xb: float) -> FloatArray:
-    mid, half = 0.5 * (xa + xb), 0.5 * (xb - xa)
+def _square_integral_on(traj: Trajectory, seg: int, d: int, xa: float, length: float
+                        ) -> FloatArray:
+    """``int (y^(d))^2`` over local times ``[xa, xa + length]`` of segment `seg` (a part
+    cut by a window): Gauss-Legendre, doubling the nodes until converged."""
+    mid, half = xa + 0.5 * length, 0.5 * length
 
     def rule(n: int) -> FloatArray:
         x, w = gauss_legendre(n)
-        v = f(mid + half * x, d)
+        v = traj.evaluate_segment(seg, mid + half * x, d)
         return half * (w @ (v * v))
 
     n = _QUAD_START
@@ -171,24 +184,23 @@ def _shape(traj: Trajectory, arr: FloatArray) -> FloatArray | float:
     return float(arr[0]) if traj.scalar_joint else arr
 
 
+def _pieces(traj: Trajectory, window: Window, segments: range | None = None) -> _Pieces:
+    t_a, t_b = _window(traj, window)
+    return _Pieces(traj, t_a, t_b, range(traj.n_segments) if segments is None else segments)
+
+
 def _peak(traj: Trajectory, derivative: int, window: Window) -> FloatArray | float:
     traj = _check_trajectory(traj)
-    t_a, t_b = _window(traj, window)
+    mx, mn = _pieces(traj, window).extremes(derivative)
     best = np.zeros(traj.n_joints)
-    for seg, xa, xb in _pieces_in(traj, t_a, t_b):
-        f = _segment_fn(traj, seg)
-        for sign in (1.0, -1.0):
-            best = np.maximum(best, _max_on(f, derivative, xa, xb, sign))
+    if mx.size:
+        best = np.maximum(best, np.maximum(mx.max(axis=0), -mn.min(axis=0)))
     return _shape(traj, best)
 
 
 def _square_integral(traj: Trajectory, derivative: int, window: Window) -> FloatArray | float:
     traj = _check_trajectory(traj)
-    t_a, t_b = _window(traj, window)
-    total = np.zeros(traj.n_joints)
-    for seg, xa, xb in _pieces_in(traj, t_a, t_b):
-        total += _square_integral_on(_segment_fn(traj, seg), derivative, xa, xb)
-    return _shape(traj, total)
+    return _shape(traj, _pieces(traj, window).cost(derivative))
 
 
 # ------------------------------------------------------------------ public
@@ -233,7 +245,7 @@ def overshoot(trajectory: Trajectory, *, window: Window = None) -> FloatArray | 
     0.333333333333
     """
     traj = _check_trajectory(trajectory)
-    t_a, t_b = _window(traj, window)
+    _window(traj, window)
     br = traj.breakpoints
     via = np.flatnonzero(traj.via_mask)
     q_via = np.asarray(traj.evaluate(br[via])).reshape(via.size, traj.n_joints)
@@ -241,14 +253,8 @@ def overshoot(trajectory: Trajectory, *, window: Window = None) -> FloatArray | 
     for k in range(via.size - 1):
         lo_q = np.minimum(q_via[k], q_via[k + 1])
         hi_q = np.maximum(q_via[k], q_via[k + 1])
-        for seg in range(int(via[k]), int(via[k + 1])):
-            a, b = max(br[seg], t_a), min(br[seg + 1], t_b)
-            if b <= a:
-                continue
-            f = _segment_fn(traj, seg)
-            xa, xb = float(a - br[seg]), float(b - br[seg])
-            above = _max_on(f, 0, xa, xb, 1.0) - hi_q
-            below = _max_on(f, 0, xa, xb, -1.0) + lo_q  # -min(q) + lo = lo - min(q)
+        mx, mn = _pieces(traj, window, range(int(via[k]), int(via[k + 1]))).extremes(0)
+        for above, below in zip(mx - hi_q, lo_q - mn, strict=True):
             worst = np.maximum(worst, np.maximum(above, below))
     return _shape(traj, worst)
 

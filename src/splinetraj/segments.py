@@ -497,24 +497,27 @@ def _unit_interval_roots(a: FloatArray) -> FloatArray:
         if rows.size == 0:
             continue
         c = a[rows, : d + 1]
-        if d == 1:
-            roots = (-c[:, 0] / c[:, 1])[:, None]
-        elif d == 2:
-            c0, c1, c2 = c[:, 0], c[:, 1], c[:, 2]
-            disc = c1 * c1 - 4.0 * c2 * c0
-            sq = np.sqrt(np.maximum(disc, 0.0))
-            qq = -0.5 * (c1 + np.where(c1 >= 0, sq, -sq))
-            with np.errstate(divide="ignore", invalid="ignore"):
+        # Ratios of (sub)normal coefficients may overflow: an infinite root is not in
+        # [0, 1] and is dropped below, so the overflow is no error.
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            if d == 1:
+                roots = (-c[:, 0] / c[:, 1])[:, None]
+            elif d == 2:
+                c0, c1, c2 = c[:, 0], c[:, 1], c[:, 2]
+                disc = c1 * c1 - 4.0 * c2 * c0
+                sq = np.sqrt(np.maximum(disc, 0.0))
+                qq = -0.5 * (c1 + np.where(c1 >= 0, sq, -sq))
                 r1 = qq / c2
                 r2 = np.where(qq != 0, c0 / qq, r1)
-            vertex = -c1 / (2.0 * c2)
-            real = disc >= 0
-            roots = np.stack([np.where(real, r1, vertex), np.where(real, r2, np.nan)], axis=1)
-        else:
-            comp = np.zeros((rows.size, d, d))
-            comp[:, np.arange(1, d), np.arange(d - 1)] = 1.0
-            comp[:, :, d - 1] = -c[:, :d] / c[:, d : d + 1]
-            roots = np.asarray(np.linalg.eigvals(comp).real, dtype=np.float64)
+                vertex = -c1 / (2.0 * c2)
+                real = disc >= 0
+                roots = np.stack([np.where(real, r1, vertex), np.where(real, r2, np.nan)],
+                                 axis=1)
+            else:
+                comp = np.zeros((rows.size, d, d))
+                comp[:, np.arange(1, d), np.arange(d - 1)] = 1.0
+                comp[:, :, d - 1] = -c[:, :d] / c[:, d : d + 1]
+                roots = np.asarray(np.linalg.eigvals(comp).real, dtype=np.float64)
         roots = np.where((roots >= 0.0) & (roots <= 1.0), roots, np.nan)
         out[rows, : roots.shape[1]] = roots
     return out
@@ -584,9 +587,12 @@ def _polynomial_extremes(
 
 
 def _sampled_extremes(
-    block: SegmentBlock, rows: NDArray[np.intp], h: FloatArray, orders: Sequence[int]
+    block: SegmentBlock, rows: NDArray[np.intp], h: FloatArray, orders: Sequence[int],
+    offsets: FloatArray | None = None,
 ) -> dict[int, tuple[FloatArray, ...]]:
-    """Extremes of a segment family without a closed form (e.g. trigonometric).
+    """Extremes of a segment family without a closed form (e.g. trigonometric), on
+    the segments' local times ``[0, h]``, or ``[offsets, offsets + h]`` (a part of each
+    segment, e.g. cut by a window: :mod:`splinetraj.metrics`).
 
     Each segment is sampled at ``_SAMPLES_PER_SEGMENT`` equally spaced points;
     every sign change of derivative ``r + 1`` between two samples is refined to
@@ -609,7 +615,10 @@ def _sampled_extremes(
     n_seg = rows.size
     n_s = _SAMPLES_PER_SEGMENT
     s = np.linspace(0.0, 1.0, n_s)
-    x = (h[:, None] * s[None, :]).reshape(-1)
+    grid = h[:, None] * s[None, :]
+    if offsets is not None:
+        grid = grid + offsets[:, None]
+    x = grid.reshape(-1)
     seg = np.repeat(rows, n_s)
     need = sorted({d for r in orders for d in (r, r + 1, r + 2, r + 3)})
     vals = dict(zip(need, block.evaluate(seg, x, need), strict=True))
@@ -618,7 +627,7 @@ def _sampled_extremes(
     for r in orders:
         v = vals[r].reshape(n_seg, n_s, n_j)
         dv = vals[r + 1].reshape(n_seg, n_s, n_j)
-        xs = np.broadcast_to((h[:, None] * s[None, :])[:, :, None], v.shape)
+        xs = np.broadcast_to(grid[:, :, None], v.shape)
         # Brackets: sign changes of the next derivative between neighbouring samples.
         change = np.signbit(dv[:, :-1]) != np.signbit(dv[:, 1:])
         i_seg, i_cell, i_joint = np.nonzero(change)
@@ -694,7 +703,7 @@ def _sampled_extremes(
         reach_lo = np.full((n_seg, n_j), np.inf)
         if suspect.any():
             subcell_bounds(block, rows, h, r, suspect, m3[:, 0, :], n_s,
-                           (max_v, max_t, min_v, min_t), reach_hi, reach_lo)
+                           (max_v, max_t, min_v, min_t), reach_hi, reach_lo, offsets)
         accuracy = np.maximum(np.maximum(reach_hi - max_v, 0.0), np.maximum(min_v - reach_lo, 0.0))
         out[r] = (max_v, max_t, min_v, min_t, accuracy)
     return out
