@@ -838,6 +838,7 @@ def test_polished_per_interval_meets_limits_and_beats_its_start(problem: Any) ->
 @settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.integers(0, 2**32 - 1), st.sampled_from(["equal", "actual"]))
 @example(9702241, "equal")  # the fixed point ran out of re-plans 0.6 % short (now repaired)
+@example(46984, "equal")  # the uniform start missed by rounding (issue 12)
 def test_polished_trig_meets_limits_at_1khz(seed: int, optimize_with: str) -> None:
     rng = np.random.default_rng(seed)
     n = int(rng.integers(3, 6))
@@ -855,6 +856,27 @@ def test_polished_trig_meets_limits_at_1khz(seed: int, optimize_with: str) -> No
     info = out.info["limits_scaling"]
     assert out.duration <= info["fixed_point_duration"] * (1 + 1e-12)
     assert out.duration <= scale_to_limits(traj, lim).duration * (1 + 1e-12)
+
+
+@pytest.mark.parametrize("max_iterations", [1, 2, 3])
+def test_shrink_is_never_longer_than_uniform_when_the_start_misses_by_its_bound(
+        max_iterations: int) -> None:
+    """Issue 12: re-planned at uniform scaling's timing, this trig spline's needed
+    factor is 1 + 1e-8 (the sampled extremes' accuracy bound jumps), so the search did
+    not count its start as feasible and returned a timing 9.4e-9 longer than uniform
+    scaling's; the uniform fallback (padded by ulps until it meets the limits) bounds it."""
+    rng = np.random.default_rng(9702241)
+    n = int(rng.integers(3, 6))
+    t = np.concatenate([[0.0], np.cumsum(rng.uniform(0.3, 1.0, n - 1))])
+    q = rng.uniform(-1.0, 1.0, (n, 2))
+    lim = Limits(max_velocity=rng.uniform(0.5, 2.0, 2), max_acceleration=rng.uniform(2.0, 10.0),
+                 max_jerk=rng.uniform(10.0, 100.0))
+    traj = trig.trig_spline(t, q, order=4, optimize_with="equal")
+    uniform = scale_to_limits(traj, lim, shrink=True)
+    out = scale_to_limits(traj, lim, method="per_interval", shrink=True,
+                          max_iterations=max_iterations, polish=False)
+    assert check_limits(out, lim).ok
+    assert out.duration <= uniform.duration * (1 + 1e-12)
 
 
 def test_polish_without_shrink_keeps_the_untouched_intervals() -> None:

@@ -30,6 +30,9 @@ _MAX_STRETCH = 1e6
 #: Per-interval scaling stops after this many re-plans without a shorter feasible timing.
 _PATIENCE = 10
 
+#: Relative pads of the uniform start (`_FixedPoint._start_uniform`): rounding only.
+_START_PADS = (0.0, 4e-16, 2e-15, 1e-14, 1e-13, 1e-12)
+
 #: SLSQP iterations of the polish, and its trust region in log(h / h_start).
 _POLISH_ITERATIONS = 30
 _POLISH_FTOL = 1e-4
@@ -90,6 +93,7 @@ class _Problem:
     original lengths `h0`, the lower bounds and the limits."""
 
     def __init__(self, traj: Trajectory, lim: Limits, shrink: bool, tol: float) -> None:
+        self.traj = traj
         self.replan, self.options = replanner_of(traj)
         self.knots = np.asarray(traj.knot_times)
         self.positions = np.asarray(traj.knot_positions)
@@ -138,15 +142,9 @@ class _FixedPoint:
         self.segment_interval = _interval_of_segments(p.first)
         self.h = p.h0.copy()
         self.current = p.first  # the last trajectory the producer gave
+        self.uniform: _Best | None = None  # a feasible uniform timing, if the start is not
         if p.shrink:
-            # Every interval is free: start from the uniformly scaled timing (feasible
-            # and exact for producers whose boundary values are zero), so the result is
-            # never longer than uniform scaling.
-            k = float(_needed_factors(p.first, p.lim).max())
-            if k > 0.0 and k != 1.0:
-                start = p.plan(p.h0 * k)
-                if start is not None:
-                    self.h, self.current = p.h0 * k, start
+            self._start_uniform()
         self.target = 1.0 - 0.5 * p.tol
         self.log_lower = np.log(p.lower)
         self.converged = False
@@ -162,6 +160,37 @@ class _FixedPoint:
         self.best: _Best | None = None
         self.best_at = 0
         self.least_bad: tuple[float, FloatArray] | None = None  # (merit, h), mildest violation
+
+    def _start_uniform(self) -> None:
+        """With every interval free, start from the uniformly scaled timing ``k h0``
+        (feasible and exact for producers whose boundary values are zero).
+
+        Re-planned at ``k h0``, the start may miss the limits by rounding (an ulp or two
+        above 1), or by a jump of the sampled extremes' accuracy bound (trigonometric
+        segments: ~1e-8 relative), and the search would not count it as feasible: it
+        could then end longer than uniform scaling (issue 12: 4.6e-5 once). So uniform
+        scaling's own factor of the given trajectory, padded by a few ulp at a time up
+        to 1e-12, gives a feasible fallback (`uniform`) the result is never longer than;
+        the search itself starts where it always did."""
+        p = self.problem
+        k = float(_needed_factors(p.first, p.lim).max())
+        if not (k > 0.0 and k != 1.0):
+            return
+        start = p.plan(p.h0 * k)
+        if start is None:
+            return
+        self.h, self.current = p.h0 * k, start
+        if not np.any(_needed_factors(start, p.lim) > 1.0):
+            return
+        k = float(_needed_factors(p.traj, p.lim).max())
+        for pad in _START_PADS:
+            h = p.h0 * (k * (1.0 + pad))
+            fallback = p.plan(h)
+            if fallback is None:
+                return
+            if not np.any(_needed_factors(fallback, p.lim) > 1.0):
+                self.uniform = (float(h.sum()), h, fallback)
+                return
 
     def run(self, max_iterations: int) -> None:
         planned: Trajectory | None = self.current
@@ -348,6 +377,8 @@ def _finish(problem: _Problem, search: _FixedPoint, polish: bool | None) -> _Fin
                 out.polished = True
     if out.polished:
         out.tighten(problem, free)
+    if search.uniform is not None and (out.best is None or search.uniform[0] < out.best[0]):
+        out.best = search.uniform  # never longer than uniform scaling (`_start_uniform`)
     return out
 
 

@@ -172,7 +172,9 @@ def scale_to_limits(
     length (``interval_factors == 1.0``; knots before the first stretched
     interval keep their exact times) and no interval gets shorter; with
     `shrink`, the result is never longer than uniform scaling (the search
-    starts there). A polished result is a local optimum of SLSQP (to its
+    starts there; if that start misses the limits by rounding or by the sampled
+    extremes' accuracy bound, uniform scaling's factor padded by at most 1e-12 relative
+    is kept as a fallback). A polished result is a local optimum of SLSQP (to its
     tolerance, inside the trust region), an unpolished converged fixed point
     has every free interval at one of its limits to within `tolerance`. Neither
     is a proven global minimum (polishing from other starts, the uniform timing
