@@ -8,11 +8,10 @@ clamped cubic's system and Hermite coefficients, the online Hermite window
 (:mod:`splinetraj.online.hermite_window`) and its small SPD solve; and the
 validation gate's scans.
 
-Kernels are compiled on first use and cached on disk (``cache=True``). Three of them
-are inlined by kernels of other files, and numba's disk cache is keyed per file:
-`_find` (the half-open segment rule, by ``trig._eval_kernels``), `_nb_spd_solve` and
-`_poly_state_impl` (by ``trig._kernels``' window). After editing either, delete the ``__pycache__``
-folders of ``splinetraj/trig`` (docs/architecture.md, "Compiled kernels").
+Kernels of other files inline `_find` (the half-open segment rule, by
+``trig._eval_kernels``), `_jacobi_spd_solve` and `_poly_state_impl` (by the trigonometric
+window, ``trig._window_kernels``); the JIT cache is keyed by every kernel file
+(docs/architecture.md, "Compiled kernels").
 """
 
 from __future__ import annotations
@@ -278,6 +277,26 @@ def _nb_spd_solve(a, b):  # pragma: no cover - compiled
 
 
 @inline
+def _jacobi_spd_solve(a, b, sc):  # pragma: no cover - compiled
+    """Solve ``a x = b`` in place (x into `b`) for a small SPD `a`, scaled to a unit
+    diagonal first (Jacobi: ``sc = 1 / sqrt(diag a)``, scratch of ``len(a)``), by
+    `_nb_spd_solve`; `a` is overwritten."""
+    nu = a.shape[0]
+    nj = b.shape[1]
+    for i in range(nu):
+        sc[i] = 1.0 / np.sqrt(a[i, i])
+    for i in range(nu):
+        for k in range(nu):
+            a[i, k] *= sc[i] * sc[k]
+        for j in range(nj):
+            b[i, j] *= sc[i]
+    _nb_spd_solve(a, b)
+    for i in range(nu):
+        for j in range(nj):
+            b[i, j] *= sc[i]
+
+
+@inline
 def _hermite_map(cmat, h, m, amap):  # pragma: no cover - compiled
     """``amap[p, col] = C[p, col] h**(r_col - p)``: the real-time Hermite data of a
     segment of length h (derivatives 0..m-1 at both ends) -> coefficient p."""
@@ -321,7 +340,7 @@ def _hermite_window_impl(m, ws, data, q, out, mode, t0, t1, t2, pc, prow, px):  
     Hermite coefficient map and the exact jerk Gram matrix of the unit segment.
     ``data`` (3m, nj): rows ``[L_0..L_{m-1}, -, R_0..R_{m-1}, d_1..d_{m-1}]`` and `q`
     (the new position) as for the trigonometric window
-    (``trig._kernels._window_impl``, also for `pc`, `prow`, `px`: the window start's
+    (``trig._window_kernels._window_impl``, also for `pc`, `prow`, `px`: the window start's
     state from an old polynomial segment), the same modes (0: the
     knot's derivatives minimise the squared jerk, 1: given, 2: the final knot). The
     squared jerk of a segment of length h is ``sum_ab G[a, b] h**(r_a + r_b - 5) x_a
@@ -416,17 +435,10 @@ def _hermite_window_impl(m, ws, data, q, out, mode, t0, t1, t2, pc, prow, px):  
                 w = gmat[ru, col] * p2[ru + col % m]
                 for j in range(nj):
                     b[u, j] -= w * y[m if col == 0 else col + 1, j]
-        for i in range(nu):
-            sc[i] = 1.0 / np.sqrt(a[i, i])
-        for i in range(nu):
-            for k in range(nu):
-                a[i, k] *= sc[i] * sc[k]
-            for j in range(nj):
-                b[i, j] *= sc[i]
-        _nb_spd_solve(a, b)
+        _jacobi_spd_solve(a, b, sc)
         for i in range(nu):
             for j in range(nj):
-                y[2 * m + 1 + i, j] = b[i, j] * sc[i]
+                y[2 * m + 1 + i, j] = b[i, j]
     for sg in range(2):
         _hermite_map(cmat, h1 if sg == 0 else h2, m, amap)
         for p in range(size):

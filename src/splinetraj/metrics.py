@@ -41,9 +41,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ._quadrature import gauss_legendre
+from ._sampled import sampled_extremes
 from ._validation import as_finite_scalar
 from .exceptions import InputError, TimeDomainError
-from .segments import _sampled_extremes
 from .trajectory import Trajectory
 
 __all__ = [
@@ -128,8 +128,8 @@ class _Pieces:
                 got = block.extremes(rows[whole], self.length[whole], (r,), times=False)[r]
                 mx[whole], mn[whole] = got[0], got[2]
             if cut.any():  # the blocks' sampled search, on the part inside the window
-                got = _sampled_extremes(block, rows[cut], self.length[cut], (r,),
-                                        self.start[cut])[r]
+                got = sampled_extremes(block, rows[cut], self.length[cut], (r,),
+                                       self.start[cut])[r]
                 mx[cut], mn[cut] = got[0], got[2]
         return mx, mn
 

@@ -29,7 +29,7 @@ from numpy.typing import NDArray
 
 from . import _kernels
 from ._quadrature import gauss_legendre
-from ._subcells import subcell_bounds
+from ._sampled import sampled_extremes
 from ._validation import field_array
 from .exceptions import InputError
 
@@ -151,9 +151,10 @@ class SegmentBlock(ABC):
         reported one (0: rounding only). This default samples each segment, refines
         every bracketed stationary point by safeguarded Newton steps and bounds what
         an unbracketed one could add with :meth:`derivative_bound`
-        (:func:`_sampled_extremes`); families with closed forms override it.
+        (:func:`splinetraj._sampled.sampled_extremes`); families with closed forms
+        override it.
         """
-        return _sampled_extremes(self, np.asarray(rows, dtype=np.intp), lengths, derivatives)
+        return sampled_extremes(self, np.asarray(rows, dtype=np.intp), lengths, derivatives)
 
     def cost(
         self, derivative: int, rows: IntArray | None = None, lengths: FloatArray | None = None
@@ -463,13 +464,6 @@ def evaluate_blocks(
 
 
 # ------------------------------------------------------------------ extremes
-#: Samples per segment for segment families without exact extremes (>= 2 cells).
-_SAMPLES_PER_SEGMENT = 65
-
-#: Safeguarded Newton steps refining a bracketed stationary point (quadratic
-#: convergence; the value error is second order in the location error).
-_REFINE_STEPS = 8
-
 #: A coefficient below this fraction of the largest one (in unit local time)
 #: does not count towards a polynomial's degree when its roots are sought.
 _DEGREE_RTOL = 1e-14
@@ -583,127 +577,4 @@ def _polynomial_extremes(
             np.take_along_axis(lo, i_lo, 2)[..., 0],
             np.take_along_axis(s_eval, i_lo, 2)[..., 0] * hs,
         )
-    return out
-
-
-def _sampled_extremes(
-    block: SegmentBlock, rows: NDArray[np.intp], h: FloatArray, orders: Sequence[int],
-    offsets: FloatArray | None = None,
-) -> dict[int, tuple[FloatArray, ...]]:
-    """Extremes of a segment family without a closed form (e.g. trigonometric), on
-    the segments' local times ``[0, h]``, or ``[offsets, offsets + h]`` (a part of each
-    segment, e.g. cut by a window: :mod:`splinetraj.metrics`).
-
-    Each segment is sampled at ``_SAMPLES_PER_SEGMENT`` equally spaced points;
-    every sign change of derivative ``r + 1`` between two samples is refined to
-    the stationary point by ``_REFINE_STEPS`` safeguarded Newton steps (bisection
-    whenever Newton would leave the bracket). An extremum that is not bracketed
-    (two stationary points inside one cell) needs ``|derivative r + 2| <= M3 *
-    delta`` and ``|derivative r + 1| <= M3 * delta**2 / 2`` at both ends of its
-    cell (Rolle) and lies within ``2 * M3 * delta**3`` of its end values, where
-    ``delta`` is the cell width and ``M3`` the block's bound of
-    ``|derivative r + 3|`` over the segment (`SegmentBlock.derivative_bound`; twice
-    the largest sampled value for a family without one). Such "suspect" cells are
-    cut into ``SUBCELLS`` sub-cells and bounded by Taylor's theorem from each
-    sub-cell's value, slope and curvature (:func:`~splinetraj._subcells.subcell_bounds`:
-    the remainder ``M3 d**3 / 6`` is ``12 * SUBCELLS**3`` times smaller than the cell's
-    bound); how far they could reach beyond the reported extreme is returned as the
-    accuracy (usually 0; since issue 16 at most ~1e-7 of the peak at flat extrema, was
-    1.9 %). Returns per order
-    ``(max_value, max_x, min_value, min_x, accuracy)``.
-    """
-    n_seg = rows.size
-    n_s = _SAMPLES_PER_SEGMENT
-    s = np.linspace(0.0, 1.0, n_s)
-    grid = h[:, None] * s[None, :]
-    if offsets is not None:
-        grid = grid + offsets[:, None]
-    x = grid.reshape(-1)
-    seg = np.repeat(rows, n_s)
-    need = sorted({d for r in orders for d in (r, r + 1, r + 2, r + 3)})
-    vals = dict(zip(need, block.evaluate(seg, x, need), strict=True))
-    n_j = block.n_joints
-    out: dict[int, tuple[FloatArray, ...]] = {}
-    for r in orders:
-        v = vals[r].reshape(n_seg, n_s, n_j)
-        dv = vals[r + 1].reshape(n_seg, n_s, n_j)
-        xs = np.broadcast_to(grid[:, :, None], v.shape)
-        # Brackets: sign changes of the next derivative between neighbouring samples.
-        change = np.signbit(dv[:, :-1]) != np.signbit(dv[:, 1:])
-        i_seg, i_cell, i_joint = np.nonzero(change)
-        cand_v = [v]
-        cand_x = [xs]
-        if i_seg.size:
-            a = xs[i_seg, i_cell, i_joint].copy()
-            b = xs[i_seg, i_cell + 1, i_joint].copy()
-            fa = dv[i_seg, i_cell, i_joint].copy()
-            sel = np.arange(i_seg.size)
-            mid = 0.5 * (a + b)
-            best_x = mid.copy()
-            best_d = np.full(mid.shape, np.inf)
-            for _ in range(_REFINE_STEPS):
-                # Safeguarded Newton on derivative r + 1 (bisection when a Newton step
-                # would leave the bracket), keeping the sign change bracketed and the
-                # point with the smallest |derivative r + 1| seen.
-                d1, d2 = block.evaluate(rows[i_seg], mid, (r + 1, r + 2))
-                d1, d2 = d1[sel, i_joint], d2[sel, i_joint]
-                better = np.abs(d1) < best_d
-                best_x = np.where(better, mid, best_x)
-                best_d = np.where(better, np.abs(d1), best_d)
-                left = np.signbit(d1) == np.signbit(fa)
-                a = np.where(left, mid, a)
-                fa = np.where(left, d1, fa)
-                b = np.where(left, b, mid)
-                with np.errstate(divide="ignore", invalid="ignore"):
-                    newton = mid - d1 / d2
-                inside = np.isfinite(newton) & (newton >= a) & (newton <= b)
-                mid = np.where(inside, newton, 0.5 * (a + b))
-            mid = best_x
-            (vm,) = block.evaluate(rows[i_seg], mid, (r,))
-            vm = vm[sel, i_joint]
-            # Several brackets may share a (segment, joint): give each its own column.
-            key = i_seg * n_j + i_joint
-            order = np.argsort(key, kind="stable")
-            key_s = key[order]
-            starts = np.concatenate([[0], np.flatnonzero(np.diff(key_s)) + 1])
-            sizes = np.diff(np.concatenate([starts, [key_s.size]]))
-            rank = np.arange(key_s.size) - np.repeat(starts, sizes)
-            n_col = int(rank.max()) + 1
-            extra_v = np.full((n_seg, n_col, n_j), np.nan)
-            extra_x = np.zeros((n_seg, n_col, n_j))
-            extra_v[i_seg[order], rank, i_joint[order]] = vm[order]
-            extra_x[i_seg[order], rank, i_joint[order]] = mid[order]
-            cand_v.append(extra_v)
-            cand_x.append(extra_x)
-        cv = np.concatenate(cand_v, axis=1)
-        cx = np.concatenate(cand_x, axis=1)
-        hi = np.where(np.isfinite(cv), cv, -np.inf)
-        lo = np.where(np.isfinite(cv), cv, np.inf)
-        i_hi = np.argmax(hi, axis=1)[:, None]
-        i_lo = np.argmin(lo, axis=1)[:, None]
-        max_v = np.take_along_axis(hi, i_hi, 1)[:, 0]
-        min_v = np.take_along_axis(lo, i_lo, 1)[:, 0]
-        # Two stationary points c1 < c2 in one cell without a sign change need a
-        # root of f'' between them (Rolle), so at both ends of the cell
-        # |f''| <= M3 delta and |f'| <= M3 delta**2 / 2; only such "suspect" cells
-        # can hide an extremum, at most 2 M3 delta**3 beyond their end values (M3: the
-        # block's bound of |derivative r + 3| over the segment, or, for a family
-        # without one, twice its sampled maximum, an estimate).
-        delta = (h / (n_s - 1))[:, None, None]
-        bound = block.derivative_bound(rows, r + 3)  # rigorous where the family has one
-        if bound is None:
-            bound = 2.0 * np.abs(vals[r + 3].reshape(n_seg, n_s, n_j)).max(axis=1)
-        m3 = bound[:, None, :]
-        d2v = vals[r + 2].reshape(n_seg, n_s, n_j)
-        near = (np.abs(dv) <= m3 * delta**2 / 2.0) & (np.abs(d2v) <= m3 * delta)
-        suspect = ~change & near[:, :-1] & near[:, 1:]
-        max_t = np.take_along_axis(cx, i_hi, 1)[:, 0]
-        min_t = np.take_along_axis(cx, i_lo, 1)[:, 0]
-        reach_hi = np.full((n_seg, n_j), -np.inf)
-        reach_lo = np.full((n_seg, n_j), np.inf)
-        if suspect.any():
-            subcell_bounds(block, rows, h, r, suspect, m3[:, 0, :], n_s,
-                           (max_v, max_t, min_v, min_t), reach_hi, reach_lo, offsets)
-        accuracy = np.maximum(np.maximum(reach_hi - max_v, 0.0), np.maximum(min_v - reach_lo, 0.0))
-        out[r] = (max_v, max_t, min_v, min_t, accuracy)
     return out

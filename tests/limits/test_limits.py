@@ -717,17 +717,23 @@ def test_replanned_mixed_trajectory_scales_uniformly_only() -> None:
         scale_to_limits(mixed, lim, method="per_interval")
 
 
+def _random_trig_problem(seed: int, fewest_knots: int) -> tuple[Any, Any, Limits]:
+    """Knot times, 2-joint positions and limits drawn from `seed` (up to 5 knots)."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(fewest_knots, 6))
+    t = np.concatenate([[0.0], np.cumsum(rng.uniform(0.3, 1.0, n - 1))])
+    q = rng.uniform(-1.0, 1.0, (n, 2))
+    lim = Limits(max_velocity=rng.uniform(0.5, 2.0, 2), max_acceleration=rng.uniform(2.0, 10.0),
+                 max_jerk=rng.uniform(10.0, 100.0))
+    return t, q, lim
+
+
 @settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.integers(0, 2**32 - 1), st.sampled_from([3, 4]),
        st.sampled_from(["uniform", "per_interval"]))
 def test_trig_scaled_meets_every_limit_at_1khz_property(seed: int, order: int,
                                                         method: str) -> None:
-    rng = np.random.default_rng(seed)
-    n = int(rng.integers(2, 6))
-    t = np.concatenate([[0.0], np.cumsum(rng.uniform(0.3, 1.0, n - 1))])
-    q = rng.uniform(-1.0, 1.0, (n, 2))
-    lim = Limits(max_velocity=rng.uniform(0.5, 2.0, 2), max_acceleration=rng.uniform(2.0, 10.0),
-                 max_jerk=rng.uniform(10.0, 100.0))
+    t, q, lim = _random_trig_problem(seed, fewest_knots=2)
     out = scale_to_limits(trig.trig_spline(t, q, order=order), lim, method=method)
     assert check_limits(out, lim).ok
     ok, worst = sampled_ok(out, lim)
@@ -840,12 +846,7 @@ def test_polished_per_interval_meets_limits_and_beats_its_start(problem: Any) ->
 @example(9702241, "equal")  # the fixed point ran out of re-plans 0.6 % short (now repaired)
 @example(46984, "equal")  # the uniform start missed by rounding (issue 12)
 def test_polished_trig_meets_limits_at_1khz(seed: int, optimize_with: str) -> None:
-    rng = np.random.default_rng(seed)
-    n = int(rng.integers(3, 6))
-    t = np.concatenate([[0.0], np.cumsum(rng.uniform(0.3, 1.0, n - 1))])
-    q = rng.uniform(-1.0, 1.0, (n, 2))
-    lim = Limits(max_velocity=rng.uniform(0.5, 2.0, 2), max_acceleration=rng.uniform(2.0, 10.0),
-                 max_jerk=rng.uniform(10.0, 100.0))
+    t, q, lim = _random_trig_problem(seed, fewest_knots=3)
     traj = trig.trig_spline(t, q, order=4, optimize_with=optimize_with)
     out = scale_to_limits(traj, lim, method="per_interval", shrink=True)
     fixed = scale_to_limits(traj, lim, method="per_interval", shrink=True, polish=False)
@@ -865,12 +866,7 @@ def test_shrink_is_never_longer_than_uniform_when_the_start_misses_by_its_bound(
     factor is 1 + 1e-8 (the sampled extremes' accuracy bound jumps), so the search did
     not count its start as feasible and returned a timing 9.4e-9 longer than uniform
     scaling's; the uniform fallback (padded by ulps until it meets the limits) bounds it."""
-    rng = np.random.default_rng(9702241)
-    n = int(rng.integers(3, 6))
-    t = np.concatenate([[0.0], np.cumsum(rng.uniform(0.3, 1.0, n - 1))])
-    q = rng.uniform(-1.0, 1.0, (n, 2))
-    lim = Limits(max_velocity=rng.uniform(0.5, 2.0, 2), max_acceleration=rng.uniform(2.0, 10.0),
-                 max_jerk=rng.uniform(10.0, 100.0))
+    t, q, lim = _random_trig_problem(9702241, fewest_knots=3)
     traj = trig.trig_spline(t, q, order=4, optimize_with="equal")
     uniform = scale_to_limits(traj, lim, shrink=True)
     out = scale_to_limits(traj, lim, method="per_interval", shrink=True,

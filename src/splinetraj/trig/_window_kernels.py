@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from .._compiled import inline, kernel
-from .._kernels import _nb_spd_solve, _poly_state_impl
+from .._kernels import _jacobi_spd_solve, _poly_state_impl
 from ._eval_kernels import _nb_point
 from ._kernels import (
     _derivative_sets_impl,
@@ -121,17 +121,10 @@ def _pair_solve(m, r1, r2, u1, u2, kd, a, b, p1, p2, sc):  # pragma: no cover - 
             w = r2[i, 0 if k == 0 else m + k - 1] * p2[ri + rk]
             for j in range(nj):
                 b[i, j] -= w * (kd[1, 0, j] if k == 0 else kd[2, k - 1, j])
-    for i in range(nu):
-        sc[i] = 1.0 / np.sqrt(a[i, i])
-    for i in range(nu):
-        for k in range(nu):
-            a[i, k] *= sc[i] * sc[k]
-        for j in range(nj):
-            b[i, j] *= sc[i]
-    _nb_spd_solve(a, b)
+    _jacobi_spd_solve(a, b, sc)
     for r in range(nu):
         for j in range(nj):
-            kd[1, 1 + r, j] = b[r, j] * sc[r]
+            kd[1, 1 + r, j] = b[r, j]
 
 
 #: Chebyshev terms of the window's series (online.trig_window builds them).
