@@ -97,6 +97,7 @@ class Ruckig:
         self.peaks = [np.abs(traj.evaluate(t, r)).max(axis=0) for r in (1, 2, 3)]
         self.working = 0
         self.total = 0
+        self.refused = 0
 
     def problem(self, old: Any, new: Any) -> Any:
         start = new.info["window"][0]
@@ -118,10 +119,14 @@ class Ruckig:
             inp.max_jerk = jmax.tolist()
             try:
                 self.otg.calculate(inp, self.out)
-                break
+                return inp
             except self._mod.RuckigError:
                 vmax, amax, jmax = 2.0 * vmax, 2.0 * amax, 2.0 * jmax
-        return inp
+        # Successive random replacements can reach states (e.g. accelerations of 1e6
+        # next to limits of 1e11) that ruckig refuses at any limits: no peer time for
+        # this request (counted, and left out of ruckig's statistics).
+        self.refused += 1
+        return None
 
     def calculate(self, inp: Any) -> int:
         return self.otg.calculate(inp, self.out)
@@ -137,11 +142,11 @@ def paired(ours: Callable[[Any], Any], args: list[Any], rk: Ruckig, problems: li
     try:
         for k, (arg, inp) in enumerate(zip(args, problems, strict=True)):
             t0 = CLOCK()
-            res = rk.calculate(inp)
+            res = rk.calculate(inp) if inp is not None else None
             t1 = CLOCK()
             ours(arg)
             t2 = CLOCK()
-            b[k] = (t1 - t0) / 1e3
+            b[k] = (t1 - t0) / 1e3 if inp is not None else np.nan
             a[k] = (t2 - t1) / 1e3
             rk.working += res == ok
             rk.total += 1
@@ -152,7 +157,7 @@ def paired(ours: Callable[[Any], Any], args: list[Any], rk: Ruckig, problems: li
 
 def ratios(a: np.ndarray, b: np.ndarray) -> tuple[float, float, float, float, float, float]:
     ma, pa = float(np.median(a)), float(np.percentile(a, 99))
-    mb, pb = float(np.median(b)), float(np.percentile(b, 99))
+    mb, pb = float(np.nanmedian(b)), float(np.nanpercentile(b, 99))  # NaN: ruckig refused
     return ma, pa, mb, pb, ma / mb, pa / pb
 
 
@@ -184,7 +189,8 @@ def bench_replace(n_req: int) -> None:
                     where = "inside" if inside else "before"
                     print(row(f"{n_knots:>3} knots {method:>7} m={order} now {where}", a, b))
                     medians[(n_knots, method, order, inside)] = float(np.median(a))
-        print(f"  (ruckig {rk.version}: {rk.working}/{rk.total} Working)")
+        print(f"  (ruckig {rk.version}: {rk.working}/{rk.total} Working"
+              + (f"; {rk.refused} problems refused at any limits)" if rk.refused else ")"))
     print("\n# Length scaling: median(500 knots) / median(10 knots), Replanner.replace")
     for method in ("trig", "quintic"):
         for order in (3, 4):
@@ -282,7 +288,10 @@ def bench_stream(n_req: int) -> None:
         finally:
             gc.enable()
         a = np.array([entry[5] for entry in log])
+        rk.refused = 0
         problems = [rk.problem(entry[0], entry[4]) for entry in log]
+        if rk.refused:
+            print(f"  ({rk.refused} of {len(log)} problems refused by ruckig at any limits)")
         first = Replanner(base, method=method)  # as the stream's: moved on to each revision
         planners = [first.with_trajectory(entry[0]) for entry in log]
         bare, rb = paired(lambda k, pls=planners, lg=log: pls[k].replace(
