@@ -1,6 +1,6 @@
 """Which default for ``trig_spline(optimize_with=...)``: "equal" or "actual"? (issue 17)
 
-Run: ``python benchmarks/study_optimize_with.py [--cases N] [--seed S]``  (~1-2 min)
+Run: ``python benchmarks/study_optimize_with.py [--cases N] [--seed S] [--warning-only]``
 
 Both choices build the spline on the real intervals; they differ in the intervals the
 minimum-jerk choice of the knot derivatives assumes: ``"equal"`` takes every interval as
@@ -21,17 +21,23 @@ two knots, peak |acceleration|, peak |jerk|, the integral of the squared jerk), 
    figure; the table gives, by spread of the intervals, the median ratio, how often
    "equal" is the worse of the two, and each choice's worst overshoot and peak
    acceleration relative to the cubic's.
+4. The evidence for trig_spline's OvershootWarning: per case and choice the overshoot
+   relative to the span of the via points (max - min), its quantiles and how often it
+   exceeds ``OVERSHOOT_WARNING_RATIO``, and how often trig_spline warned.
 """
 
 from __future__ import annotations
 
 import argparse
 import time
+import warnings
 
 import numpy as np
 
 from splinetraj import cubic_spline, trig_spline
+from splinetraj.exceptions import OvershootWarning
 from splinetraj.metrics import jerk_integral, overshoot, peak_acceleration, peak_jerk
+from splinetraj.trig.spline import OVERSHOOT_WARNING_RATIO
 
 PAPER_Q = np.array([120.0, 60.0, 80.0, 120.0, 0.0])
 PAPER_H = {
@@ -53,11 +59,13 @@ def figures(traj) -> dict[str, np.ndarray]:
 
 
 def plan_all(t: np.ndarray, q: np.ndarray) -> dict[str, dict[str, np.ndarray]]:
-    return {
-        "cubic": figures(cubic_spline(t, q)),
-        "equal": figures(trig_spline(t, q, order=4, optimize_with="equal")),
-        "actual": figures(trig_spline(t, q, order=4, optimize_with="actual")),
-    }
+    with warnings.catch_warnings():  # section 4 counts the warnings
+        warnings.simplefilter("ignore", OvershootWarning)
+        return {
+            "cubic": figures(cubic_spline(t, q)),
+            "equal": figures(trig_spline(t, q, order=4, optimize_with="equal")),
+            "actual": figures(trig_spline(t, q, order=4, optimize_with="actual")),
+        }
 
 
 def spread(h: np.ndarray) -> float:
@@ -176,15 +184,64 @@ def random_table(cases: int, seed: int) -> None:
     print()
 
 
+def _relative(traj, q: np.ndarray) -> float:
+    span = float(np.ptp(q))
+    return float(np.max(overshoot(traj))) / span if span > 0 else 0.0
+
+
+def _warned(t: np.ndarray, q: np.ndarray, mode: str) -> tuple[object, bool]:
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", OvershootWarning)
+        traj = trig_spline(t, q, order=4, optimize_with=mode)
+    return traj, any(issubclass(w.category, OvershootWarning) for w in caught)
+
+
+def warning_table(cases: int, seed: int) -> None:
+    print(f"## 4. Overshoot relative to the via points' span ({cases} random cases per model, "
+          f"seed {seed}; warning above {OVERSHOOT_WARNING_RATIO:g})\n")
+    print("| case | choice | median | 90 % | 99 % | max | share > threshold | warned |")
+    print("|---|---|---:|---:|---:|---:|---:|---:|")
+    rows: list[tuple[str, str, list[float], list[bool]]] = []
+    for name, h in PAPER_H.items():
+        t = np.concatenate([[0.0], np.cumsum(h)])
+        rows.append((f"paper {name}", "cubic", [_relative(cubic_spline(t, PAPER_Q), PAPER_Q)],
+                     [False]))
+        for mode in ("equal", "actual"):
+            traj, warned = _warned(t, PAPER_Q, mode)
+            rows.append((f"paper {name}", mode, [_relative(traj, PAPER_Q)], [warned]))
+    rng = np.random.default_rng(seed)
+    for model in ("unrelated", "proportional"):
+        got: dict[str, tuple[list[float], list[bool]]] = {
+            c: ([], []) for c in ("cubic", "equal", "actual")}
+        for _ in range(cases):
+            t, q = random_case(rng, model)
+            got["cubic"][0].append(_relative(cubic_spline(t, q), q))
+            got["cubic"][1].append(False)
+            for mode in ("equal", "actual"):
+                traj, warned = _warned(t, q, mode)
+                got[mode][0].append(_relative(traj, q))
+                got[mode][1].append(warned)
+        rows += [(f"random, {model}", c, v, w) for c, (v, w) in got.items()]
+    for case, choice, values, warned in rows:
+        v = np.array(values)
+        qs = " | ".join(f"{x:.3g}" for x in np.quantile(v, [0.5, 0.9, 0.99, 1.0]))
+        w = "-" if choice == "cubic" else _share(np.array(warned))
+        print(f"| {case} | {choice} | {qs} | {_share(v > OVERSHOOT_WARNING_RATIO)} | {w} |")
+    print()
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cases", type=int, default=300, help="random cases per model [300]")
     ap.add_argument("--seed", type=int, default=17)
+    ap.add_argument("--warning-only", action="store_true", help="only section 4")
     args = ap.parse_args()
     t0 = time.perf_counter()
-    paper_table()
-    ur5e_table()
-    random_table(args.cases, args.seed)
+    if not args.warning_only:
+        paper_table()
+        ur5e_table()
+        random_table(args.cases, args.seed)
+    warning_table(args.cases, args.seed)
     print(f"({time.perf_counter() - t0:.0f} s)")
 
 

@@ -5,7 +5,7 @@ position, velocity, acceleration and jerk. Arrays are time-major; times are in
 seconds, positions in the unit you give (radians or degrees).
 
 After A. Visioli, "Trajectory planning of robot manipulators by using algebraic and
-trigonometric splines", Robotica 18(6):611-631, 2000.
+trigonometric splines", Robotica, 2000.
 
 ``import splinetraj`` loads nothing heavy: each public name imports its module on
 first use (PEP 562), so that the command line and a plain import start at once.

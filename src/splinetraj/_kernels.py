@@ -84,9 +84,13 @@ def locate(breaks, t, idx):  # pragma: no cover - compiled
 def poly_eval_local(stack, derivs, seg, x, out):  # pragma: no cover - compiled
     """Already located samples (segment `seg[k]`, local time `x[k]`): like
     `poly_eval_many`, from the block's stack of pre-differentiated coefficients."""
+    leading = _leading_cubic(stack, derivs)
     for k in range(x.shape[0]):
         i = seg[k]
         xk = x[k]
+        if leading:
+            _cubic_into(stack, derivs.shape[0], i, xk, out, k)
+            continue
         for a in range(derivs.shape[0]):
             _horner_into(stack, derivs[a], i, xk, out, a, k)
 
@@ -126,6 +130,7 @@ def poly_eval_many(breaks, stack, derivs, t, out):  # pragma: no cover - compile
     n_seg = breaks.shape[0] - 1
     t0 = breaks[0]
     tn = breaks[n_seg]
+    leading = _leading_cubic(stack, derivs)
     i = 0
     for k in range(t.shape[0]):
         tk = t[k]
@@ -133,9 +138,41 @@ def poly_eval_many(breaks, stack, derivs, t, out):  # pragma: no cover - compile
             return k
         i = _find(breaks, n_seg, tk, i)
         x = tk - breaks[i]
+        if leading:
+            _cubic_into(stack, derivs.shape[0], i, x, out, k)
+            continue
         for a in range(derivs.shape[0]):
             _horner_into(stack, derivs[a], i, x, out, a, k)
     return -1
+
+
+@inline
+def _leading_cubic(stack, derivs):  # pragma: no cover - compiled
+    """Whether `stack` is a cubic's and `derivs` is 0, 1, .., nd-1 with nd <= 4 (the
+    fused position..jerk call), which `_cubic_into` evaluates."""
+    nd = derivs.shape[0]
+    if stack.shape[2] != 4 or nd < 1 or nd > 4:
+        return False
+    for a in range(nd):
+        if derivs[a] != a:
+            return False
+    return True
+
+
+@inline
+def _cubic_into(stack, nd, i, x, out, k):  # pragma: no cover - compiled
+    """`_horner_into` for derivatives 0..nd-1 of a cubic, the Horner steps written out
+    (the same operations in the same order, so the same bits; about twice as fast
+    for one joint as the loops, whose trip counts the compiler cannot see)."""
+    for j in range(stack.shape[3]):
+        out[0, k, j] = (((stack[0, i, 3, j] * x + stack[0, i, 2, j]) * x + stack[0, i, 1, j])
+                        * x + stack[0, i, 0, j])
+        if nd > 1:
+            out[1, k, j] = (stack[1, i, 2, j] * x + stack[1, i, 1, j]) * x + stack[1, i, 0, j]
+        if nd > 2:
+            out[2, k, j] = stack[2, i, 1, j] * x + stack[2, i, 0, j]
+        if nd > 3:
+            out[3, k, j] = stack[3, i, 0, j]
 
 
 @inline

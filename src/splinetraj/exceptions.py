@@ -22,6 +22,7 @@ __all__ = [
     "SplinetrajWarning",
     "UnlimitedQuantityWarning",
     "CompiledKernelsWarning",
+    "OvershootWarning",
 ]
 
 
@@ -91,3 +92,11 @@ class UnlimitedQuantityWarning(SplinetrajWarning):
 class CompiledKernelsWarning(SplinetrajWarning):
     """The ahead-of-time compiled kernels cannot be used (built from other sources); numba
     compiles the kernels on first use instead (slower first calls, same results)."""
+
+
+class OvershootWarning(SplinetrajWarning):
+    """A planned spline leaves the range of the two via points of an interval by more
+    than the whole span of the joint's via points (``trig_spline``: the knot derivatives
+    it chose carry the motion far past the via points, e.g. the paper's Example III
+    intervals with ``optimize_with='actual'``). The message names the joint, the
+    interval and how far, and what the other ``optimize_with`` gives there."""

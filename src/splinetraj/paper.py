@@ -1,7 +1,7 @@
 """The paper's Examples I-VIII and its conclusions, as data and functions (no plotting).
 
 The paper: A. Visioli, "Trajectory planning of robot manipulators by using algebraic
-and trigonometric splines", Robotica 18(6):611-631, 2000 (:data:`CITATION`).
+and trigonometric splines", Robotica, 2000 (:data:`CITATION`).
 
 Section 3 of the paper compares cubic and trigonometric splines through the
 knots ``q = [120, 60, 80, 120, 0]`` degrees with four choices of the intervals
@@ -18,6 +18,7 @@ Degrees and seconds throughout; every spline starts and ends at rest
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -25,7 +26,7 @@ from types import MappingProxyType
 import numpy as np
 
 from .cubic import cubic_spline
-from .exceptions import InputError
+from .exceptions import InputError, OvershootWarning
 from .metrics import FIGURES_OF_MERIT, figures_of_merit
 from .trajectory import Trajectory
 
@@ -50,10 +51,12 @@ __all__ = [
     "evaluate_claims",
 ]
 
-#: The paper, as the report and the docs cite it.
+#: The paper, as the report and the docs cite it. The paper's text that the project
+#: works from carries only the title; author, journal and year are those of issue 17.
+#: Volume and pages are left out: no source at hand confirms them.
 CITATION = (
     'A. Visioli, "Trajectory planning of robot manipulators by using algebraic and '
-    'trigonometric splines", *Robotica* 18(6):611-631, 2000'
+    'trigonometric splines", *Robotica*, 2000'
 )
 
 #: Knot positions of every example, degrees (Section 3).
@@ -252,12 +255,17 @@ def build_example(name: str) -> ExampleResult:
                 out[method] = cubic_spline(t, q)
                 continue
             opt = "actual" if method.endswith("_actual") else ex.optimize_with
-            if method.startswith("trig4"):
-                out[method] = trig_spline(t, q, order=4, optimize_with=opt)
-            elif method == "trig3_optimal":
-                out[method] = trig_spline(t, q, order=3, optimize_with=opt)
-            else:  # trig3, trig3_actual: order 3 with the order-4 optimum's v and a
-                out[method] = trig_spline(t, q, order=3, optimize_with=opt, optimize_order=4)
+            with warnings.catch_warnings():
+                # Example III reproduces the paper's overshoot on purpose ('actual' on
+                # [1, 3, 5, 1] s: 500 deg), which trig_spline would warn about.
+                warnings.simplefilter("ignore", OvershootWarning)
+                if method.startswith("trig4"):
+                    out[method] = trig_spline(t, q, order=4, optimize_with=opt)
+                elif method == "trig3_optimal":
+                    out[method] = trig_spline(t, q, order=3, optimize_with=opt)
+                else:  # trig3, trig3_actual: order 3 with the order-4 optimum's v and a
+                    out[method] = trig_spline(t, q, order=3, optimize_with=opt,
+                                              optimize_order=4)
     else:
         from .online import replace_via_point
 

@@ -108,6 +108,42 @@ def _nb_evaluate_m4(stack, s, par, back, seg, x, derivs, out):  # pragma: no cov
     _evaluate_impl(stack, s, par, back, seg, x, derivs, out, 4)
 
 
+@kernel("f8(f8[:, :, :, ::1], f8[::1], f8[:, ::1], b1[::1], f8[::1], f8[:, ::1], i8, i8[::1])")
+def overshoot_ratio(stack, s, par, back, t, q, k, where):  # pragma: no cover - compiled
+    """Largest distance by which a segment's position leaves the range of its two knots
+    ``q[i, j]``, ``q[i + 1, j]`` (knot times `t`), relative to the span of joint j's knots
+    (joints whose knots are all equal are skipped), at `k` equally spaced interior samples
+    per segment: a lower bound of the true ratio. ``where`` gets (segment, joint)."""
+    big_m = (stack.shape[2] - 1) // 2
+    nj = stack.shape[3]
+    derivs = np.zeros(1, dtype=np.intp)
+    val = np.empty((1, 1, nj))
+    worst = 0.0
+    where[0] = 0
+    where[1] = 0
+    for j in range(nj):
+        lo = q[0, j]
+        hi = q[0, j]
+        for i in range(1, q.shape[0]):
+            lo = min(lo, q[i, j])
+            hi = max(hi, q[i, j])
+        val[0, 0, j] = hi - lo  # the span, until the samples overwrite it
+    spans = val[0, 0].copy()
+    for i in range(t.shape[0] - 1):
+        for a in range(1, k + 1):
+            x = (t[i + 1] - t[i]) * (a / (k + 1))
+            _nb_point(stack, s, par, back, i, x, derivs, val, 0, big_m)
+            for j in range(nj):
+                if spans[j] > 0.0:
+                    y = val[0, 0, j]
+                    e = max(y - max(q[i, j], q[i + 1, j]), min(q[i, j], q[i + 1, j]) - y)
+                    if e / spans[j] > worst:
+                        worst = e / spans[j]
+                        where[0] = i
+                        where[1] = j
+    return worst
+
+
 @kernel(
     "void(f8[:, :, :, ::1], f8[::1], f8[:, ::1], b1[::1], i8[::1], f8[::1], i8[::1], "
     "f8[:, :, ::1])"

@@ -65,6 +65,7 @@ from ._eval_kernels import (
     _nb_evaluate_times,
     _nb_state,
     _nb_state_at,
+    overshoot_ratio,
 )
 from ._gram_kernels import _nb_cost, _nb_grams
 from ._kernels import _COEFFICIENTS_BY_ORDER, _nb_coefficients, _nb_derivative_sets, _nb_setup
@@ -354,6 +355,18 @@ class TrigonometricBlock(SegmentBlock):
         if _nb_state_at(breaks, stack, self._s, self._par, self._back, t, out):
             return out
         return out[:0]
+
+    def overshoot_ratio(self, breaks: FloatArray, knots: FloatArray,
+                        samples: int) -> tuple[float, int, int]:
+        """(ratio, segment, joint): the largest distance by which a segment's position
+        leaves the range of its two knots (`knots` (n_knots, n_joints) at times `breaks`)
+        relative to the span of that joint's knots, at `samples` equally spaced interior
+        points per segment (a lower bound); joints whose knots are all equal are skipped."""
+        where = np.zeros(2, dtype=np.intp)
+        ratio = overshoot_ratio(self._stack(0), self._s, self._par, self._back,
+                                np.ascontiguousarray(breaks, dtype=np.float64),
+                                np.ascontiguousarray(knots, dtype=np.float64), int(samples), where)
+        return float(ratio), int(where[0]), int(where[1])
 
     def derivative_bound(self, rows: IntArray, derivative: int) -> FloatArray:
         """Upper bound of ``|derivative|`` over each segment `rows`, (len(rows), nj).

@@ -8,9 +8,10 @@ given. Both return a :class:`~splinetraj.Trajectory` of one
 
 from __future__ import annotations
 
+import threading
 import warnings
-from collections.abc import Sequence
-from typing import Any
+from collections.abc import Callable, Sequence
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -27,7 +28,7 @@ from .._validation import (
     check_finite,
     overflow_guard,
 )
-from ..exceptions import InputError, LimitsError
+from ..exceptions import InputError, LimitsError, OvershootWarning
 from ..limits.replan import register_replanner
 from ..trajectory import Trajectory
 from ._kernels import MAX_ORDER, MIN_ORDER
@@ -43,6 +44,22 @@ from .knots import (
 __all__ = ["trig_segments", "trig_spline", "default_time_scale", "DEFAULT_OPTIMIZE_WITH"]
 
 FloatArray = NDArray[np.float64]
+
+#: `trig_spline` warns (:class:`~splinetraj.exceptions.OvershootWarning`) when a joint
+#: leaves the range of an interval's two via points by more than this multiple of the
+#: span of all its via points. In `benchmarks/study_optimize_with.py`'s cases
+#: (docs/trig.md, "Default") the clamped cubic reaches 0.93 of the span on 600 random
+#: cases and 1.06 on the paper's Example II/III intervals, 'equal' at most 0.37 and
+#: 'actual' 4.2 on Example II/III (500 deg), over 1 in 4.7 % of the cases with intervals
+#: unrelated to the moves and in none with intervals proportional to the moves.
+OVERSHOOT_WARNING_RATIO = 1.0
+
+#: Interior samples per segment of the overshoot check (a lower bound of the overshoot,
+#: so the check never warns falsely; a bump past the span spans several samples).
+_OVERSHOOT_SAMPLES = 7
+
+#: Set while `_warn_overshoot` plans the other `optimize_with` for its message (per thread).
+_REPLANNING = threading.local()
 
 
 def default_time_scale(times: ArrayLike, order: int = 4) -> float:
@@ -73,6 +90,36 @@ def _trajectory(
     )
     traj._require_finite("the knot data (`times`, positions and derivatives, `time_scale`)")
     return traj
+
+
+def _warn_overshoot(t: FloatArray, q: FloatArray, block: TrigonometricBlock, mode: str,
+                    replan: Callable[[str], TrigonometricBlock]) -> None:
+    """OvershootWarning if the chosen knot derivatives carry a joint past its via points
+    by more than OVERSHOOT_WARNING_RATIO times their span; `replan(other_mode)` builds
+    the block of the other `optimize_with` for the message (only when warning)."""
+    if getattr(_REPLANNING, "active", False):  # the other choice, for a message: no check
+        return
+    ratio, i, j = block.overshoot_ratio(t, q, _OVERSHOOT_SAMPLES)
+    if ratio <= OVERSHOOT_WARNING_RATIO:
+        return
+    span = float(q[:, j].max() - q[:, j].min())
+    other = "equal" if mode == "actual" else "actual"
+    _REPLANNING.active = True
+    try:
+        alt, _, alt_j = replan(other).overshoot_ratio(t, q, _OVERSHOOT_SAMPLES)
+    finally:
+        _REPLANNING.active = False
+    h = np.diff(t)
+    warnings.warn(
+        f"trig_spline(optimize_with={mode!r}): joint {j} leaves the range of the via points "
+        f"of interval {i} ([{t[i]:.6g}, {t[i + 1]:.6g}] s) by at least {ratio * span:.3g} "
+        f"(position unit), {ratio:.2g}x the span {span:.3g} of its via points (intervals from "
+        f"{h.min():.3g} to {h.max():.3g} s); with optimize_with={other!r} the worst is "
+        f"{alt:.2g}x (joint {alt_j}). Choose optimize_with (CLI --optimize-with), re-time "
+        "the via points, or plan within position limits (limits=, CLI --limits)",
+        OvershootWarning,
+        stacklevel=3,
+    )
 
 
 def trig_segments(
@@ -261,6 +308,15 @@ def trig_spline(
         No knot derivatives meet `limits` at these times: names the joint, the
         quantity, the segment and the time of the binding constraint.
 
+    Warns
+    -----
+    OvershootWarning
+        The chosen knot derivatives carry a joint beyond the two via points of an
+        interval by more than `OVERSHOOT_WARNING_RATIO` (1.0) times the span (max - min)
+        of that joint's via points, sampled at 7 interior points per segment; the
+        message says what the other `optimize_with` gives there. Not checked with
+        given `derivatives` or with `limits` (the limits say what is acceptable).
+
     Notes
     -----
     Definition 1, eqs (4)-(7) of the paper: each segment is fixed by the
@@ -369,6 +425,14 @@ def trig_spline(
                        start_derivatives=None, end_derivatives=None)
     with overflow_guard():
         block, cost = spline_block(t, kd, m, OBJECTIVES[objective], s, cost, exact)
+    if derivatives is None and lim is None:
+        def replan(other: str) -> TrigonometricBlock:
+            alt = trig_spline(t, q, m, objective=objective, optimize_with=other,
+                              start_derivatives=ends[0][: m - 1], end_derivatives=ends[1][: m - 1],
+                              optimize_order=mo, time_scale=s_given)
+            return cast(TrigonometricBlock, alt.blocks[0])
+
+        _warn_overshoot(t, q, block, mode, replan)
     info = {
         "producer": "trig_spline",
         "options": options,
