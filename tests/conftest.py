@@ -34,7 +34,10 @@ def cli(capsys: pytest.CaptureFixture[str]) -> Callable[..., tuple[int, str, str
         assert "internal error" not in err, err
         assert rc in (0, 1, 2)
         if rc:
-            assert err.startswith(("Error", "Usage")), err
+            # `check` exits 1 when the limits are crossed: its report is the output
+            found = args[0] == "check" and rc == 1 and "violation(s)" in out
+            lines = [ln for ln in err.splitlines() if not ln.startswith("Warning: ")]
+            assert found or (lines and lines[0].startswith(("Error", "Usage"))), err
         return rc, out, err
 
     return run

@@ -205,25 +205,37 @@ class FrozenList(list):  # type: ignore[type-arg]
         return (FrozenList, (list(self),))
 
 
-def frozen(value: Any, name: str = "info", depth: int = 0) -> Any:
+_ATOMS = frozenset({str, float, int, bool, type(None)})
+
+
+def frozen(value: Any, name: str = "info", depth: int = 0, _path: tuple[str, ...] = ()) -> Any:
     """A deeply immutable copy of plain data: mappings become :class:`FrozenDict`,
     lists :class:`FrozenList` (tuples stay tuples, sets become frozensets); writable
-    arrays are copied and flagged read-only. Already frozen containers are reused."""
-    if isinstance(value, (FrozenDict, FrozenList)):
-        return value  # built by this function: frozen all the way down
+    arrays are copied and flagged read-only. Already frozen containers are reused.
+
+    Every producer's result passes here, so the common leaves (str, float, int, bool,
+    None) return at once and the path that names a too-deep value (``name['key'][0]``)
+    is built only for the error."""
+    if value.__class__ in _ATOMS or isinstance(value, (FrozenDict, FrozenList)):
+        return value  # a leaf, or built by this function: frozen all the way down
     if depth > MAX_INFO_DEPTH:
-        raise InputError(f"`{name}` is nested deeper than {MAX_INFO_DEPTH} levels")
+        where = name + "".join(f"[{p}]" for p in _path)
+        raise InputError(f"`{where}` is nested deeper than {MAX_INFO_DEPTH} levels")
     if isinstance(value, np.ndarray):
         if value.flags.writeable:
             value = value.copy()
             value.setflags(write=False)
         return value
+    d = depth + 1
     if isinstance(value, Mapping):
-        return FrozenDict({k: frozen(v, f"{name}[{k!r}]", depth + 1) for k, v in value.items()})
-    if isinstance(value, list):
-        return FrozenList(frozen(v, f"{name}[{i}]", depth + 1) for i, v in enumerate(value))
-    if isinstance(value, tuple):
-        return tuple(frozen(v, f"{name}[{i}]", depth + 1) for i, v in enumerate(value))
+        return FrozenDict({
+            k: v if v.__class__ in _ATOMS else frozen(v, name, d, (*_path, repr(k)))
+            for k, v in value.items()
+        })
+    if isinstance(value, (list, tuple)):
+        items = [v if v.__class__ in _ATOMS else frozen(v, name, d, (*_path, str(i)))
+                 for i, v in enumerate(value)]
+        return FrozenList(items) if isinstance(value, list) else tuple(items)
     if isinstance(value, (set, frozenset)):
         return frozenset(value)
     return value
