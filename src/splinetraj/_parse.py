@@ -153,6 +153,8 @@ def parse_yaml(text: str, where: str) -> Any:
         mark = getattr(exc, "problem_mark", None)
         at = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
         problem = getattr(exc, "problem", None) or str(exc)
+        if "maximum nesting depth" in str(problem):  # libyaml's own limit (PyYAML >= 6.0.5
+            problem = f"nested deeper than {MAX_DEPTH} levels"  # with it) may come first
         raise FileFormatError(f"{where}: {at}invalid YAML: {problem}") from None
     except ValueError as exc:  # e.g. an integer over Python's 4300-digit limit
         raise FileFormatError(f"{where}: invalid YAML: {str(exc).split(';')[0]}") from None
