@@ -106,7 +106,7 @@ def aot_module() -> Any:
         warnings.warn(
             f"{ext.__file__} was built from other kernel sources than the ones in "
             f"{_PACKAGE}; its kernels are not used, numba compiles them on first use instead "
-            "(rebuild with `pip install -e .` or `python setup.py build_ext --inplace`)",
+            "(rebuild with `pip install -e .` or `python setup.py build_ext --inplace --force`)",
             CompiledKernelsWarning,
             stacklevel=2,
         )
