@@ -33,7 +33,7 @@ from ._sampled import sampled_extremes
 from ._validation import field_array
 from .exceptions import InputError
 
-__all__ = ["SegmentBlock", "PolynomialBlock", "BLOCK_TYPES", "block_type", "register_block",
+__all__ = ["SegmentBlock", "PolynomialBlock", "BLOCK_TYPES", "register_block",
            "derivative_factors", "compact_blocks", "MAX_BLOCKS"]
 
 FloatArray = NDArray[np.float64]
