@@ -103,7 +103,7 @@ class Trajectory(TrajectoryOutputs):
     """
 
     __slots__ = ("_flat_", "_pieces_", "_method", "_info", "_scalar_joint", "_n_joints",
-                 "_unit", "_joint_names")
+                 "_unit", "_joint_names", "__weakref__")
 
     def __init__(
         self,

@@ -16,13 +16,19 @@ requests while a control loop runs is in :mod:`splinetraj.stream`.
 
 from __future__ import annotations
 
+import threading
+import weakref
 from numpy.typing import ArrayLike
 
 from ..limits.spec import Limits
 from ..trajectory import Trajectory
-from .replanner import REPLACE_METHODS, replace_once
+from .replanner import REPLACE_METHODS, Replanner, thread_replanner
 
-__all__ = ["replace_via_point", "REPLACE_METHODS"]
+__all__ = ["replace_via_point", "REPLACE_METHODS", "RECENT_TRAJECTORIES"]
+
+#: Per thread, `replace_via_point` keeps the replanners of this many recent
+#: trajectories (its arguments and its results; held weakly).
+RECENT_TRAJECTORIES = 4
 
 
 def replace_via_point(
@@ -153,6 +159,41 @@ def replace_via_point(
     >>> new.breakpoints.tolist()  # the window [t_1, t_3] = [2, 5] is new
     [0.0, 2.0, 3.0, 5.0, 8.0]
     """
-    return replace_once(
-        trajectory, index, position, now, order, equalize, method, limits, derivatives
-    )
+    if order.__class__ is int and equalize.__class__ is bool and method.__class__ is str:
+        planner = _recent_planner(trajectory, order, equalize, method, limits)
+        new = planner.replace(index, position, now=now, derivatives=derivatives)
+        recent = _RECENT.planners
+        recent[(id(new), order, equalize, method, id(limits))] = (
+            weakref.ref(new), limits, planner, planner._last)
+        while len(recent) > RECENT_TRAJECTORIES:
+            del recent[next(iter(recent))]
+        return new
+    planner = thread_replanner(trajectory, order, equalize, method, limits)
+    return planner.replace(index, position, now=now, derivatives=derivatives)
+
+
+def _recent_planner(
+    trajectory: Trajectory, order: int, equalize: bool, method: str, limits: Limits | None
+) -> Replanner:
+    """This thread's replanner for `trajectory` with these options: the one kept
+    since an earlier call on it, or moved on from the one whose replacement made it
+    (its look-ups carried), or a new one; kept as the most recent."""
+    recent = _RECENT.__dict__.setdefault("planners", {})
+    key = (id(trajectory), order, equalize, method, id(limits))
+    got = recent.pop(key, None)
+    if got is not None and got[0]() is trajectory and got[1] is limits:
+        ref, planner, last = got[0], got[2], got[3]
+        if last is not None:
+            planner = planner._child(trajectory, last)
+    else:  # new, or an entry of a trajectory since collected (its id reused)
+        planner = thread_replanner(trajectory, order, equalize, method, limits)
+        ref = weakref.ref(trajectory)
+    recent[key] = (ref, limits, planner, None)
+    return planner
+
+
+#: Per thread: ``(id(trajectory), order, equalize, method, id(limits))`` -> (weak
+#: reference to the trajectory, the limits, its replanner or the one whose last
+#: replacement made it, that replacement or None), oldest first. Only options of
+#: the exact types are kept, so that every entry's were validated by the replanner.
+_RECENT = threading.local()

@@ -17,13 +17,13 @@ from numpy.typing import ArrayLike, NDArray
 from .._validation import as_choice, as_float_array, check_finite, fmt
 from ..exceptions import InfeasibleLimitsError, InputError, LimitsError, ReplanError
 from ..limits.spec import QUANTITIES, Limits
-from ..segments import PolynomialBlock
 from ..trajectory import Trajectory
 from ._calls import no_polynomial
+from ._knots import Knot, Lineage, lineage_of
 from .hermite_window import HermiteWindow
 from .trig_window import TrigWindow
 
-__all__ = ["Replanner", "REPLACE_METHODS", "ORDERS", "MAX_WINDOW_STRETCH", "replace_once"]
+__all__ = ["Replanner", "REPLACE_METHODS", "ORDERS", "MAX_WINDOW_STRETCH", "thread_replanner"]
 
 FloatArray = NDArray[np.float64]
 
@@ -47,45 +47,6 @@ _FACTOR_TOL = 1e-6
 LIMIT_RTOL = 0.5e-12
 
 _INF = float("inf")
-
-
-class _Knot:
-    """What a replacement of one via point needs from the trajectory, found once: the
-    window's breakpoints, the old segments before the knot, and the kernel's data rows
-    with the window end's state (`inside`; the start's rows are written per request)
-    and, on the first request from before the window, a copy with the state at
-    ``t_{i-1}`` (`before`)."""
-
-    __slots__ = ("a", "b", "c", "t_prev", "t_knot", "t_end", "inner", "segs", "poly",
-                 "final", "before", "inside", "left_inside")
-
-    def __init__(self, traj: Trajectory, k: int, m: int) -> None:
-        (self.final, self.a, self.b, self.c, self.t_prev, self.t_knot, self.t_end,
-         self.inner, self.segs, end) = traj._knot_window(k, m)
-        # polynomial segments' coefficients: the window kernel evaluates them itself
-        self.poly = tuple(
-            _c_contiguous_readonly(blk.coefficients) if isinstance(blk, PolynomialBlock) else None
-            for blk, _, _ in self.segs
-        )
-        self.inside = inside = np.zeros((3 * m, traj.n_joints))
-        if self.final:  # by default the end conditions are kept
-            inside[2 * m + 1 :] = end[1:]
-        else:
-            inside[m + 1 : 2 * m + 1] = end
-        self.left_inside = inside[:m]
-        self.before: FloatArray | None = None
-
-    def before_data(self, traj: Trajectory, m: int) -> FloatArray:
-        """The data rows of a request from before the window (made on the first)."""
-        data = self.inside.copy()
-        if self.a > 0:  # the left limit at t_{i-1} (the side already executed)
-            block, row, start = traj.segment(self.a - 1)
-            block.state(row, self.t_prev - start, m - 1, data[:m])
-        else:
-            block, row, _ = self.segs[0]
-            block.state(row, 0.0, m - 1, data[:m])
-        self.before = data
-        return data
 
 
 class Replanner:
@@ -205,7 +166,9 @@ class Replanner:
             top = int(np.flatnonzero(self._active).max()) if self._active.any() else 0
             self._window = _window(method, m, nj, top + 3)
         self._set_buffers(shared)
-        self._knots: dict[int, _Knot] = {}
+        self._knots: dict[int, Knot] = {}
+        self._lineage: Lineage | None = None
+        self._last: tuple[Any, ...] | None = None
         self._info_base = trajectory.info.get("base_method", trajectory.method)
 
     def _set_buffers(self, shared: bool = False) -> None:
@@ -254,7 +217,13 @@ class Replanner:
     def with_trajectory(self, trajectory: Trajectory) -> Replanner:
         """A replanner with the same options for another trajectory (e.g. the result
         of a replacement: successive replacements), sharing this one's compiled
-        constants and buffers: use one of the two at a time (from one thread)."""
+        constants and buffers: use one of the two at a time (from one thread).
+
+        If `trajectory` is the result of this replanner's last replacement, the via
+        points that replacement left alone (``j <= k - 3``; ``j >= k + 2`` unless
+        limits added time) keep their window look-ups: successive replacements stay
+        as cheap as the first on a warm replanner (the results are the same, bit for
+        bit, as a new replanner's)."""
         if not isinstance(trajectory, Trajectory):
             raise InputError(
                 f"`trajectory` must be a splinetraj Trajectory; got {type(trajectory).__name__}"
@@ -271,6 +240,11 @@ class Replanner:
                 f"{trajectory.joint_names}; this replanner's limits are for unit "
                 f"{self._traj.unit!r} and joints {self._traj.joint_names} (make a new Replanner)"
             )
+        return self._child(trajectory, self._last)
+
+    def _child(self, trajectory: Trajectory, last: tuple[Any, ...] | None) -> Replanner:
+        """`with_trajectory` unchecked; `last`: this replanner's replacement whose
+        result `trajectory` may be (then its look-ups are carried, `_knots.Lineage`)."""
         new = object.__new__(Replanner)
         for name in ("_m", "_nj", "_equalize", "_method", "_limits", "_lim", "_wide", "_active",
                      "_window", "_kernel", "_r_max", "_size", "_shape", "_no_poly", "_ws",
@@ -279,8 +253,18 @@ class Replanner:
         new._traj = trajectory
         new._n_knots = trajectory.n_knots
         new._knots = {}
+        new._lineage = lineage_of(last, trajectory, self._knots, self._lineage)
+        new._last = None
         new._info_base = trajectory.info.get("base_method", trajectory.method)
         return new
+
+    def _knot(self, k: int) -> Knot:
+        """The look-up of via point `k` (carried from an older revision if it holds)."""
+        g = self._lineage.find(k) if self._lineage is not None else None
+        if g is None:
+            g = Knot(self._traj, k, self._m)
+        self._knots[k] = g
+        return g
 
     # ------------------------------------------------------------ the call
     def replace(
@@ -331,7 +315,7 @@ class Replanner:
             raise InputError(f"`now` must be a finite time in seconds; got {t_now!r}")
         g = self._knots.get(k)
         if g is None:
-            g = self._knots[k] = _Knot(self._traj, k, self._m)
+            g = self._knot(k)
         if t_now >= g.t_knot:
             raise ReplanError(
                 f"cannot replace via point `index`={index}: it is already passed "
@@ -424,6 +408,7 @@ class Replanner:
         )
         if shift and not final:  # the shifted tail's start, as the new trajectory has it
             info["window"] = (t_start, new.breakpoint_time(start + n))
+        self._last = (new, k, g.c, start + n, shift)
         return new
 
     # ------------------------------------------------------------ validation
@@ -469,7 +454,7 @@ class Replanner:
 
     # ------------------------------------------------------------ limits
     def _fit(
-        self, g: _Knot, data: FloatArray, q: FloatArray, mode: int, n: int, t_start: float,
+        self, g: Knot, data: FloatArray, q: FloatArray, mode: int, n: int, t_start: float,
         t_knot: float, t_end: float, out: FloatArray,
     ) -> float:
         """The least stretch factor of the window that meets the limits (1.0: none)."""
@@ -515,7 +500,7 @@ class Replanner:
         return hi
 
     def _check_fixed(
-        self, g: _Knot, data: FloatArray, q: FloatArray, t_start: float, t_end: float
+        self, g: Knot, data: FloatArray, q: FloatArray, t_start: float, t_end: float
     ) -> None:
         """Reject when data the window cannot change already violate a limit: the
         states at its ends (derivatives 0..m-1) and the new knot's position."""
@@ -556,21 +541,14 @@ class Replanner:
 
 
 # ---------------------------------------------------------------- helpers
-def replace_once(
-    trajectory: Trajectory, index: int, position: ArrayLike, now: float, order: int,
-    equalize: bool, method: str, limits: Limits | None, derivatives: ArrayLike | None,
-) -> Trajectory:
-    """One replacement by a replanner made for it (on this thread's buffers)."""
+def thread_replanner(
+    trajectory: Trajectory, order: int, equalize: bool, method: str, limits: Limits | None
+) -> Replanner:
+    """A replanner on this thread's buffers (for `replace_via_point`: use it from
+    this thread only)."""
     planner = Replanner.__new__(Replanner)
     planner._setup(trajectory, order, equalize, method, limits, True)
-    return planner.replace(index, position, now=now, derivatives=derivatives)
-
-
-def _c_contiguous_readonly(c: FloatArray) -> FloatArray | None:
-    """Polynomial coefficients in the one layout the window kernels take, else None."""
-    if c.dtype == np.float64 and c.flags.c_contiguous and not c.flags.writeable:
-        return c
-    return None
+    return planner
 
 
 _WINDOWS: dict[tuple[str, int, int, int], TrigWindow | HermiteWindow] = {}
