@@ -176,6 +176,7 @@ class Replanner:
         or, `shared`, those of this thread (for one that lives during one call)."""
         window = self._window
         self._kernel = window.entry
+        self._block = window.block
         self._r_max = window.r_max
         self._size = window.size
         self._shape = (self._nj,)
@@ -247,7 +248,7 @@ class Replanner:
         result `trajectory` may be (then its look-ups are carried, `_knots.Lineage`)."""
         new = object.__new__(Replanner)
         for name in ("_m", "_nj", "_equalize", "_method", "_limits", "_lim", "_wide", "_active",
-                     "_window", "_kernel", "_r_max", "_size", "_shape", "_no_poly", "_ws",
+                     "_window", "_kernel", "_block", "_r_max", "_size", "_shape", "_no_poly", "_ws",
                      "_q", "_rep", "_scratch"):
             setattr(new, name, getattr(self, name))
         new._traj = trajectory
@@ -378,26 +379,25 @@ class Replanner:
             factor = self._fit(g, data, q, mode, n, t_start, t_knot, t_end, out)
             if factor != 1.0:
                 shift = (factor - 1.0) * (t_end - t_start)
-                t_end_new = t_end + shift
+                t_end = t_end + shift
                 t_knot = (
-                    0.5 * (t_start + t_end_new) if self._equalize and not final
+                    0.5 * (t_start + t_end) if self._equalize and not final
                     else t_start + factor * (g.t_knot - t_start)
                 )
-                self._kernel(self._ws, data, q, out, mode, t_start, t_knot, t_end_new,
+                self._kernel(self._ws, data, q, out, mode, t_start, t_knot, t_end,
                              self._r_max, self._no_poly, 0, -1.0)
         out.setflags(write=False)
-        block, breaks, kd = self._window.block(out, n)
-        times = breaks.tolist()
-        base = self._info_base
+        block, breaks, kd = self._block(out, n)
+        times = [t_start, t_end] if final else [t_start, t_knot, t_end]  # = breaks, exactly
         info: dict[str, Any] = {
             "producer": "replace_via_point",
-            "base_method": base,
+            "base_method": self._info_base,
             "replaced_index": k,
             "replace_method": self._method,
             "order": self._m,
             "equalize": self._equalize and not final,
-            "window": (t_start, times[-1]),
-            "knot_time": times[-1] if final else times[1],
+            "window": (t_start, t_end),
+            "knot_time": t_end if final else t_knot,
             "original_knot_time": g.t_knot,
             "knot_derivatives": kd,
             "added_time": shift,

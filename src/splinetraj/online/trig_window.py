@@ -118,14 +118,13 @@ class TrigWindow:
         increasing)."""
         self._layout = {n: window_layout(m, nj, n, r) for n in (1, 2)}
         self.size = {n: lay[-1] for n, lay in self._layout.items()}
-        self._orders = {n: order_array(n, m) for n in (1, 2)}
         self._views = {}
         for n, (o_s, o_b, o_c, o_p, o_st, o_kd, end) in self._layout.items():
             self._views[n] = (
                 slice(0, o_s), slice(o_s, o_b), slice(o_b, o_c),
                 slice(o_c, o_p), (n, 2 * m, nj), slice(o_p, o_st), (7, n),
                 slice(o_st, o_kd), (n, r + 1, 2 * m + 1, nj) if r >= 0 else None,
-                slice(o_kd, end), (m, nj),
+                slice(o_kd, end), (m, nj), order_array(n, m), _front(n),
             )
         self._ws_size = int(window_workspace_size(m, nj))
         self.entry = compiled_entry(
@@ -162,10 +161,11 @@ class TrigWindow:
     ) -> tuple[TrigonometricBlock, FloatArray, FloatArray]:
         """The new block from a filled, read-only `out`; and the breakpoints and the
         knot's derivatives (views)."""
-        sl_th, sl_s, sl_b, sl_c, sh_c, sl_p, sh_p, sl_st, sh_st, sl_kd, sh_kd = self._views[n]
+        (sl_th, sl_s, sl_b, sl_c, sh_c, sl_p, sh_p, sl_st, sh_st, sl_kd, sh_kd, orders,
+         front) = self._views[n]
         block = TrigonometricBlock._from_kernel(
-            out[sl_th], out[sl_s], self._orders[n], out[sl_c].reshape(sh_c),
-            out[sl_p].reshape(sh_p), _front(n),
+            out[sl_th], out[sl_s], orders, out[sl_c].reshape(sh_c),
+            out[sl_p].reshape(sh_p), front,
             out[sl_st].reshape(sh_st) if sh_st is not None else None,
         )
         return block, out[sl_b], out[sl_kd].reshape(sh_kd)
