@@ -12,16 +12,19 @@ interleaved with ``ruckig.Ruckig(7).calculate`` on the same state and target.
   and of 99th percentiles (ours / ruckig; > 1: slower than ruckig).
 * ``Replanner.replace``: 7 joints, orders 3 and 4, methods trig and quintic, ``now``
   before ``t_{i-1}`` and inside ``(t_{i-1}, t_i)``, one replanner made per case (ruckig's
-  ``Ruckig(dofs)`` pattern), on a 10-knot and a 500-knot cubic (length scaling);
+  ``Ruckig(dofs)`` pattern), on a 10-knot and a 500-knot cubic (length scaling, also
+  with the two lengths' calls alternating in one loop);
   then the same plus the first ``state()`` in the new window (what a control loop pays
   before its first setpoint from it: a trigonometric block builds its derivative
   tables on first use), and with limits that the window meets (the exact bound search
   of every request, no stretch) and limits that force a stretch (the search).
 * ``replace_via_point``: the convenient call (a replanner made per call).
+* ``replace_via_point`` on a trajectory it has not seen (nothing kept) and on its own
+  last result (successive calls: the look-ups carried).
 * ``SetpointStream.request_replace`` end to end (plan, warm the new tables, publish;
   successive replacements while the stream ticks), against bare ``Replanner.replace``
-  on the same requests and trajectories (by a replanner moved on to each trajectory,
-  as the stream's is: nothing cached for the new trajectory).
+  on the same requests and trajectories (by a replanner moved on to each of its
+  results, as the stream's is).
 * ``SetpointStream.tick()`` at 1 kHz over a 7-joint trajectory, plain and replanned.
 * Evaluation of a replanned trajectory at sorted times, against the cubic it came from.
 
@@ -191,13 +194,49 @@ def bench_replace(n_req: int) -> None:
                     medians[(n_knots, method, order, inside)] = float(np.median(a))
         print(f"  (ruckig {rk.version}: {rk.working}/{rk.total} Working"
               + (f"; {rk.refused} problems refused at any limits)" if rk.refused else ")"))
-    print("\n# Length scaling: median(500 knots) / median(10 knots), Replanner.replace")
+    print("\n# Length scaling, Replanner.replace: 500 knots / 10 knots (ratio of medians in the "
+          "rows above; then paired: the two calls alternate in one loop, each after a ruckig "
+          "calculate, so both see the same load)")
     for method in ("trig", "quintic"):
         for order in (3, 4):
             for inside in (False, True):
                 r = medians[(500, method, order, inside)] / medians[(10, method, order, inside)]
+                ma, pa, mb, pb = _length_pair(method, order, inside, n_req)
                 where = "inside" if inside else "before"
-                print(f"  {method:>7} m={order} now {where}: {r:.2f}")
+                print(f"  {method:>7} m={order} now {where}: rows {r:.2f}; paired {mb / ma:.2f} "
+                      f"(median {ma:.2f} -> {mb:.2f} us), p99 {pb / pa:.2f}")
+
+
+def _length_pair(method: str, order: int, inside: bool, n_req: int
+                 ) -> tuple[float, float, float, float]:
+    """Medians and p99s (us) of a 10-knot and a 500-knot replanner's calls, alternating
+    (which goes first alternates too), each call right after a ruckig calculate."""
+    planners, reqs = [], []
+    for n_knots in (10, 500):
+        base = trajectory(n_knots, seed=n_knots)
+        planner = Replanner(base, order=order, method=method)
+        rq = requests(base, n_req, inside, seed=order + 10 * inside)
+        for i, p, t in rq:  # warm
+            planner.replace(i, p, now=t)
+        planners.append(planner)
+        reqs.append(rq)
+    rk = Ruckig(base)
+    problem = rk.problem(base, planners[1].replace(*reqs[1][0][:2], now=reqs[1][0][2]))
+    times = np.empty((2, n_req))
+    gc.disable()
+    try:
+        for k in range(n_req):
+            for which in ((0, 1) if k % 2 else (1, 0)):
+                i, p, t = reqs[which][k]
+                rk.calculate(problem)
+                t0 = CLOCK()
+                planners[which].replace(i, p, now=t)
+                times[which, k] = (CLOCK() - t0) / 1e3
+    finally:
+        gc.enable()
+    med = np.median(times, axis=1)
+    p99 = np.percentile(times, 99, axis=1)
+    return float(med[0]), float(p99[0]), float(med[1]), float(p99[1])
 
 
 def bench_variants(n_req: int) -> None:
@@ -223,6 +262,24 @@ def bench_variants(n_req: int) -> None:
         a, b = paired(lambda r, m=method: replace_via_point(base, r[0], r[1], now=r[2], method=m),
                       reqs, rk, problems)
         print(row(f"{method:>7}: replace_via_point (convenient call)", a, b))
+        fresh = [trajectory(10, seed=3) for _ in range(min(len(reqs), 300))]  # equal, new
+        a, b = paired(lambda k, m=method, tr=fresh: replace_via_point(
+            tr[k], reqs[k][0], reqs[k][1], now=reqs[k][2], method=m), list(range(len(fresh))),
+            rk, problems[: len(fresh)])
+        print(row(f"{method:>7}: replace_via_point, first call on a traj.", a, b))
+        chain_reqs = requests(base, len(reqs), False, seed=22)
+        chain, chain_problems = [base], []
+        for i, p, _ in chain_reqs:  # successive: each on the previous result
+            chain.append(replace_via_point(chain[-1], i, p, now=0.0, method=method))
+            chain_problems.append(rk.problem(chain[-2], chain[-1]))
+        cur = [base]
+
+        def successive(r: Any, m: str = method, cur: list[Any] = cur) -> None:
+            cur[0] = replace_via_point(cur[0], r[0], r[1], now=0.0, method=m)
+
+        a, b = paired(successive, chain_reqs, rk, chain_problems)
+        assert cur[0].t_end == chain[-1].t_end
+        print(row(f"{method:>7}: replace_via_point on its last result", a, b))
         lim_planner = Replanner(base, method=method, limits=loose)
         keep = [k for k, r in enumerate(reqs) if _fits(lim_planner, r)
                 and lim_planner.replace(r[0], r[1], now=r[2]).info["added_time"] == 0]
@@ -292,10 +349,16 @@ def bench_stream(n_req: int) -> None:
         problems = [rk.problem(entry[0], entry[4]) for entry in log]
         if rk.refused:
             print(f"  ({rk.refused} of {len(log)} problems refused by ruckig at any limits)")
-        first = Replanner(base, method=method)  # as the stream's: moved on to each revision
-        planners = [first.with_trajectory(entry[0]) for entry in log]
-        bare, rb = paired(lambda k, pls=planners, lg=log: pls[k].replace(
-            lg[k][1], lg[k][2], now=lg[k][3]), list(range(len(log))), rk, problems)
+        # As the stream's replanner: made once, moved on to each of its own results (the
+        # same trajectories as the stream's: the same requests on the same numbers).
+        state = [Replanner(base, method=method), base]
+
+        def bare_replace(k: int, st: list[Any] = state, lg: list[Any] = log) -> None:
+            planner = st[0] if st[1] is base else st[0].with_trajectory(st[1])
+            st[0], st[1] = planner, planner.replace(lg[k][1], lg[k][2], now=lg[k][3])
+
+        bare, rb = paired(bare_replace, list(range(len(log))), rk, problems)
+        assert state[1].t_end == log[-1][4].t_end
         ma, mb = float(np.median(a)), float(np.median(bare))
         print(row(f"{method:>7}: request_replace ({len(log)} accepted)", a, rb))
         print(row(f"{method:>7}: bare replace, same requests", bare, rb))

@@ -253,19 +253,35 @@ class Pieces:
 
 def splice(
     pieces: Pieces, block: SegmentBlock, breaks: FloatArray, times: list[float], start: int,
-    start_via: bool, end: int, shift: float,
+    start_via: bool, end: int, shift: float, cache: dict[Any, Any] | None = None,
 ) -> tuple[Pieces | None, Flat | None]:
     """The pieces of global segments ``0..start-1`` (the last one cut at ``times[0]``
     when that is not a breakpoint), the segments of `block` over `times` (read-only
     `breaks` as an array, owned by the result), then the
     segments from breakpoint `end` on, shifted by `shift`. Returns the new pieces, or
-    (beyond `MAX_PIECES`) the flattened table."""
+    (beyond `MAX_PIECES`) the flattened table.
+
+    `cache`: a dict the caller keeps for `pieces` alone (e.g. an online replanner's),
+    in which a splice without `shift` keeps what does not depend on the window (the
+    pieces around it, their prefix tables), so that the next splice at the same
+    place only puts the new window between them."""
     n_new = len(times) - 1
+    around = None
+    if cache is not None and not shift:
+        key = (start, start_via, end, n_new)
+        around = cache.get(key)
+        if around is None:
+            new, flat = splice(pieces, block, breaks, times, start, start_via, end, shift)
+            if new is not None:
+                cache[key] = _Around(new, breaks)
+            return new, flat
     cls = _WINDOW_CLASSES.get((n_new, start_via)) or _window_class(n_new, start_via)
     window = object.__new__(cls)
     window.breaks = breaks
     window.blocks = (block,)
     window._bl = times
+    if around is not None:
+        return around.around(window, n_new, times), None
     parts = pieces.parts
     if len(parts) == 1:  # a flat table: its head, the window, its tail; tables in O(1)
         src, lo, hi, sh = parts[0]
@@ -319,6 +335,40 @@ def splice(
     if len(new_list) > MAX_PIECES:
         return None, flatten(new)
     return new, None
+
+
+class _Around:
+    """What a splice keeps of the pieces around its window (`splice`'s cache): the
+    parts before and after it and their start times, and the prefix tables and totals
+    of the result (shared, never modified, by every splice at that place)."""
+
+    __slots__ = ("pre", "post", "starts_pre", "starts_post", "seg_off", "knot_off",
+                 "n_seg", "n_knots", "t0", "tn")
+
+    def __init__(self, made: Pieces, breaks: FloatArray) -> None:
+        w = next(i for i, part in enumerate(made.parts) if part[0].breaks is breaks)
+        self.pre = made.parts[:w]
+        self.post = made.parts[w + 1 :]
+        self.starts_pre = made.starts[:w]
+        self.starts_post = made.starts[w + 1 :]
+        self.seg_off = made.seg_off
+        self.knot_off = made.knot_off
+        self.n_seg = made.n_seg
+        self.n_knots = made.n_knots
+        self.t0 = made.t0 if w else None  # None: the window's start, its end
+        self.tn = made.tn if self.post else None
+
+    def around(self, window: Flat, n_new: int, times: list[float]) -> Pieces:
+        new = object.__new__(Pieces)
+        new.parts = (*self.pre, (window, 0, n_new, 0.0), *self.post)
+        new.starts = [*self.starts_pre, times[0], *self.starts_post]
+        new.seg_off = self.seg_off
+        new.knot_off = self.knot_off
+        new.n_seg = self.n_seg
+        new.n_knots = self.n_knots
+        new.t0 = times[0] if self.t0 is None else self.t0
+        new.tn = times[-1] if self.tn is None else self.tn
+        return new
 
 
 def splice_end(pieces: Pieces, times: list[float], shift: float) -> tuple[int, bool, int]:

@@ -672,16 +672,17 @@ class Trajectory(TrajectoryOutputs):
     def _splice_window(
         self, block: SegmentBlock, breaks: FloatArray, times: list[float], start: int,
         start_via: bool, end: int, shift: float, method: str, info: dict[str, Any],
+        cache: dict[Any, Any] | None = None,
     ) -> Trajectory:
         """`splice` with the window located (the online replanner's path, which found it
         once per via point): old segments ``0..start-1`` (the last cut at ``times[0]``
         unless that is breakpoint `start`, whose via flag is `start_via`), the block
         over `times` (also the read-only array `breaks`, kept), the old segments from
         breakpoint `end` on, `shift` s later. Unchecked; `info` is kept, not copied (its
-        values must be immutable: the mapping is read-only). Unit and joint names are
-        this trajectory's."""
+        values must be immutable). Unit and joint names are this trajectory's; `cache`:
+        the caller's for this trajectory (`_pieces.splice`)."""
         new, flat = splice_pieces(
-            self._pieces(), block, breaks, times, start, start_via, end, shift
+            self._pieces(), block, breaks, times, start, start_via, end, shift, cache
         )
         obj = object.__new__(Trajectory)
         obj._flat_ = flat
@@ -695,6 +696,5 @@ class Trajectory(TrajectoryOutputs):
         return obj
 
     def _knot_window(self, k: int, m: int) -> tuple[Any, ...]:
-        """What replacing via point `k` (1..n_knots-1, checked by the caller) needs, in
-        one pass (the online replanner's path): see `_pieces.knot_window`."""
+        """What replacing via point `k` (1..n_knots-1) needs: `_pieces.knot_window`."""
         return knot_window(self._pieces(), k, m)

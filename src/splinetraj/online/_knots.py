@@ -95,11 +95,11 @@ class Lineage:
         self.k = k
         self.delta = new_end - old_end
         self.tail = same_tail
-        depth = parent.depth + 1 if parent is not None else 1
+        depth: int = parent.depth + 1 if parent is not None else 1
         if depth > MAX_LINEAGE:
             parent, depth = None, 1
-        self.parent = parent
-        self.depth = depth
+        self.parent: Lineage | None = parent
+        self.depth: int = depth
 
     def find(self, j: int) -> Knot | None:
         """The look-up of via point `j` on the new trajectory, if one was made on an

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import threading
 import weakref
+
 from numpy.typing import ArrayLike
 
 from ..limits.spec import Limits

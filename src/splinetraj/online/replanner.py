@@ -167,6 +167,7 @@ class Replanner:
             self._window = _window(method, m, nj, top + 3)
         self._set_buffers(shared)
         self._knots: dict[int, Knot] = {}
+        self._splices: dict[Any, Any] = {}  # the splice's cache for this trajectory
         self._lineage: Lineage | None = None
         self._last: tuple[Any, ...] | None = None
         self._info_base = trajectory.info.get("base_method", trajectory.method)
@@ -247,13 +248,11 @@ class Replanner:
         """`with_trajectory` unchecked; `last`: this replanner's replacement whose
         result `trajectory` may be (then its look-ups are carried, `_knots.Lineage`)."""
         new = object.__new__(Replanner)
-        for name in ("_m", "_nj", "_equalize", "_method", "_limits", "_lim", "_wide", "_active",
-                     "_window", "_kernel", "_block", "_r_max", "_size", "_shape", "_no_poly", "_ws",
-                     "_q", "_rep", "_scratch"):
-            setattr(new, name, getattr(self, name))
+        new.__dict__.update(self.__dict__)  # options, constants, buffers; then its own:
         new._traj = trajectory
         new._n_knots = trajectory.n_knots
         new._knots = {}
+        new._splices = {}
         new._lineage = lineage_of(last, trajectory, self._knots, self._lineage)
         new._last = None
         new._info_base = trajectory.info.get("base_method", trajectory.method)
@@ -404,7 +403,7 @@ class Replanner:
             "window_stretch": factor,
         }
         new = self._traj._splice_window(
-            block, breaks, times, start, start_via, g.c, shift, "replanned", info
+            block, breaks, times, start, start_via, g.c, shift, "replanned", info, self._splices
         )
         if shift and not final:  # the shifted tail's start, as the new trajectory has it
             info["window"] = (t_start, new.breakpoint_time(start + n))
