@@ -37,7 +37,7 @@ class Knot:
     ``t_{i-1}`` (`before`)."""
 
     __slots__ = ("a", "b", "c", "t_prev", "t_knot", "t_end", "inner", "segs", "poly",
-                 "final", "before", "inside", "left_inside")
+                 "final", "before", "inside", "left_inside", "splices")
 
     def __init__(self, traj: Trajectory, k: int, m: int) -> None:
         (self.final, self.a, self.b, self.c, self.t_prev, self.t_knot, self.t_end,
@@ -54,6 +54,7 @@ class Knot:
             inside[m + 1 : 2 * m + 1] = end
         self.left_inside = inside[:m]
         self.before: FloatArray | None = None
+        self.splices: dict[Any, Any] = {}  # the splice's cache, for this trajectory only
 
     def before_data(self, traj: Trajectory, m: int) -> FloatArray:
         """The data rows of a request from before the window (made on the first)."""
@@ -68,8 +69,9 @@ class Knot:
         return data
 
     def moved(self, delta: int, keep_before: bool) -> Knot:
-        """This look-up with its breakpoint indices `delta` later (the same times,
-        segments and rows; the state at ``t_{i-1}`` only if `keep_before`)."""
+        """This look-up for another trajectory, with its breakpoint indices `delta`
+        later (the same times, segments and rows; the state at ``t_{i-1}`` only if
+        `keep_before`; not the splice's cache, which is the old trajectory's)."""
         new = object.__new__(Knot)
         for name in Knot.__slots__:
             setattr(new, name, getattr(self, name))
@@ -78,6 +80,7 @@ class Knot:
         new.c = self.c + delta
         if not keep_before:
             new.before = None
+        new.splices = {}
         return new
 
 
@@ -116,7 +119,7 @@ class Lineage:
                 return None
             got = node.knots.get(j)
             if got is not None:
-                return got if delta == 0 and keep_before else got.moved(delta, keep_before)
+                return got.moved(delta, keep_before)
             node = node.parent
         return None
 

@@ -18,6 +18,9 @@ from __future__ import annotations
 
 import threading
 import weakref
+from collections import OrderedDict
+from functools import partial
+from typing import Any
 
 from numpy.typing import ArrayLike
 
@@ -28,7 +31,8 @@ from .replanner import REPLACE_METHODS, Replanner, thread_replanner
 __all__ = ["replace_via_point", "REPLACE_METHODS", "RECENT_TRAJECTORIES"]
 
 #: Per thread, `replace_via_point` keeps the replanners of this many recent
-#: trajectories (its arguments and its results; held weakly).
+#: trajectories (its arguments and its results; held weakly: an entry goes with its
+#: trajectory).
 RECENT_TRAJECTORIES = 4
 
 
@@ -161,40 +165,63 @@ def replace_via_point(
     [0.0, 2.0, 3.0, 5.0, 8.0]
     """
     if order.__class__ is int and equalize.__class__ is bool and method.__class__ is str:
-        planner = _recent_planner(trajectory, order, equalize, method, limits)
-        new = planner.replace(index, position, now=now, derivatives=derivatives)
-        recent = _RECENT.planners
-        recent[(id(new), order, equalize, method, id(limits))] = (
-            weakref.ref(new), limits, planner, planner._last)
-        while len(recent) > RECENT_TRAJECTORIES:
-            del recent[next(iter(recent))]
+        key = (order, equalize, method, id(limits))
+        planner = _recent_planner(trajectory, key, limits)
+        try:
+            new = planner.replace(index, position, now=now, derivatives=derivatives)
+            last = planner._last
+        finally:  # kept without its trajectory and result: they may be collected
+            planner._traj = planner._last = None  # type: ignore[assignment]
+        _remember(new, key, limits, planner, last)
         return new
     planner = thread_replanner(trajectory, order, equalize, method, limits)
     return planner.replace(index, position, now=now, derivatives=derivatives)
 
 
-def _recent_planner(
-    trajectory: Trajectory, order: int, equalize: bool, method: str, limits: Limits | None
-) -> Replanner:
-    """This thread's replanner for `trajectory` with these options: the one kept
-    since an earlier call on it, or moved on from the one whose replacement made it
-    (its look-ups carried), or a new one; kept as the most recent."""
-    recent = _RECENT.__dict__.setdefault("planners", {})
-    key = (id(trajectory), order, equalize, method, id(limits))
-    got = recent.pop(key, None)
+def _recent_planner(trajectory: Trajectory, key: tuple[Any, ...], limits: Limits | None
+                    ) -> Replanner:
+    """This thread's replanner for `trajectory` with these options (`key`): the one
+    kept since an earlier call on it, or moved on from the one whose replacement made
+    it (its look-ups carried), or a new one; kept as the most recent."""
+    recent = _RECENT.__dict__.get("planners")
+    if recent is None:
+        recent = _RECENT.planners = OrderedDict()
+    full = (id(trajectory), *key)
+    got = recent.pop(full, None)
     if got is not None and got[0]() is trajectory and got[1] is limits:
         ref, planner, last = got[0], got[2], got[3]
-        if last is not None:
-            planner = planner._child(trajectory, last)
+        if last is None:
+            planner._traj = trajectory
+        else:
+            planner = planner._child(trajectory, (trajectory, *last))
     else:  # new, or an entry of a trajectory since collected (its id reused)
-        planner = thread_replanner(trajectory, order, equalize, method, limits)
-        ref = weakref.ref(trajectory)
-    recent[key] = (ref, limits, planner, None)
+        planner = thread_replanner(trajectory, *key[:3], limits)
+        ref = weakref.ref(trajectory, partial(_forget, recent, full))
+    recent[full] = (ref, limits, planner, None)
     return planner
 
 
+def _remember(new: Trajectory, key: tuple[Any, ...], limits: Limits | None,
+              planner: Replanner, last: tuple[Any, ...] | None) -> None:
+    """Keep `planner` (whose replacement `last` made `new`) for calls on `new`."""
+    recent = _RECENT.planners
+    full = (id(new), *key)
+    recent[full] = (weakref.ref(new, partial(_forget, recent, full)), limits, planner,
+                    last[1:] if last is not None else None)
+    while len(recent) > RECENT_TRAJECTORIES:
+        recent.popitem(last=False)
+
+
+def _forget(recent: OrderedDict[Any, Any], key: tuple[Any, ...], ref: Any) -> None:
+    """Drop the entry of a collected trajectory (from whichever thread collects it)."""
+    got = recent.get(key)
+    if got is not None and got[0] is ref:
+        recent.pop(key, None)
+
+
 #: Per thread: ``(id(trajectory), order, equalize, method, id(limits))`` -> (weak
-#: reference to the trajectory, the limits, its replanner or the one whose last
-#: replacement made it, that replacement or None), oldest first. Only options of
-#: the exact types are kept, so that every entry's were validated by the replanner.
+#: reference to the trajectory, the limits, its replanner (kept without trajectory
+#: or result) or the one whose last replacement made it, that replacement's window
+#: or None), oldest first; an entry goes with its trajectory. Only options of the
+#: exact types are kept, so that every entry's were validated by the replanner.
 _RECENT = threading.local()

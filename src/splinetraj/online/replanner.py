@@ -167,7 +167,6 @@ class Replanner:
             self._window = _window(method, m, nj, top + 3)
         self._set_buffers(shared)
         self._knots: dict[int, Knot] = {}
-        self._splices: dict[Any, Any] = {}  # the splice's cache for this trajectory
         self._lineage: Lineage | None = None
         self._last: tuple[Any, ...] | None = None
         self._info_base = trajectory.info.get("base_method", trajectory.method)
@@ -252,7 +251,6 @@ class Replanner:
         new._traj = trajectory
         new._n_knots = trajectory.n_knots
         new._knots = {}
-        new._splices = {}
         new._lineage = lineage_of(last, trajectory, self._knots, self._lineage)
         new._last = None
         new._info_base = trajectory.info.get("base_method", trajectory.method)
@@ -403,7 +401,7 @@ class Replanner:
             "window_stretch": factor,
         }
         new = self._traj._splice_window(
-            block, breaks, times, start, start_via, g.c, shift, "replanned", info, self._splices
+            block, breaks, times, start, start_via, g.c, shift, "replanned", info, g.splices
         )
         if shift and not final:  # the shifted tail's start, as the new trajectory has it
             info["window"] = (t_start, new.breakpoint_time(start + n))
