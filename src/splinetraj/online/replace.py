@@ -178,8 +178,8 @@ def replace_via_point(
     return planner.replace(index, position, now=now, derivatives=derivatives)
 
 
-def _recent_planner(trajectory: Trajectory, key: tuple[Any, ...], limits: Limits | None
-                    ) -> Replanner:
+def _recent_planner(trajectory: Trajectory, key: tuple[int, bool, str, int],
+                    limits: Limits | None) -> Replanner:
     """This thread's replanner for `trajectory` with these options (`key`): the one
     kept since an earlier call on it, or moved on from the one whose replacement made
     it (its look-ups carried), or a new one; kept as the most recent."""
@@ -195,13 +195,14 @@ def _recent_planner(trajectory: Trajectory, key: tuple[Any, ...], limits: Limits
         else:
             planner = planner._child(trajectory, (trajectory, *last))
     else:  # new, or an entry of a trajectory since collected (its id reused)
-        planner = thread_replanner(trajectory, *key[:3], limits)
+        order, equalize, method, _ = key
+        planner = thread_replanner(trajectory, order, equalize, method, limits)
         ref = weakref.ref(trajectory, partial(_forget, recent, full))
     recent[full] = (ref, limits, planner, None)
     return planner
 
 
-def _remember(new: Trajectory, key: tuple[Any, ...], limits: Limits | None,
+def _remember(new: Trajectory, key: tuple[int, bool, str, int], limits: Limits | None,
               planner: Replanner, last: tuple[Any, ...] | None) -> None:
     """Keep `planner` (whose replacement `last` made `new`) for calls on `new`."""
     recent = _RECENT.planners
