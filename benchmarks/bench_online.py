@@ -72,9 +72,10 @@ def trajectory(n_knots: int, seed: int) -> Any:
 
 
 def requests(traj: Any, n: int, inside: bool, seed: int) -> list[tuple[int, Any, float]]:
-    """Random replacements: knot, new position, `now` before or inside the window."""
+    """Random replacements: knot, new position, `now` before or inside the window (of
+    `traj`'s knots, or of the knot times `traj`)."""
     rng = np.random.default_rng(seed)
-    times = traj.knot_times
+    times = traj if isinstance(traj, np.ndarray) else traj.knot_times
     out = []
     for _ in range(n):
         i = int(rng.integers(1, times.size))
@@ -205,17 +206,25 @@ def bench_replace(n_req: int) -> None:
                 where = "inside" if inside else "before"
                 print(f"  {method:>7} m={order} now {where}: rows {r:.2f}; paired {mb / ma:.2f} "
                       f"(median {ma:.2f} -> {mb:.2f} us), p99 {pb / pa:.2f}")
+    print("  the same, paired, with the 500-knot requests on its first 10 knots only (what a "
+          "request touches of that trajectory then fits in the caches as a 10-knot one's):")
+    for method in ("trig", "quintic"):
+        ma, pa, mb, pb = _length_pair(method, 4, True, n_req, spread=10)
+        print(f"  {method:>7} m=4 now inside: paired {mb / ma:.2f} (median {ma:.2f} -> "
+              f"{mb:.2f} us), p99 {pb / pa:.2f}")
 
 
-def _length_pair(method: str, order: int, inside: bool, n_req: int
+def _length_pair(method: str, order: int, inside: bool, n_req: int, spread: int | None = None
                  ) -> tuple[float, float, float, float]:
     """Medians and p99s (us) of a 10-knot and a 500-knot replanner's calls, alternating
-    (which goes first alternates too), each call right after a ruckig calculate."""
+    (which goes first alternates too), each call right after a ruckig calculate; the
+    500-knot requests on its first `spread` knots only, if given."""
     planners, reqs = [], []
     for n_knots in (10, 500):
         base = trajectory(n_knots, seed=n_knots)
         planner = Replanner(base, order=order, method=method)
-        rq = requests(base, n_req, inside, seed=order + 10 * inside)
+        rq = requests(base if spread is None else base.knot_times[:spread], n_req, inside,
+                      seed=order + 10 * inside)
         for i, p, t in rq:  # warm
             planner.replace(i, p, now=t)
         planners.append(planner)
