@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import bisect
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -410,22 +410,47 @@ def knot_window(pieces: Pieces, k: int, m: int) -> tuple[Any, ...]:
     left limit at t_n), or the left limit at the final knot."""
     final = k == pieces.n_knots - 1
     a = pieces.knot_breakpoint(k - 1)
-    b = pieces.knot_breakpoint(k)
-    t_prev = pieces.breakpoint_time(a)
-    t_knot = pieces.breakpoint_time(b)
-    inner = tuple(pieces.breakpoint_time(i) for i in range(a + 1, b))
-    segs = tuple(pieces.segment(i) for i in range(a, b))
-    if final:
-        c, t_end = b, t_knot
-        end = pieces.segment_state(b - 1, None, m - 1)
-    else:
-        c = pieces.knot_breakpoint(k + 1)
-        t_end = pieces.breakpoint_time(c)
-        if c < pieces.n_seg:
-            end = pieces.segment_state(c, 0.0, m - 1)
-        else:
-            end = pieces.segment_state(c - 1, None, m - 1)
-    return final, a, b, c, t_prev, t_knot, t_end, inner, segs, end
+    parts = pieces.parts
+    p = bisect.bisect_right(pieces.seg_off, a) - 1
+    src, lo, hi, sh = parts[p]
+    i = lo + a - pieces.seg_off[p]
+    g = a
+    vias: list[int] = []
+    times: list[float] = []
+    segs = []
+    prev: tuple[SegmentBlock, int, float] | None = None
+    while True:  # breakpoints a, a+1, ... (piece by piece) up to the via points needed
+        bl = src.bl
+        t = bl[i] + sh if sh else bl[i]
+        times.append(t)
+        cum = src.cum
+        if g > a and cum[i + 1] > cum[i]:
+            vias.append(g)
+            if final or len(vias) == 2:
+                break
+        block, row = src.row(i)
+        prev = (block, row, t)  # segment g
+        if not vias:
+            segs.append(prev)
+        g += 1
+        i += 1
+        if i == hi and p + 1 < len(parts):
+            p += 1
+            src, lo, hi, sh = parts[p]
+            i = lo
+    b = vias[0]
+    t_knot = times[b - a]
+    inner = tuple(times[1 : b - a])
+    block, row, start = cast(tuple[SegmentBlock, int, float], prev)
+    if final:  # the left limit at the knot
+        return (True, a, b, b, times[0], t_knot, t_knot, inner, tuple(segs),
+                block.state(row, t_knot - start, m - 1))
+    if i < hi:  # the right limit at t_{k+1}
+        block, row = src.row(i)
+        end = block.state(row, 0.0, m - 1)
+    else:  # the left limit at t_n
+        end = block.state(row, times[-1] - start, m - 1)
+    return False, a, b, vias[1], times[0], t_knot, times[-1], inner, tuple(segs), end
 
 
 def flatten(pieces: Pieces) -> Flat:
