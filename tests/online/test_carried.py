@@ -193,3 +193,35 @@ def test_replace_via_point_from_threads() -> None:
     for th in threads:
         th.join()
     assert not errors, errors[:3]
+
+
+def test_window_look_up_agrees_with_the_public_queries() -> None:
+    """What a replanner looks up for a via point (one walk over the pieces) equals
+    what the trajectory's public queries give, on trajectories of many pieces, with
+    shifted tails, extra knots and the final knot."""
+    rng = np.random.default_rng(11)
+    trajs = [cubic_spline(np.arange(9.0), rng.normal(size=(9, 2)),
+                          acceleration_method="extra_knots")]
+    cur = base(12, nj=2)
+    lim = Limits(max_velocity=4.0)
+    for i in range(30):
+        k = int(rng.integers(1, 12)) if i % 5 else -1
+        try:
+            cur = replace_via_point(cur, k, rng.normal(size=2) * 2.0, now=float(
+                rng.uniform(0.0, 0.7 * cur.t_end)) if i % 3 else 0.0,
+                method=("trig", "quintic")[i % 2], limits=lim if i % 4 == 0 else None)
+        except (ReplanError, InfeasibleLimitsError):
+            continue
+        trajs.append(cur)
+    assert max(len(t._pieces().parts) for t in trajs) >= 5
+    for tr in trajs:
+        for k in range(1, tr.n_knots):
+            final, a, b, c, t_prev, t_knot, t_end, inner, segs, end = tr._knot_window(k, 4)
+            assert final == (k == tr.n_knots - 1)
+            assert (a, b) == (tr.knot_breakpoint(k - 1), tr.knot_breakpoint(k))
+            assert c == (b if final else tr.knot_breakpoint(k + 1))
+            assert (t_prev, t_knot, t_end) == tuple(tr.breakpoint_time(i) for i in (a, b, c))
+            assert inner == tuple(tr.breakpoint_time(i) for i in range(a + 1, b))
+            assert segs == tuple(tr.segment(i) for i in range(a, b))
+            side = "left" if final or c == tr.n_segments else "right"
+            assert np.array_equal(end, tr.knot_state(c, side, 3))
