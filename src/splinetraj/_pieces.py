@@ -234,22 +234,6 @@ class Pieces:
             x = self.breakpoint_time(i + 1) - (src.bl[k] + shift)
         return block.state(row, x, max_derivative, out)
 
-    # ----------------------------------------------------------------- build
-    def restrict(self, g0: int, g1: int, shift: float = 0.0) -> list[Piece]:
-        """The pieces of global segments ``g0 .. g1-1``, shifted by `shift` more."""
-        out: list[Piece] = []
-        append = out.append
-        for off, (src, lo, hi, sh) in zip(self.seg_off, self.parts, strict=True):
-            a = g0 - off
-            b = g1 - off
-            if a < 0:
-                a = 0
-            if b > hi - lo:
-                b = hi - lo
-            if a < b:
-                append((src, lo + a, lo + b, sh + shift if shift else sh))
-        return out
-
 
 def splice(
     pieces: Pieces, block: SegmentBlock, breaks: FloatArray, times: list[float], start: int,
@@ -328,13 +312,71 @@ def splice(
         new.n_knots = knots
         new.t0 = new.starts[0]
         return new, None
-    new_list = pieces.restrict(0, start)
-    new_list.append((window, 0, n_new, 0.0))
-    new_list.extend(pieces.restrict(end, pieces.n_seg, shift))
-    new = Pieces(new_list)
-    if len(new_list) > MAX_PIECES:
+    new = _splice_parts(pieces, window, n_new, times, start, start_via, end, shift)
+    if len(new.parts) > MAX_PIECES:
         return None, flatten(new)
     return new, None
+
+
+def _splice_parts(
+    pieces: Pieces, window: Flat, n_new: int, times: list[float], start: int, start_via: bool,
+    end: int, shift: float,
+) -> Pieces:
+    """`splice` of pieces: the parts before the window and their prefix tables as they
+    were (the last one cut), those after it moved by whole offsets (their start times
+    and the end recomputed with the added shift, as `Pieces` computes them)."""
+    parts, seg_off, knot_off = pieces.parts, pieces.seg_off, pieces.knot_off
+    new = Pieces.__new__(Pieces)
+    if start > 0:
+        ph = bisect.bisect_right(seg_off, start - 1) - 1
+        src, lo, _, sh = parts[ph]
+        cut = lo + start - seg_off[ph]
+        cum = src.cum
+        k_head = knot_off[ph] + cum[cut] - cum[lo]
+        head_parts = (*parts[:ph], (src, lo, cut, sh))
+        starts = pieces.starts[: ph + 1]
+        offs = seg_off[: ph + 1]
+        knots = knot_off[: ph + 1]
+    else:
+        k_head = 0
+        head_parts = ()
+        starts, offs, knots = [], [], []
+    starts.append(times[0])
+    offs.append(start)
+    knots.append(k_head)
+    k_window = int(start_via) + n_new - 1
+    n_tail = pieces.n_seg - end
+    if n_tail:
+        pt = bisect.bisect_right(seg_off, end) - 1
+        src, lo, hi, sh = parts[pt]
+        first = lo + end - seg_off[pt]
+        cum = src.cum
+        k_end = knot_off[pt] + cum[first] - cum[lo]  # knots before breakpoint `end`
+        tail = [(src, first, hi, sh + shift if shift else sh)]
+        tail.extend((s, a, b, h + shift if shift else h) for s, a, b, h in parts[pt + 1 :])
+        for s, a, _, h in tail:
+            bl = s._bl if s._bl is not None else s.bl
+            starts.append(bl[a] + h if h else bl[a])
+        d_seg = start + n_new - end
+        d_knot = k_head + k_window - k_end
+        offs.append(start + n_new)
+        offs.extend(x + d_seg for x in seg_off[pt + 1 :])
+        knots.append(k_head + k_window)
+        knots.extend(x + d_knot for x in knot_off[pt + 1 :])
+        s, _, b, h = tail[-1]
+        new.tn = s.bl[b] + h if h else s.bl[b]
+        new.n_knots = pieces.n_knots + d_knot
+        new.parts = (*head_parts, (window, 0, n_new, 0.0), *tail)
+    else:
+        new.tn = times[-1]
+        new.n_knots = k_head + k_window + 1  # the window's end is a via point
+        new.parts = (*head_parts, (window, 0, n_new, 0.0))
+    new.starts = starts
+    new.seg_off = offs
+    new.knot_off = knots
+    new.n_seg = start + n_new + n_tail
+    new.t0 = starts[0]
+    return new
 
 
 class _Around:
