@@ -237,7 +237,7 @@ class Pieces:
 
 def splice(
     pieces: Pieces, block: SegmentBlock, breaks: FloatArray, times: list[float], start: int,
-    start_via: bool, end: int, shift: float, cache: dict[Any, Any] | None = None,
+    start_via: bool, end: int, shift: float, cache: list[Any] | None = None,
 ) -> tuple[Pieces | None, Flat | None]:
     """The pieces of global segments ``0..start-1`` (the last one cut at ``times[0]``
     when that is not a breakpoint), the segments of `block` over `times` (read-only
@@ -245,19 +245,19 @@ def splice(
     segments from breakpoint `end` on, shifted by `shift`. Returns the new pieces, or
     (beyond `MAX_PIECES`) the flattened table.
 
-    `cache`: a dict the caller keeps for `pieces` alone (e.g. an online replanner's),
-    in which a splice without `shift` keeps what does not depend on the window (the
-    pieces around it, their prefix tables), so that the next splice at the same
-    place only puts the new window between them."""
+    `cache`: a one-item list the caller keeps for this place of `pieces` alone (the
+    same `start`, `start_via`, `end` and number of new segments; e.g. an online
+    replanner's per via point), in which a splice without `shift` keeps what does not
+    depend on the window (the pieces around it, their prefix tables), so that the next
+    splice there only puts the new window between them."""
     n_new = len(times) - 1
     around = None
     if cache is not None and not shift:
-        key = (start, start_via, end, n_new)
-        around = cache.get(key)
+        around = cache[0]
         if around is None:
             new, flat = splice(pieces, block, breaks, times, start, start_via, end, shift)
             if new is not None:
-                cache[key] = _Around(new, breaks)
+                cache[0] = _Around(new, breaks)
             return new, flat
     cls = _WINDOW_CLASSES.get((n_new, start_via)) or _window_class(n_new, start_via)
     window = object.__new__(cls)

@@ -672,7 +672,7 @@ class Trajectory(TrajectoryOutputs):
     def _splice_window(
         self, block: SegmentBlock, breaks: FloatArray, times: list[float], start: int,
         start_via: bool, end: int, shift: float, method: str, info: dict[str, Any],
-        cache: dict[Any, Any] | None = None,
+        cache: list[Any] | None = None,
     ) -> Trajectory:
         """`splice` with the window located (the online replanner's path, which found it
         once per via point): old segments ``0..start-1`` (the last cut at ``times[0]``
@@ -680,7 +680,7 @@ class Trajectory(TrajectoryOutputs):
         over `times` (also the read-only array `breaks`, kept), the old segments from
         breakpoint `end` on, `shift` s later. Unchecked; `info` is kept, not copied (its
         values must be immutable). Unit and joint names are this trajectory's; `cache`:
-        the caller's for this trajectory (`_pieces.splice`)."""
+        the caller's for this place of this trajectory (`_pieces.splice`)."""
         new, flat = splice_pieces(
             self._pieces(), block, breaks, times, start, start_via, end, shift, cache
         )

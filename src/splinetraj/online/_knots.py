@@ -54,7 +54,9 @@ class Knot:
             inside[m + 1 : 2 * m + 1] = end
         self.left_inside = inside[:m]
         self.before: FloatArray | None = None
-        self.splices: dict[Any, Any] = {}  # the splice's cache, for this trajectory only
+        # the splice's cache cells, for this trajectory only: from before the window,
+        # then from inside it after 0, 1, ... breakpoints between t_{i-1} and t_i
+        self.splices: list[list[Any]] = [[None] for _ in range(len(self.segs) + 1)]
 
     def before_data(self, traj: Trajectory, m: int) -> FloatArray:
         """The data rows of a request from before the window (made on the first)."""
@@ -80,7 +82,7 @@ class Knot:
         new.c = self.c + delta
         if not keep_before:
             new.before = None
-        new.splices = {}
+        new.splices = [[None] for _ in self.splices]
         return new
 
 

@@ -329,6 +329,7 @@ class Replanner:
             t_start = g.t_prev
             start = g.a
             start_via = True
+            cell = g.splices[0]
         else:
             # The window starts at `now`, from the old trajectory's state there (the
             # left limit if `now` is a breakpoint that is not a via point): after the
@@ -349,6 +350,7 @@ class Replanner:
                 px = t_now - t_seg
             start = g.a + 1 + count
             start_via = False
+            cell = g.splices[1 + count]
         q = self._q
         if position.__class__ is np.ndarray and position.shape == self._shape:  # type: ignore[union-attr]
             q[:] = position
@@ -401,7 +403,7 @@ class Replanner:
             "window_stretch": factor,
         }
         new = self._traj._splice_window(
-            block, breaks, times, start, start_via, g.c, shift, "replanned", info, g.splices
+            block, breaks, times, start, start_via, g.c, shift, "replanned", info, cell
         )
         if shift and not final:  # the shifted tail's start, as the new trajectory has it
             info["window"] = (t_start, new.breakpoint_time(start + n))
