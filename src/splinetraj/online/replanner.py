@@ -99,7 +99,8 @@ class Replanner:
     default ``rtol`` forgives 1e-12; the window is held to half of that).
 
     A Replanner is not thread-safe (it reuses its buffers): use one per thread, as
-    :class:`~splinetraj.SetpointStream` does.
+    :class:`~splinetraj.SetpointStream` does. It keeps its last result (so that
+    :meth:`with_trajectory` recognises it and carries the look-ups over).
 
     Examples
     --------
