@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import bisect
 from collections.abc import Sequence
+from itertools import accumulate
 from typing import Any, cast
 
 import numpy as np
@@ -84,8 +85,10 @@ class Flat:
     @property
     def cum(self) -> list[int]:
         """``cum[i]``: number of via points among breakpoints ``0..i-1``."""
-        if self._cum is None:
-            self._cum = [0] + np.cumsum(self.via).tolist()
+        if self._cum is None:  # (a Python sum is the quicker below a few hundred)
+            via = self.via
+            self._cum = (list(accumulate(via.tolist(), initial=0)) if via.shape[0] < 256
+                         else [0, *np.cumsum(via).tolist()])
         return self._cum
 
     def row(self, i: int) -> tuple[SegmentBlock, int]:
