@@ -250,12 +250,13 @@ def splice(
 
     `cache`: a one-item list the caller keeps for this place of `pieces` alone (the
     same `start`, `start_via`, `end` and number of new segments; e.g. an online
-    replanner's per via point), in which a splice without `shift` keeps what does not
+    replanner's per via point), in which a splice of pieces (not of one flat table,
+    which takes O(1) from the table's own lists) without `shift` keeps what does not
     depend on the window (the pieces around it, their prefix tables), so that the next
     splice there only puts the new window between them."""
     n_new = len(times) - 1
     around = None
-    if cache is not None and not shift:
+    if cache is not None and not shift and len(pieces.parts) > 1:
         around = cache[0]
         if around is None:
             new, flat = splice(pieces, block, breaks, times, start, start_via, end, shift)
@@ -452,7 +453,8 @@ def knot_window(pieces: Pieces, k: int, m: int) -> tuple[Any, ...]:
     final one) and their times; the times of the breakpoints strictly between k-1 and k
     and ``(block, row, start)`` of the segments there; the one-sided state
     (derivatives 0..m-1) at the window's end: the right limit at via point k+1 (the
-    left limit at t_n), or the left limit at the final knot."""
+    left limit at t_n), or the left limit at the final knot; whether `pieces` is one
+    flat table (then a splice needs no cache)."""
     final = k == pieces.n_knots - 1
     a = pieces.knot_breakpoint(k - 1)
     parts = pieces.parts
@@ -489,13 +491,14 @@ def knot_window(pieces: Pieces, k: int, m: int) -> tuple[Any, ...]:
     block, row, start = cast(tuple[SegmentBlock, int, float], prev)
     if final:  # the left limit at the knot
         return (True, a, b, b, times[0], t_knot, t_knot, inner, tuple(segs),
-                block.state(row, t_knot - start, m - 1))
+                block.state(row, t_knot - start, m - 1), len(parts) == 1)
     if i < hi:  # the right limit at t_{k+1}
         block, row = src.row(i)
         end = block.state(row, 0.0, m - 1)
     else:  # the left limit at t_n
         end = block.state(row, times[-1] - start, m - 1)
-    return False, a, b, vias[1], times[0], t_knot, times[-1], inner, tuple(segs), end
+    return (False, a, b, vias[1], times[0], t_knot, times[-1], inner, tuple(segs), end,
+            len(parts) == 1)
 
 
 def flatten(pieces: Pieces) -> Flat:

@@ -330,7 +330,8 @@ class Replanner:
             t_start = g.t_prev
             start = g.a
             start_via = True
-            cell = g.splices[0]
+            cells = g.splices
+            cell = cells[0] if cells is not None else None
         else:
             # The window starts at `now`, from the old trajectory's state there (the
             # left limit if `now` is a breakpoint that is not a via point): after the
@@ -351,7 +352,8 @@ class Replanner:
                 px = t_now - t_seg
             start = g.a + 1 + count
             start_via = False
-            cell = g.splices[1 + count]
+            cells = g.splices
+            cell = cells[1 + count] if cells is not None else None
         q = self._q
         if position.__class__ is np.ndarray and position.shape == self._shape:  # type: ignore[union-attr]
             q[:] = position
