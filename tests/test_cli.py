@@ -220,7 +220,9 @@ def test_output_directory_missing_exit_1(capsys: pytest.CaptureFixture[str],
                                          tmp_path: Path) -> None:
     target = tmp_path / "nodir" / "t.json"
     rc, _, err = run(capsys, "plan", EX1, "--out", target)
-    assert rc == 1 and str(target) in err and "No such file or directory" in err
+    assert rc == 1 and str(target) in err
+    assert f"the directory '{target.parent}' does not exist" in err
+    assert not target.parent.exists()
 
 
 # ========================================================= sample / info

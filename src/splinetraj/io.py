@@ -50,6 +50,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import errno
 import io as _stdio
 import json
 import math
@@ -173,7 +174,10 @@ def atomic_open(
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
     except OSError as exc:
-        raise OSError(exc.errno, exc.strerror, str(target)) from None
+        reason = exc.strerror
+        if exc.errno == errno.ENOENT:
+            reason = f"cannot write here: the directory {str(directory)!r} does not exist"
+        raise OSError(exc.errno, reason, str(target)) from None
     try:
         if mode == "wb":
             fobj: IO[Any] = os.fdopen(fd, "wb")
