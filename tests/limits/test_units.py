@@ -121,6 +121,29 @@ def test_planners_within_limits_convert_too() -> None:
         trig_spline(T, q, limits=lim, unit="m")
 
 
+def test_min_jerk_derivatives_limits_take_unit_and_names() -> None:
+    """min_jerk_derivatives(limits=, unit=, joint_names=) converts and matches as
+    trig_spline does: its derivatives are the ones trig_spline(limits=) builds on."""
+    from splinetraj.trig import min_jerk_derivatives
+
+    q = np.rad2deg(Q_RAD[:, :2])
+    lim = Limits(max_velocity=[0.9, 0.6], max_acceleration=[2.0, 1.0], max_jerk=[10.0, 6.0],
+                 unit="rad", joint_names=["a", "b"])
+    kd, _ = min_jerk_derivatives(T, q, limits=lim, unit="deg", joint_names=["a", "b"])
+    planned = trig_spline(T, q, limits=lim, unit="deg", joint_names=["a", "b"])
+    np.testing.assert_array_equal(kd, planned.info["knot_derivatives"])
+    free, _ = min_jerk_derivatives(T, q)
+    assert not np.array_equal(kd, free)  # the limits are active, in degrees
+    # joints matched by name: the same plan with the joints given in the other order
+    swapped, _ = min_jerk_derivatives(T, q[:, ::-1], limits=lim, unit="deg",
+                                      joint_names=["b", "a"])
+    np.testing.assert_allclose(swapped[:, :, ::-1], kd, rtol=1e-9, atol=1e-9)
+    with pytest.raises(UnitError):
+        min_jerk_derivatives(T, q, limits=lim, unit="m")
+    with pytest.raises(LimitsError, match=r"no limits for joint\(s\) 'c'"):
+        min_jerk_derivatives(T, q, limits=lim, joint_names=["a", "c"])
+
+
 def test_joint_names_travel_and_are_matched_by_name() -> None:
     traj = cubic_spline([0.0, 0.5, 1.0, 1.5], Q_RAD * 3, unit="rad", joint_names=NAMES)
     report = check_limits(traj, UR5E)

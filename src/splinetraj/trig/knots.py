@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -21,10 +22,12 @@ from .._banded import spd_band_solve
 from .._validation import (
     as_choice,
     as_float_array,
+    as_joint_names,
     as_knots,
     as_order,
     as_time_scale,
     as_times,
+    as_unit,
     check_finite,
 )
 from ..exceptions import IllConditionedError, InputError
@@ -77,6 +80,8 @@ def min_jerk_derivatives(
     optimize_order: int | None = None,
     build_order: int | None = None,
     limits: Any = None,
+    unit: str | None = None,
+    joint_names: Sequence[str] | None = None,
 ) -> tuple[FloatArray, FloatArray]:
     """Knot derivatives of a trigonometric spline minimising the objective.
 
@@ -117,7 +122,15 @@ def min_jerk_derivatives(
         Minimise the same objective subject to these limits on the order-`order`
         spline built on `times` (joint range, velocity, acceleration, jerk; see
         :func:`~splinetraj.trig_spline`). The closed form is returned unchanged when
-        it meets them.
+        it meets them. Matched to the joints by `joint_names` and converted to
+        `unit` (rad <-> deg) as :func:`~splinetraj.trig_spline` does.
+    unit : {'rad', 'deg', 'm'}, optional
+        The unit of `positions`: `limits` declared in another unit are converted
+        exactly or refused (:class:`~splinetraj.exceptions.UnitError`), never
+        applied unconverted. Undeclared, the limits' numbers are taken as they are.
+    joint_names : sequence of str, optional
+        One distinct name per joint: `limits` that name their joints are matched
+        by name, and errors name the joint.
 
     Returns
     -------
@@ -196,7 +209,8 @@ def min_jerk_derivatives(
         from ..limits.spec import limits_argument
         from .limited import plan_trig
 
-        lim = limits_argument(limits, q.shape[1])
+        lim = limits_argument(limits, q.shape[1], as_unit(unit),
+                              as_joint_names(joint_names, q.shape[1]))
         kd_lim, _, report = plan_trig(t, q, m, p, mode, mask, values, s_given, mb, lim, kd, None)
         if report["constrained"]:
             kd, exact = kd_lim, False
