@@ -32,10 +32,9 @@ from __future__ import annotations
 
 import math
 from functools import lru_cache
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
-import scipy.sparse as sp
 from numpy.typing import NDArray
 
 from ..limits.spec import QUANTITIES, Limits
@@ -77,6 +76,9 @@ _SMALL_STEPS = 2
 #: `_DATA_BOX` times the trust region, in units of the limit of their derivative.
 _TRUST0, _TRUST_MAX, _TRUST_MIN = 0.2, 0.5, 0.01
 _DATA_BOX = 1.0
+_RESTORE = True
+_LINE: tuple[float, ...] = ()
+_TRUST_UP, _TRUST_DOWN = 2.0, 0.3
 
 @lru_cache(maxsize=8)
 def _unit_block(m: int) -> Any:
@@ -89,10 +91,34 @@ def _unit_block(m: int) -> Any:
     return per_segment_block(np.array([theta]), np.array([theta]), kd, m)
 
 
-def _unit_basis(m: int, samples: FloatArray, derivatives: tuple[int, ...]) -> list[FloatArray]:
-    """``U^(r)(u)`` at unit local times `samples` for each `derivatives` r: (K, 2m)."""
-    return _unit_block(m).evaluate(np.zeros(samples.size, dtype=np.intp),
-                                   np.ascontiguousarray(samples, dtype=np.float64), derivatives)
+class _UnitBasis:
+    """``U^(r)(u)`` of :func:`_unit_block` in numpy, for many points at once: the block's
+    own form ``E_r(z) + S O_r(z)`` (see :mod:`splinetraj.trig.block`) from its
+    derivative stack, so the values are the block's to rounding."""
+
+    def __init__(self, m: int, r_max: int):
+        blk = _unit_block(m)
+        stack = blk._stack(r_max)[0]  # (R+1, 2m+1, 2m): E_0..E_m, O_0..O_{m-1}
+        self.m = m
+        self.n_r = r_max + 1
+        # one product for every derivative: (m+1, (R+1) 2m) each
+        self.even = np.ascontiguousarray(stack[:, : m + 1].transpose(1, 0, 2).reshape(m + 1, -1))
+        self.odd = np.ascontiguousarray(stack[:, m + 1:].transpose(1, 0, 2).reshape(m, -1))
+        self.theta = math.pi / m
+        self.half, self.inv_c, self.inv_sh = (float(blk._par[k, 0]) for k in range(3))
+
+    def at(self, u: FloatArray, upto: int) -> FloatArray:
+        """(upto+1, P, 2m): derivatives 0..`upto` at unit times `u`."""
+        w = 0.5 * (self.theta * u - self.half)
+        sh, ch = np.sin(w), np.cos(w)
+        zp = np.empty((u.size, self.m + 1))
+        zp[:, 0] = 1.0
+        np.cumprod(np.broadcast_to((sh * sh * self.inv_c)[:, None], (u.size, self.m)), axis=1,
+                   out=zp[:, 1:])
+        sv = (2.0 * self.inv_sh) * sh * ch
+        width = (upto + 1) * 2 * self.m
+        out = zp @ self.even[:, :width] + sv[:, None] * (zp[:, : self.m] @ self.odd[:, :width])
+        return out.reshape(u.size, upto + 1, 2 * self.m).transpose(1, 0, 2)
 
 
 def rest_to_rest(dq: FloatArray, v: FloatArray, a: FloatArray, j: FloatArray) -> FloatArray:
@@ -165,13 +191,15 @@ class Search:
         self.rho = np.concatenate([np.arange(m), np.arange(m)]).astype(float)
         self._c_of = np.concatenate([np.arange(m), np.arange(m)])  # derivative of data column
         self._end_of = np.repeat([0, 1], m)  # knot (0: left, 1: right) of data column
-        self.basis = dict(zip(range(4), _unit_basis(m, self.u, (0, 1, 2, 3)), strict=True))
+        self.ub = _UnitBasis(m, 5)
+        self.basis = dict(enumerate(self.ub.at(self.u, 3)))
         # every sample of every segment and joint, and the basis there (rows reuse it)
         s_i, k_i, j_i = (a.ravel() for a in np.indices((n_seg, self.u.size, nj)))
         self._samples = (s_i, self.u[k_i], j_i)
         self._sample_basis = {r: b[k_i] for r, b in self.basis.items()}
         self.lp_solves = 0
         self._ext_cache: dict[tuple[bytes, bytes], Any] = {}
+        self._sample_static: dict[int, tuple[FloatArray, NDArray[np.intp]]] = {}
 
     # ------------------------------------------------------------ evaluation
     def _y(self, h: FloatArray, d: FloatArray) -> FloatArray:
@@ -201,7 +229,6 @@ class Search:
         n_o = len(orders)
         # points: (order, sign, segment, joint) flattened
         o_i, g_i, s_i, j_i = (a.ravel() for a in np.indices((n_o, 2, n_seg, nj)))
-        r_p = np.asarray(orders)[o_i]
         sign = np.where(g_i == 0, 1.0, -1.0)
         vals = np.stack([self.values(h, d, r) for r in orders])  # (O, S, K, J)
         signed = vals[o_i, s_i, :, j_i] * sign[:, None]  # (P, K)
@@ -209,17 +236,17 @@ class Search:
         best = signed[np.arange(k.size), k]
         u = self.u[k].copy()
         yp = y[s_i, :, j_i]  # (P, 2m)
-        derivs = tuple(range(int(r_p.max()) + 3))
+        r_p = np.asarray(orders)[o_i]
+        upto = int(r_p.max()) + 2
         pts = np.arange(u.size)
         for _ in range(_NEWTON):
-            basis = np.stack(_unit_basis(self.m, u, derivs))  # (R, P, 2m)
+            basis = self.ub.at(u, upto)  # (R, P, 2m)
             f1 = np.einsum("pc,pc->p", basis[r_p + 1, pts], yp)
             f2 = np.einsum("pc,pc->p", basis[r_p + 2, pts], yp)
-            ok = sign * f2 < 0
             step = np.zeros_like(u)
-            np.divide(f1, f2, out=step, where=ok)
+            np.divide(f1, f2, out=step, where=sign * f2 < 0)
             u = np.clip(u - step, 0.0, 1.0)
-        basis = np.stack(_unit_basis(self.m, u, derivs))
+        basis = self.ub.at(u, upto)
         val = np.einsum("pc,pc->p", basis[r_p, pts], yp) * h[s_i] ** (-r_p.astype(float))
         better = sign * val > best
         u_out = np.where(better, u, self.u[k]).reshape(n_o, 2, n_seg, nj)
@@ -296,37 +323,66 @@ class Search:
                           np.concatenate([j1, j2]))
         return out
 
+    def _point_terms(self, h: FloatArray, y: FloatArray, r: int, s_i: NDArray[np.intp],
+                     u_flat: FloatArray, j_i: NDArray[np.intp]
+                     ) -> tuple[FloatArray, FloatArray, FloatArray, NDArray[np.intp]]:
+        """Derivative `r` at the points, its derivative in ``dh/h`` and its coefficients
+        on the scaled free data (column or -1), (P,), (P,), (P, 2m), (P, 2m)."""
+        basis_rows = self.ub.at(u_flat, r)[r]
+        yp = y[s_i, :, j_i]
+        hr = h[s_i] ** -r
+        val = np.einsum("pc,pc->p", basis_rows, yp) * hr
+        gd = np.einsum("pc,pc->p", basis_rows * (self.rho - r)[None, :], yp) * hr
+        # knot data of both ends: global column (or -1 where pinned) and coefficient
+        fcol = self.fidx[s_i[:, None] + self._end_of[None, :], self._c_of[None, :]]
+        col = np.where(fcol >= 0, self.n_seg + j_i[:, None] * self.nf + fcol, -1)
+        coef = np.where(fcol >= 0, basis_rows * h[s_i, None] ** (self._c_of - r)[None, :]
+                        * self.sigma[self._c_of[None, :], j_i[:, None]], 0.0)
+        return val, gd, coef, col
+
+    def _sample_terms(self, h: FloatArray, y: FloatArray, r: int
+                      ) -> tuple[FloatArray, FloatArray, FloatArray, NDArray[np.intp]]:
+        """`_point_terms` at every sample (the fixed parts computed once)."""
+        got = self._sample_static.get(r)
+        if got is None:
+            s_i, _, j_i = self._samples
+            _, _, coef, col = self._point_terms(np.ones(self.n_seg), y, r, s_i,
+                                                self._samples[1], j_i)
+            got = self._sample_static[r] = (coef.reshape(self.n_seg, -1, 2 * self.m), col)
+        coef1, col = got
+        b = self.basis[r]
+        hr = (h**-r)[:, None, None]
+        val = (np.einsum("kc,scj->skj", b, y) * hr).reshape(-1)
+        gd = (np.einsum("kc,scj->skj", b * (self.rho - r)[None, :], y) * hr).reshape(-1)
+        coef = (coef1 * (h[:, None] ** (self._c_of - r))[:, None, :]).reshape(-1, 2 * self.m)
+        return val, gd, coef, col
+
     def _rows(self, h: FloatArray, d: FloatArray,
               pts: dict[int, list[tuple[NDArray[np.intp], FloatArray, NDArray[np.intp]]]],
-              trust: float, data_box: float, with_h: bool, soft: bool
-              ) -> tuple[list[FloatArray], list[NDArray[np.intp]], list[NDArray[np.intp]],
-                         list[FloatArray], int]:
-        """Linearised rows (normalised by their limit) at the points `pts`: COO parts and
-        right-hand sides; columns ``[dh/h (S), data (J nf), slack (J)]``. A row that
+              trust: float, data_box: float, with_h: bool, soft: bool) -> _Rows:
+        """Linearised rows (normalised by their limit) at the points `pts`, columns
+        ``[dh/h (S), data (J nf), slack (1)]``: each row has one interval column, the 2m
+        data of its segment's two knots and the slack (-1 where absent). A row that
         cannot reach its limit inside the trust region is left out."""
         m, n_seg, nj, nf = self.m, self.n_seg, self.nj, self.nf
         y = self._y(h, d)
-        data_rows, data_cols, data_vals, rhs = [], [], [], []
-        n_rows = 0
+        cols_l, vals_l, rhs_l = [], [], []
+        slack_col = n_seg + nj * nf
         for r, groups in pts.items():
             lo, hi, scl = self.lims[r]
             for s_i, u_flat, j_i in groups:
                 if u_flat is self._samples[1]:
-                    basis_rows = self._sample_basis[r]
+                    val, gd, coef, col = self._sample_terms(h, y, r)
                 else:
-                    (basis_rows,) = _unit_basis(m, u_flat, (r,))
-                yp = y[s_i, :, j_i]
-                hr = h[s_i] ** -r
-                val = np.einsum("pc,pc->p", basis_rows, yp) * hr
-                gd = np.einsum("pc,pc->p", basis_rows * (self.rho - r)[None, :], yp) * hr
-                # knot data of both ends: global column (or -1 where pinned) and coefficient
-                knot = s_i[:, None] + self._end_of[None, :]  # (P, 2m)
-                fcol = self.fidx[knot, self._c_of[None, :]]
-                col = np.where(fcol >= 0, n_seg + j_i[:, None] * nf + fcol, -1)
-                coef = np.where(fcol >= 0, basis_rows * h[s_i, None] ** (self._c_of - r)[None, :]
-                                * self.sigma[self._c_of[None, :], j_i[:, None]], 0.0)
-                reach = (np.abs(gd) * trust * with_h + np.abs(coef).sum(axis=1) * data_box
-                         ) / scl[j_i]
+                    val, gd, coef, col = self._point_terms(h, y, r, s_i, u_flat, j_i)
+                inv_scl = 1.0 / scl[j_i]
+                reach = (np.abs(gd) * (trust * with_h) + np.abs(coef).sum(axis=1) * data_box
+                         ) * inv_scl
+                n_p = s_i.size
+                cols = np.empty((n_p, 2 * m + 2), dtype=np.intp)
+                cols[:, 0] = s_i if with_h else -1
+                cols[:, 1:-1] = col
+                cols[:, -1] = slack_col if (soft and r > 0) else -1
                 for side in (1.0, -1.0):
                     bound = hi[j_i] if side > 0 else lo[j_i]
                     finite = np.isfinite(bound)
@@ -334,28 +390,22 @@ class Search:
                         tight = bound - side * MARGIN * scl[j_i]
                     else:
                         tight = bound * (1.0 - MARGIN)
-                    slack = side * (np.where(finite, tight, 0.0) - val) / scl[j_i]
+                    slack = side * (np.where(finite, tight, 0.0) - val) * inv_scl
                     keep = np.flatnonzero(finite & (slack <= reach))
                     if keep.size == 0:
                         continue
-                    idx = np.arange(n_rows, n_rows + keep.size)
-                    inv = side / scl[j_i[keep]]
-                    if with_h:
-                        data_rows.append(idx)
-                        data_cols.append(s_i[keep])
-                        data_vals.append(gd[keep] * inv)
-                    ck = col[keep]
-                    used = ck >= 0
-                    data_rows.append(np.broadcast_to(idx[:, None], ck.shape)[used])
-                    data_cols.append(ck[used])
-                    data_vals.append((coef[keep] * inv[:, None])[used])
-                    if soft and r > 0:  # one slack: the largest excess, in limit units
-                        data_rows.append(idx)
-                        data_cols.append(np.full(keep.size, n_seg + nj * nf))
-                        data_vals.append(-np.ones(keep.size))
-                    rhs.append(slack[keep])
-                    n_rows += keep.size
-        return data_vals, data_rows, data_cols, rhs, n_rows
+                    inv = side * inv_scl[keep]
+                    vals = np.empty((keep.size, 2 * m + 2))
+                    vals[:, 0] = gd[keep] * inv
+                    vals[:, 1:-1] = coef[keep] * inv[:, None]
+                    vals[:, -1] = -1.0
+                    cols_l.append(cols[keep])
+                    vals_l.append(vals)
+                    rhs_l.append(slack[keep])
+        if not rhs_l:
+            return _Rows(np.zeros((0, 2 * m + 2), dtype=np.intp), np.zeros((0, 2 * m + 2)),
+                         np.zeros(0))
+        return _Rows(np.concatenate(cols_l), np.concatenate(vals_l), np.concatenate(rhs_l))
 
     def _lp(self, h: FloatArray, d: FloatArray, trust: float, with_h: bool
             ) -> tuple[FloatArray, FloatArray] | None:
@@ -367,29 +417,23 @@ class Search:
         soft = not with_h
         box = _DATA_BOX * trust
         pts = self.base_points(h, d)
-        n_var = n_seg + nj * nf + (1 if soft else 0)
+        n_var = n_seg + nj * nf + 1
         c = np.zeros(n_var)
         lb = np.full(n_var, -box)
         ub = np.full(n_var, box)
+        lb[-1] = ub[-1] = 0.0
         if with_h:
             c[:n_seg] = h / float(h.sum())
             lb[:n_seg] = np.maximum(-trust, self.h_min / h - 1.0)
             ub[:n_seg] = trust
         else:
             lb[:n_seg] = ub[:n_seg] = 0.0
-            c[n_seg + nj * nf:] = 1.0
-            lb[n_seg + nj * nf:] = 0.0
-            ub[n_seg + nj * nf:] = np.inf
+            c[-1] = 1.0
+            ub[-1] = np.inf
         out = None
         lp = RowGenerationLP(c, lb, ub)
         for _ in range(_EXCHANGE):
-            vals, rows, cols, rhs, n_rows = self._rows(h, d, pts, trust, box, with_h, soft)
-            lp.add_candidates(sp.csr_matrix(
-                (np.concatenate(vals) if vals else np.zeros(0),
-                 (np.concatenate(rows) if rows else np.zeros(0, dtype=np.intp),
-                  np.concatenate(cols) if cols else np.zeros(0, dtype=np.intp))),
-                shape=(n_rows, n_var),
-            ), np.concatenate(rhs) if n_rows else np.zeros(0))
+            lp.add_candidates(self._rows(h, d, pts, trust, box, with_h, soft))
             self.lp_solves += 1
             x = lp.solve()
             if x is None:
@@ -425,6 +469,24 @@ class Search:
         if g > 0:
             self.h, self.d = self.scaled(self.h, self.d, g)
 
+    def _feasible(self, h: FloatArray, d: FloatArray) -> tuple[FloatArray, FloatArray] | None:
+        """(h, d) scaled uniformly to velocity..jerk, or None if it leaves the range."""
+        if not self.positions_ok(h, d):
+            return None
+        return self.scaled(h, d, self.needed(h, d))
+
+    def _restored(self, h_new: FloatArray, d_new: FloatArray, trust: float
+                  ) -> tuple[FloatArray, FloatArray] | None:
+        """The LP step made feasible: the best knot data at the new intervals (exact there:
+        the constraints are linear in the data; positions hard, the largest excess of
+        velocity..jerk minimised) if they need less scaling, then the uniform scaling."""
+        fixed = self._lp(h_new, d_new, trust, False) if _RESTORE else None
+        if fixed is not None and self.positions_ok(*fixed) and (
+                not self.positions_ok(h_new, d_new)
+                or self.needed(*fixed) <= self.needed(h_new, d_new)):
+            h_new, d_new = fixed
+        return self._feasible(h_new, d_new)
+
     def run(self, tolerance: float, max_iterations: int) -> dict[str, Any]:
         trust = _TRUST0
         iterations = accepted = 0
@@ -433,37 +495,43 @@ class Search:
         for iterations in range(1, max_iterations + 1):  # noqa: B007 (reported)
             total = float(self.h.sum())
             step = self._lp(self.h, self.d, trust, True)
-            ok = False
-            if step is not None:
-                h_new, d_new = step
-                # the best knot data at the new intervals (exact there: the constraints
-                # are linear in the data), positions hard, the largest excess minimised
-                fixed = self._lp(h_new, d_new, trust, False)
-                if fixed is not None and self.positions_ok(*fixed) and (
-                        self.needed(*fixed) <= self.needed(h_new, d_new)
-                        or not self.positions_ok(h_new, d_new)):
-                    h_new, d_new = fixed
-                elif not self.positions_ok(h_new, d_new):
-                    h_new = None  # type: ignore[assignment]
-                if h_new is not None:
-                    g = self.needed(h_new, d_new)
-                    h_new, d_new = self.scaled(h_new, d_new, g)
-                    ok = float(h_new.sum()) < total and self.positions_ok(h_new, d_new)
-            if ok:
-                gain = total - float(h_new.sum())
-                self.h, self.d = h_new, d_new
+            new = None if step is None else self._restored(*step, trust)
+            if (new is None or float(new[0].sum()) >= total) and step is not None:
+                for alpha in _LINE:
+                    cand = self._feasible(self.h + alpha * (step[0] - self.h),
+                                          self.d + alpha * (step[1] - self.d))
+                    if cand is not None and float(cand[0].sum()) < total:
+                        new = cand
+                        break
+            if new is not None and float(new[0].sum()) < total:
+                gain = total - float(new[0].sum())
+                self.h, self.d = new
                 accepted += 1
-                trust = min(_TRUST_MAX, 2.0 * trust)
+                trust = min(_TRUST_MAX, _TRUST_UP * trust)
                 small = small + 1 if gain < tolerance * total else 0
                 if small >= _SMALL_STEPS:
                     break
             else:
-                trust *= 0.3
+                trust *= _TRUST_DOWN
                 if trust < _TRUST_MIN:
                     break
         return {"iterations": iterations, "accepted_steps": accepted,
                 "lp_solves": self.lp_solves, "start_duration": start_total,
                 "search_duration": float(self.h.sum())}
+
+
+class _Rows(NamedTuple):
+    """Rows ``sum_w vals[:, w] x[cols[:, w]] <= rhs`` of a fixed width (col -1: none)."""
+
+    cols: NDArray[np.intp]
+    vals: FloatArray
+    rhs: FloatArray
+
+    def take(self, keep: NDArray[np.bool_]) -> _Rows:
+        return _Rows(self.cols[keep], self.vals[keep], self.rhs[keep])
+
+    def lhs(self, x: FloatArray) -> FloatArray:
+        return np.einsum("pw,pw->p", self.vals, np.append(x, 0.0)[self.cols])
 
 
 class RowGenerationLP:
@@ -486,19 +554,24 @@ class RowGenerationLP:
         hs.addCols(c.size, c, lb, ub, 0, np.zeros(1, dtype=np.int32),
                    np.zeros(0, dtype=np.int32), np.zeros(0))
         self.n = c.size
-        self.pending: list[tuple[sp.csr_matrix, FloatArray]] = []
+        self.pending: list[_Rows] = []
 
-    def _add(self, a: sp.csr_matrix, b: FloatArray) -> None:
-        self.hs.addRows(b.size, np.full(b.size, -self._inf), b, a.nnz,
-                        a.indptr[:-1].astype(np.int32), a.indices.astype(np.int32), a.data)
+    def _add(self, rows: _Rows) -> None:
+        used = rows.cols >= 0
+        start = np.concatenate([[0], np.cumsum(used.sum(axis=1))[:-1]]).astype(np.int32)
+        idx = rows.cols[used].astype(np.int32)
+        self.hs.addRows(rows.rhs.size, np.full(rows.rhs.size, -self._inf), rows.rhs, idx.size,
+                        start, idx, rows.vals[used])
 
-    def add_candidates(self, a: sp.csr_matrix, b: FloatArray) -> None:
+    def add_candidates(self, rows: _Rows) -> None:
+        b = rows.rhs
+        if b.size == 0:
+            return
         first = np.zeros(b.size, dtype=bool)
         first[np.argsort(b, kind="stable")[:max(self.n, int(_LP_FIRST_ROWS * b.size))]] = True
-        if first.any():
-            self._add(a[first], b[first])
+        self._add(rows.take(first))
         if not first.all():
-            self.pending.append((a[~first], b[~first]))
+            self.pending.append(rows.take(~first))
 
     def solve(self) -> FloatArray | None:
         """The optimum over every candidate, or None if infeasible."""
@@ -508,17 +581,16 @@ class RowGenerationLP:
                 return None
             x = np.asarray(self.hs.getSolution().col_value, dtype=np.float64)
             rest = []
-            for a, b in self.pending:
-                bad = a @ x > b + 1e-9 * np.maximum(1.0, np.abs(b))
+            added = False
+            for rows in self.pending:
+                bad = rows.lhs(x) > rows.rhs + 1e-9 * np.maximum(1.0, np.abs(rows.rhs))
                 if bad.any():
-                    self._add(a[bad], b[bad])
+                    added = True
+                    self._add(rows.take(bad))
                     if not bad.all():
-                        rest.append((a[~bad], b[~bad]))
+                        rest.append(rows.take(~bad))
                 else:
-                    rest.append((a, b))
-            if len(rest) == len(self.pending) and all(
-                    r[1].size == p[1].size for r, p in zip(rest, self.pending, strict=True)):
-                return x
+                    rest.append(rows)
             self.pending = rest
-
-
+            if not added:
+                return x
