@@ -77,6 +77,7 @@ _SMALL_STEPS = 2
 _TRUST0, _TRUST_MAX, _TRUST_MIN = 0.2, 0.5, 0.01
 _DATA_BOX = 1.0
 _RESTORE = True
+_WARM = True
 _LINE: tuple[float, ...] = ()
 _TRUST_UP, _TRUST_DOWN = 2.0, 0.3
 
@@ -98,27 +99,39 @@ class _UnitBasis:
 
     def __init__(self, m: int, r_max: int):
         blk = _unit_block(m)
-        stack = blk._stack(r_max)[0]  # (R+1, 2m+1, 2m): E_0..E_m, O_0..O_{m-1}
         self.m = m
-        self.n_r = r_max + 1
-        # one product for every derivative: (m+1, (R+1) 2m) each
-        self.even = np.ascontiguousarray(stack[:, : m + 1].transpose(1, 0, 2).reshape(m + 1, -1))
-        self.odd = np.ascontiguousarray(stack[:, m + 1:].transpose(1, 0, 2).reshape(m, -1))
+        self.stack = np.array(blk._stack(r_max)[0])  # (R+1, 2m+1, 2m): E_0..E_m, O_0..O_{m-1}
         self.theta = math.pi / m
         self.half, self.inv_c, self.inv_sh = (float(blk._par[k, 0]) for k in range(3))
 
-    def at(self, u: FloatArray, upto: int) -> FloatArray:
-        """(upto+1, P, 2m): derivatives 0..`upto` at unit times `u`."""
+    def zs(self, u: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """``z`` and ``S`` at unit times `u`."""
         w = 0.5 * (self.theta * u - self.half)
-        sh, ch = np.sin(w), np.cos(w)
-        zp = np.empty((u.size, self.m + 1))
-        zp[:, 0] = 1.0
-        np.cumprod(np.broadcast_to((sh * sh * self.inv_c)[:, None], (u.size, self.m)), axis=1,
-                   out=zp[:, 1:])
-        sv = (2.0 * self.inv_sh) * sh * ch
-        width = (upto + 1) * 2 * self.m
-        out = zp @ self.even[:, :width] + sv[:, None] * (zp[:, : self.m] @ self.odd[:, :width])
-        return out.reshape(u.size, upto + 1, 2 * self.m).transpose(1, 0, 2)
+        sh = np.sin(w)
+        return sh * sh * self.inv_c, (2.0 * self.inv_sh) * sh * np.cos(w)
+
+    def at(self, u: FloatArray, r: int) -> FloatArray:
+        """(P, 2m): derivative `r` of the basis at unit times `u`."""
+        z, sv = self.zs(u)
+        zp = z[:, None] ** np.arange(self.m + 1)[None, :]
+        st = self.stack[r]
+        return zp @ st[: self.m + 1] + sv[:, None] * (zp[:, : self.m] @ st[self.m + 1:])
+
+    def project(self, yp: FloatArray, r: int) -> FloatArray:
+        """Polynomial coefficients (P, 2m+1) of derivative `r` of the segments with
+        Hermite data `yp` (P, 2m) in the form ``E(z) + S O(z)``, for :meth:`value`."""
+        return yp @ self.stack[r].T
+
+    def value(self, coef: FloatArray, z: FloatArray, sv: FloatArray) -> FloatArray:
+        """Values (P,) of :meth:`project`'s coefficients at (z, S) (Horner's rule)."""
+        m = self.m
+        e = coef[:, m]
+        o = coef[:, 2 * m]
+        for k in range(m - 1, -1, -1):
+            e = e * z + coef[:, k]
+            if k < m - 1:
+                o = o * z + coef[:, m + 1 + k]
+        return e + sv * o
 
 
 def rest_to_rest(dq: FloatArray, v: FloatArray, a: FloatArray, j: FloatArray) -> FloatArray:
@@ -192,7 +205,7 @@ class Search:
         self._c_of = np.concatenate([np.arange(m), np.arange(m)])  # derivative of data column
         self._end_of = np.repeat([0, 1], m)  # knot (0: left, 1: right) of data column
         self.ub = _UnitBasis(m, 5)
-        self.basis = dict(enumerate(self.ub.at(self.u, 3)))
+        self.basis = {r: self.ub.at(self.u, r) for r in range(4)}
         # every sample of every segment and joint, and the basis there (rows reuse it)
         s_i, k_i, j_i = (a.ravel() for a in np.indices((n_seg, self.u.size, nj)))
         self._samples = (s_i, self.u[k_i], j_i)
@@ -200,6 +213,16 @@ class Search:
         self.lp_solves = 0
         self._ext_cache: dict[tuple[bytes, bytes], Any] = {}
         self._sample_static: dict[int, tuple[FloatArray, NDArray[np.intp]]] = {}
+        self._warm: dict[bool, _Warm] = {}
+        self.range_ok = self._range_ok() if 0 in self.lims else (np.zeros(0), np.zeros(0))
+        # via points on a bound (within the margin): (knots, joints) at the upper, lower
+        none = (np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp))
+        self.on_bound = (none, none)
+        if 0 in self.lims:
+            lo, hi, span = self.lims[0]
+            near = self.via[:, None]
+            self.on_bound = (np.nonzero(near & (d[:, 0] >= hi - MARGIN * span)),
+                             np.nonzero(near & (d[:, 0] <= lo + MARGIN * span)))
 
     # ------------------------------------------------------------ evaluation
     def _y(self, h: FloatArray, d: FloatArray) -> FloatArray:
@@ -236,18 +259,23 @@ class Search:
         best = signed[np.arange(k.size), k]
         u = self.u[k].copy()
         yp = y[s_i, :, j_i]  # (P, 2m)
-        r_p = np.asarray(orders)[o_i]
-        upto = int(r_p.max()) + 2
-        pts = np.arange(u.size)
+        n_pt = 2 * n_seg * nj  # points per order (the order is the first index)
+        groups = [(slice(a * n_pt, (a + 1) * n_pt), r) for a, r in enumerate(orders)]
+        coef = {(a, r + e): self.ub.project(yp[sl], r + e)
+                for a, (sl, r) in enumerate(groups) for e in range(3)}
+        step = np.zeros_like(u)
         for _ in range(_NEWTON):
-            basis = self.ub.at(u, upto)  # (R, P, 2m)
-            f1 = np.einsum("pc,pc->p", basis[r_p + 1, pts], yp)
-            f2 = np.einsum("pc,pc->p", basis[r_p + 2, pts], yp)
-            step = np.zeros_like(u)
-            np.divide(f1, f2, out=step, where=sign * f2 < 0)
+            z, sv = self.ub.zs(u)
+            for a, (sl, r) in enumerate(groups):
+                f1 = self.ub.value(coef[a, r + 1], z[sl], sv[sl])
+                f2 = self.ub.value(coef[a, r + 2], z[sl], sv[sl])
+                np.divide(f1, f2, out=step[sl], where=sign[sl] * f2 < 0)
+                step[sl][~(sign[sl] * f2 < 0)] = 0.0
             u = np.clip(u - step, 0.0, 1.0)
-        basis = self.ub.at(u, upto)
-        val = np.einsum("pc,pc->p", basis[r_p, pts], yp) * h[s_i] ** (-r_p.astype(float))
+        z, sv = self.ub.zs(u)
+        val = np.empty_like(u)
+        for a, (sl, r) in enumerate(groups):
+            val[sl] = self.ub.value(coef[a, r], z[sl], sv[sl]) * h[s_i[sl]] ** -float(r)
         better = sign * val > best
         u_out = np.where(better, u, self.u[k]).reshape(n_o, 2, n_seg, nj)
         v_out = np.where(better, val, sign * best).reshape(n_o, 2, n_seg, nj)
@@ -272,13 +300,26 @@ class Search:
             g = max(g, (float(ratio.max()) / (1.0 - MARGIN)) ** (1.0 / r))
         return g
 
+    def _range_ok(self) -> tuple[FloatArray, FloatArray]:
+        """Per (segment, joint) the range the search keeps positions in: the joint range
+        tightened by half the margin, widened back to a via point of the segment that
+        lies within that margin of a bound (on it, say: the knot cannot move), plus the
+        rounding of the segment's value there (a few ulp)."""
+        lo, hi, span = self.lims[0]
+        tight = 0.5 * MARGIN * span
+        ulps = 8.0 * np.finfo(float).eps * np.maximum(np.maximum(np.abs(lo), np.abs(hi)), span)
+        ends = np.stack([self.d[:-1, 0], self.d[1:, 0]])  # (2, S, J)
+        via = np.stack([self.via[:-1], self.via[1:]])[:, :, None]
+        top = np.where(via, np.minimum(ends, hi) + ulps, -np.inf).max(axis=0)
+        bottom = np.where(via, np.maximum(ends, lo) - ulps, np.inf).min(axis=0)
+        return np.minimum(lo + tight, bottom), np.maximum(hi - tight, top)
+
     def positions_ok(self, h: FloatArray, d: FloatArray) -> bool:
         if 0 not in self.lims:
             return True
-        lo, hi, span = self.lims[0]
         _, p_max, _, p_min = self.extremes_of(h, d, 0)
-        tight = 0.5 * MARGIN * span
-        return bool(np.all(p_max <= hi - tight) and np.all(p_min >= lo + tight))
+        lo_ok, hi_ok = self.range_ok
+        return bool(np.all(p_max <= hi_ok) and np.all(p_min >= lo_ok))
 
     def extremes_of(self, h: FloatArray, d: FloatArray, r: int
                     ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
@@ -311,8 +352,8 @@ class Search:
         for r, (umax, vmax, umin, vmin) in self.extremes(h, d).items():
             lo, hi, scl = self.lims[r]
             if r == 0:
-                up = vmax > hi - 0.5 * MARGIN * scl
-                down = vmin < lo + 0.5 * MARGIN * scl
+                lo_ok, hi_ok = self.range_ok
+                up, down = vmax > hi_ok, vmin < lo_ok
             else:
                 up = np.isfinite(hi) & (vmax > hi * (1.0 - 0.5 * MARGIN))
                 down = np.isfinite(lo) & (vmin < lo * (1.0 - 0.5 * MARGIN))
@@ -328,7 +369,7 @@ class Search:
                      ) -> tuple[FloatArray, FloatArray, FloatArray, NDArray[np.intp]]:
         """Derivative `r` at the points, its derivative in ``dh/h`` and its coefficients
         on the scaled free data (column or -1), (P,), (P,), (P, 2m), (P, 2m)."""
-        basis_rows = self.ub.at(u_flat, r)[r]
+        basis_rows = self.ub.at(u_flat, r)
         yp = y[s_i, :, j_i]
         hr = h[s_i] ** -r
         val = np.einsum("pc,pc->p", basis_rows, yp) * hr
@@ -359,18 +400,23 @@ class Search:
 
     def _rows(self, h: FloatArray, d: FloatArray,
               pts: dict[int, list[tuple[NDArray[np.intp], FloatArray, NDArray[np.intp]]]],
-              trust: float, data_box: float, with_h: bool, soft: bool) -> _Rows:
+              trust: float, data_box: float, with_h: bool, soft: bool, keyed: bool = False
+              ) -> _Rows:
         """Linearised rows (normalised by their limit) at the points `pts`, columns
         ``[dh/h (S), data (J nf), slack (1)]``: each row has one interval column, the 2m
         data of its segment's two knots and the slack (-1 where absent). A row that
-        cannot reach its limit inside the trust region is left out."""
+        cannot reach its limit inside the trust region is left out. With `keyed` (the
+        base points), each row has an identity across steps (order, group, side, point)
+        for the warm start; otherwise -1."""
         m, n_seg, nj, nf = self.m, self.n_seg, self.nj, self.nf
         y = self._y(h, d)
-        cols_l, vals_l, rhs_l = [], [], []
+        cols_l, vals_l, rhs_l, keys_l = [], [], [], []
+        big = self._samples[0].size
         slack_col = n_seg + nj * nf
         for r, groups in pts.items():
             lo, hi, scl = self.lims[r]
-            for s_i, u_flat, j_i in groups:
+            oi = self.orders.index(r)
+            for gi, (s_i, u_flat, j_i) in enumerate(groups):
                 if u_flat is self._samples[1]:
                     val, gd, coef, col = self._sample_terms(h, y, r)
                 else:
@@ -383,7 +429,7 @@ class Search:
                 cols[:, 0] = s_i if with_h else -1
                 cols[:, 1:-1] = col
                 cols[:, -1] = slack_col if (soft and r > 0) else -1
-                for side in (1.0, -1.0):
+                for si, side in enumerate((1.0, -1.0)):
                     bound = hi[j_i] if side > 0 else lo[j_i]
                     finite = np.isfinite(bound)
                     if r == 0:
@@ -391,7 +437,9 @@ class Search:
                     else:
                         tight = bound * (1.0 - MARGIN)
                     slack = side * (np.where(finite, tight, 0.0) - val) * inv_scl
-                    keep = np.flatnonzero(finite & (slack <= reach))
+                    # (rows no step can change, e.g. the position at a via point, are
+                    # left out too: one on a bound would make the LP infeasible)
+                    keep = np.flatnonzero(finite & (slack <= reach) & (reach > 1e-12))
                     if keep.size == 0:
                         continue
                     inv = side * inv_scl[keep]
@@ -402,10 +450,34 @@ class Search:
                     cols_l.append(cols[keep])
                     vals_l.append(vals)
                     rhs_l.append(slack[keep])
+                    keys_l.append(((oi * 2 + gi) * 2 + si) * big + keep if keyed
+                                  else np.full(keep.size, -1))
         if not rhs_l:
             return _Rows(np.zeros((0, 2 * m + 2), dtype=np.intp), np.zeros((0, 2 * m + 2)),
-                         np.zeros(0))
-        return _Rows(np.concatenate(cols_l), np.concatenate(vals_l), np.concatenate(rhs_l))
+                         np.zeros(0), np.zeros(0, dtype=np.intp))
+        return _Rows(np.concatenate(cols_l), np.concatenate(vals_l), np.concatenate(rhs_l),
+                     np.concatenate(keys_l))
+
+    def _hold_on_bounds(self, d: FloatArray, lb: FloatArray, ub: FloatArray) -> None:
+        """At a via point on (within the margin of) a bound of the range, the motion may
+        only touch it: velocity (and jerk) held at 0, acceleration pointing inward,
+        by the bounds of the step's variables."""
+        n_seg, nf = self.n_seg, self.nf
+        for sign, (ks, js) in ((1.0, self.on_bound[0]), (-1.0, self.on_bound[1])):
+            for c in (1, 2, 3)[: self.m - 1]:
+                f = self.fidx[ks, c]
+                ok = f >= 0
+                k, j = ks[ok], js[ok]
+                idx = n_seg + j * nf + f[ok]
+                to_zero = -d[k, c, j] / self.sigma[c, j]
+                if c == 2:  # inward: d2 <= 0 at the upper bound, >= 0 at the lower
+                    if sign > 0:
+                        ub[idx] = np.minimum(ub[idx], to_zero)
+                    else:
+                        lb[idx] = np.maximum(lb[idx], to_zero)
+                    lb[idx] = np.minimum(lb[idx], ub[idx])
+                else:
+                    lb[idx] = ub[idx] = to_zero
 
     def _lp(self, h: FloatArray, d: FloatArray, trust: float, with_h: bool
             ) -> tuple[FloatArray, FloatArray] | None:
@@ -430,14 +502,20 @@ class Search:
             lb[:n_seg] = ub[:n_seg] = 0.0
             c[-1] = 1.0
             ub[-1] = np.inf
+        self._hold_on_bounds(d, lb, ub)
         out = None
-        lp = RowGenerationLP(c, lb, ub)
+        lp = RowGenerationLP(c, lb, ub, self._warm.get(with_h))
+        keyed = True
         for _ in range(_EXCHANGE):
-            lp.add_candidates(self._rows(h, d, pts, trust, box, with_h, soft))
+            lp.add_candidates(self._rows(h, d, pts, trust, box, with_h, soft, keyed))
+            keyed = False
             self.lp_solves += 1
             x = lp.solve()
             if x is None:
+                self._warm.pop(with_h, None)
                 return out
+            if _WARM:
+                self._warm[with_h] = lp.warm_state()
             h_new = h * (1.0 + x[:n_seg])
             d_new = d.copy()
             step = x[n_seg: n_seg + nj * nf].reshape(nj, nf)
@@ -526,12 +604,21 @@ class _Rows(NamedTuple):
     cols: NDArray[np.intp]
     vals: FloatArray
     rhs: FloatArray
+    keys: NDArray[np.intp]  # identity across steps (-1: none), for the warm start
 
     def take(self, keep: NDArray[np.bool_]) -> _Rows:
-        return _Rows(self.cols[keep], self.vals[keep], self.rhs[keep])
+        return _Rows(self.cols[keep], self.vals[keep], self.rhs[keep], self.keys[keep])
 
     def lhs(self, x: FloatArray) -> FloatArray:
         return np.einsum("pw,pw->p", self.vals, np.append(x, 0.0)[self.cols])
+
+
+class _Warm(NamedTuple):
+    """The last optimal basis of an LP of the search: column statuses and the keys of
+    the rows that were not basic (active)."""
+
+    col_status: list[Any]
+    active: NDArray[np.intp]
 
 
 class RowGenerationLP:
@@ -539,11 +626,14 @@ class RowGenerationLP:
     (HiGHS dual simplex through ``highspy``, no presolve), by row generation: the
     candidates of smallest slack first, then every candidate the solution violates,
     until none is, so the optimum is the full LP's. Candidates added later (the
-    search's exchange rounds) re-solve from the last basis."""
+    search's exchange rounds) re-solve from the last basis. With `warm` (the previous
+    step's basis), the rows active there are given first and the solve starts from
+    that basis (HiGHS completes it where the rows differ: an "alien" basis)."""
 
-    def __init__(self, c: FloatArray, lb: FloatArray, ub: FloatArray):
+    def __init__(self, c: FloatArray, lb: FloatArray, ub: FloatArray, warm: _Warm | None = None):
         import highspy
 
+        self._hp = highspy
         self._inf = highspy.kHighsInf
         self._optimal = highspy.HighsModelStatus.kOptimal
         self.hs = hs = highspy.Highs()
@@ -555,6 +645,8 @@ class RowGenerationLP:
                    np.zeros(0, dtype=np.int32), np.zeros(0))
         self.n = c.size
         self.pending: list[_Rows] = []
+        self.warm = warm if warm is not None and len(warm.col_status) == c.size else None
+        self.keys: list[NDArray[np.intp]] = []
 
     def _add(self, rows: _Rows) -> None:
         used = rows.cols >= 0
@@ -562,6 +654,7 @@ class RowGenerationLP:
         idx = rows.cols[used].astype(np.int32)
         self.hs.addRows(rows.rhs.size, np.full(rows.rhs.size, -self._inf), rows.rhs, idx.size,
                         start, idx, rows.vals[used])
+        self.keys.append(rows.keys)
 
     def add_candidates(self, rows: _Rows) -> None:
         b = rows.rhs
@@ -569,9 +662,29 @@ class RowGenerationLP:
             return
         first = np.zeros(b.size, dtype=bool)
         first[np.argsort(b, kind="stable")[:max(self.n, int(_LP_FIRST_ROWS * b.size))]] = True
+        warm, self.warm = self.warm, None
+        active = None
+        if warm is not None and _WARM:
+            active = (rows.keys >= 0) & np.isin(rows.keys, warm.active)
+            first |= active
         self._add(rows.take(first))
+        if active is not None and warm is not None:
+            st = self._hp.HighsBasisStatus
+            basis = self._hp.HighsBasis()
+            basis.col_status = warm.col_status
+            basis.row_status = [st.kUpper if a else st.kBasic for a in active[first]]
+            basis.alien = True
+            self.hs.setBasis(basis)
         if not first.all():
             self.pending.append(rows.take(~first))
+
+    def warm_state(self) -> _Warm:
+        """The current basis as a :class:`_Warm` (after an optimal :meth:`solve`)."""
+        basis = self.hs.getBasis()
+        keys = np.concatenate(self.keys) if self.keys else np.zeros(0, dtype=np.intp)
+        basic = self._hp.HighsBasisStatus.kBasic
+        nonbasic = np.array([s != basic for s in basis.row_status], dtype=bool)
+        return _Warm(list(basis.col_status), keys[nonbasic & (keys >= 0)])
 
     def solve(self) -> FloatArray | None:
         """The optimum over every candidate, or None if infeasible."""

@@ -209,14 +209,19 @@ def min_time_spline(
             raise InputError(
                 f"`times` must hold one time per via point ({q.shape[0]}); got {t_in.size}"
             )
-        h_via = np.diff(t_in)
         t0 = float(t_in[0])
-    else:
-        h_via = rest_to_rest(dq, v[None, :], a[None, :], j[None, :]).max(axis=1)
-        floor = 1e-3 * float(h_via.max())
-        h_via = np.maximum(h_via, floor)
-    search = Search(q, lim, m, extra, h_via)
+    h_default = rest_to_rest(dq, v[None, :], a[None, :], j[None, :]).max(axis=1)
+    h_default = np.maximum(h_default, 1e-3 * float(h_default.max()))
+    search = Search(q, lim, m, extra, h_default)
     search.start()
+    if times is not None:
+        # the given timing starts the search unless the default start is shorter (a
+        # very uneven timing, scaled to the limits, can start far away: measured in
+        # tests/trig/test_min_time.py)
+        given = Search(q, lim, m, extra, np.diff(t_in))
+        given.start()
+        if float(given.h.sum()) <= float(search.h.sum()):
+            search = given
     stats = search.run(tol, iters)
     options = {"order": m, "extra_knots": extra, "limits": limits_fields(lim)}
     g = 1.0 + MARGIN
