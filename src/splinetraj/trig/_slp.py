@@ -644,7 +644,10 @@ class RowGenerationLP:
         hs.addCols(c.size, c, lb, ub, 0, np.zeros(1, dtype=np.int32),
                    np.zeros(0, dtype=np.int32), np.zeros(0))
         self.n = c.size
+        self.c, self.lb, self.ub = c, lb, ub
         self.pending: list[_Rows] = []
+        self.all_rows: list[_Rows] = []
+        self.warm_used = False
         self.warm = warm if warm is not None and len(warm.col_status) == c.size else None
         self.keys: list[NDArray[np.intp]] = []
 
@@ -660,6 +663,7 @@ class RowGenerationLP:
         b = rows.rhs
         if b.size == 0:
             return
+        self.all_rows.append(rows)
         first = np.zeros(b.size, dtype=bool)
         first[np.argsort(b, kind="stable")[:max(self.n, int(_LP_FIRST_ROWS * b.size))]] = True
         warm, self.warm = self.warm, None
@@ -675,6 +679,7 @@ class RowGenerationLP:
             basis.row_status = [st.kUpper if a else st.kBasic for a in active[first]]
             basis.alien = True
             self.hs.setBasis(basis)
+            self.warm_used = True
         if not first.all():
             self.pending.append(rows.take(~first))
 
