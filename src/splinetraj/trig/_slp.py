@@ -53,8 +53,10 @@ _CACHED_POINTS = 6
 #: Newton steps refining each segment's extremes in the search.
 _NEWTON = 3
 
-#: LP solves per step: the new point's violated extremes are added and the LP re-solved.
-_EXCHANGE = 3
+#: LP solves per step: the new point's violated extremes are added and the LP re-solved
+#: (measured: 3 rounds gave 0.5-1 % shorter results at twice the LP time; the
+#: restoration LP and the line search recover most of it).
+_EXCHANGE = 1
 
 #: HiGHS options besides presolve off, measured on the search's own LPs (5 and 10 via
 #: points, captured from the benchmark): Devex pricing and no scaling (the rows are
@@ -73,13 +75,18 @@ MARGIN = 2e-4
 _SMALL_STEPS = 2
 
 #: Trust region: initial and largest relative interval change; knot data may move by
-#: `_DATA_BOX` times the trust region, in units of the limit of their derivative.
-_TRUST0, _TRUST_MAX, _TRUST_MIN = 0.2, 0.5, 0.01
-_DATA_BOX = 1.0
-_RESTORE = True
-_WARM = True
-_LINE: tuple[float, ...] = ()
+#: `_DATA_BOX` times the trust region, in units of the limit of their derivative; the
+#: factors it grows by after an accepted step and shrinks by after a rejected one.
+#: Measured on the benchmark sets: a largest change of 0.2 instead of 0.5 leaves about
+#: as many steps and half the LP rows (those that cannot reach their limit inside the
+#: trust region are left out), so each LP solves about 3x faster.
+_TRUST0, _TRUST_MAX, _TRUST_MIN = 0.2, 0.2, 0.01
 _TRUST_UP, _TRUST_DOWN = 2.0, 0.3
+_DATA_BOX = 1.0
+
+#: Fractions of a rejected step tried before the trust region shrinks (each costs one
+#: evaluation of the extremes, no LP).
+_LINE = (0.5, 0.25)
 
 @lru_cache(maxsize=8)
 def _unit_block(m: int) -> Any:
@@ -214,6 +221,15 @@ class Search:
         self._ext_cache: dict[tuple[bytes, bytes], Any] = {}
         self._sample_static: dict[int, tuple[FloatArray, NDArray[np.intp]]] = {}
         self._warm: dict[bool, _Warm] = {}
+        # per order: the tightened bounds (2, J) (upper, lower; 0 where absent), where
+        # they exist, and 1 / the scale of the rows
+        self._tight = {}
+        for r, (lo, hi, scl) in self.lims.items():
+            bounds = np.stack([hi, lo])
+            fin = np.isfinite(bounds)
+            tight = (bounds - np.array([[1.0], [-1.0]]) * MARGIN * scl if r == 0
+                     else bounds * (1.0 - MARGIN))
+            self._tight[r] = (np.where(fin, tight, 0.0), fin, 1.0 / scl)
         self.range_ok = self._range_ok() if 0 in self.lims else (np.zeros(0), np.zeros(0))
         # via points on a bound (within the margin): (knots, joints) at the upper, lower
         none = (np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp))
@@ -261,21 +277,20 @@ class Search:
         yp = y[s_i, :, j_i]  # (P, 2m)
         n_pt = 2 * n_seg * nj  # points per order (the order is the first index)
         groups = [(slice(a * n_pt, (a + 1) * n_pt), r) for a, r in enumerate(orders)]
-        coef = {(a, r + e): self.ub.project(yp[sl], r + e)
-                for a, (sl, r) in enumerate(groups) for e in range(3)}
+        c0, c1, c2 = (np.concatenate([self.ub.project(yp[sl], r + e) for sl, r in groups])
+                      for e in range(3))
+        descend = np.zeros(u.size, dtype=bool)
         step = np.zeros_like(u)
         for _ in range(_NEWTON):
             z, sv = self.ub.zs(u)
-            for a, (sl, r) in enumerate(groups):
-                f1 = self.ub.value(coef[a, r + 1], z[sl], sv[sl])
-                f2 = self.ub.value(coef[a, r + 2], z[sl], sv[sl])
-                np.divide(f1, f2, out=step[sl], where=sign[sl] * f2 < 0)
-                step[sl][~(sign[sl] * f2 < 0)] = 0.0
+            f1 = self.ub.value(c1, z, sv)
+            f2 = self.ub.value(c2, z, sv)
+            np.less(sign * f2, 0.0, out=descend)
+            step[:] = 0.0
+            np.divide(f1, f2, out=step, where=descend)
             u = np.clip(u - step, 0.0, 1.0)
         z, sv = self.ub.zs(u)
-        val = np.empty_like(u)
-        for a, (sl, r) in enumerate(groups):
-            val[sl] = self.ub.value(coef[a, r], z[sl], sv[sl]) * h[s_i[sl]] ** -float(r)
+        val = self.ub.value(c0, z, sv) * self._h_pow(h, s_i)
         better = sign * val > best
         u_out = np.where(better, u, self.u[k]).reshape(n_o, 2, n_seg, nj)
         v_out = np.where(better, val, sign * best).reshape(n_o, 2, n_seg, nj)
@@ -285,6 +300,11 @@ class Search:
             self._ext_cache.pop(next(iter(self._ext_cache)))
         self._ext_cache[key] = out
         return out
+
+    def _h_pow(self, h: FloatArray, s_i: NDArray[np.intp]) -> FloatArray:
+        """``h[s]**-r`` at the extremes' points (order, sign, segment, joint)."""
+        r = np.repeat(np.asarray(self.orders, dtype=float), 2 * self.n_seg * self.nj)
+        return h[s_i] ** -r
 
     def needed(self, h: FloatArray, d: FloatArray) -> float:
         """Uniform time factor that brings velocity..jerk to (1 - margin) of the limits
@@ -413,45 +433,40 @@ class Search:
         cols_l, vals_l, rhs_l, keys_l = [], [], [], []
         big = self._samples[0].size
         slack_col = n_seg + nj * nf
+        side = np.array([1.0, -1.0])
         for r, groups in pts.items():
-            lo, hi, scl = self.lims[r]
+            tight, finite, inv_scl_j = self._tight[r]
             oi = self.orders.index(r)
             for gi, (s_i, u_flat, j_i) in enumerate(groups):
                 if u_flat is self._samples[1]:
                     val, gd, coef, col = self._sample_terms(h, y, r)
                 else:
                     val, gd, coef, col = self._point_terms(h, y, r, s_i, u_flat, j_i)
-                inv_scl = 1.0 / scl[j_i]
+                inv_scl = inv_scl_j[j_i]
                 reach = (np.abs(gd) * (trust * with_h) + np.abs(coef).sum(axis=1) * data_box
                          ) * inv_scl
-                n_p = s_i.size
-                cols = np.empty((n_p, 2 * m + 2), dtype=np.intp)
-                cols[:, 0] = s_i if with_h else -1
-                cols[:, 1:-1] = col
+                # both sides at once (2, P): upper, lower
+                slack = side[:, None] * (tight[:, j_i] - val[None, :]) * inv_scl[None, :]
+                # (rows no step can change, e.g. the position at a via point, are left
+                # out too: one on a bound would make the LP infeasible)
+                keep = finite[:, j_i] & (slack <= reach[None, :]) & (reach > 1e-12)[None, :]
+                si, pi = np.nonzero(keep)
+                if pi.size == 0:
+                    continue
+                inv = side[si] * inv_scl[pi]
+                cols = np.empty((pi.size, 2 * m + 2), dtype=np.intp)
+                cols[:, 0] = s_i[pi] if with_h else -1
+                cols[:, 1:-1] = col[pi]
                 cols[:, -1] = slack_col if (soft and r > 0) else -1
-                for si, side in enumerate((1.0, -1.0)):
-                    bound = hi[j_i] if side > 0 else lo[j_i]
-                    finite = np.isfinite(bound)
-                    if r == 0:
-                        tight = bound - side * MARGIN * scl[j_i]
-                    else:
-                        tight = bound * (1.0 - MARGIN)
-                    slack = side * (np.where(finite, tight, 0.0) - val) * inv_scl
-                    # (rows no step can change, e.g. the position at a via point, are
-                    # left out too: one on a bound would make the LP infeasible)
-                    keep = np.flatnonzero(finite & (slack <= reach) & (reach > 1e-12))
-                    if keep.size == 0:
-                        continue
-                    inv = side * inv_scl[keep]
-                    vals = np.empty((keep.size, 2 * m + 2))
-                    vals[:, 0] = gd[keep] * inv
-                    vals[:, 1:-1] = coef[keep] * inv[:, None]
-                    vals[:, -1] = -1.0
-                    cols_l.append(cols[keep])
-                    vals_l.append(vals)
-                    rhs_l.append(slack[keep])
-                    keys_l.append(((oi * 2 + gi) * 2 + si) * big + keep if keyed
-                                  else np.full(keep.size, -1))
+                vals = np.empty((pi.size, 2 * m + 2))
+                vals[:, 0] = gd[pi] * inv
+                vals[:, 1:-1] = coef[pi] * inv[:, None]
+                vals[:, -1] = -1.0
+                cols_l.append(cols)
+                vals_l.append(vals)
+                rhs_l.append(slack[si, pi])
+                keys_l.append(((oi * 2 + gi) * 2 + si) * big + pi if keyed
+                              else np.full(pi.size, -1))
         if not rhs_l:
             return _Rows(np.zeros((0, 2 * m + 2), dtype=np.intp), np.zeros((0, 2 * m + 2)),
                          np.zeros(0), np.zeros(0, dtype=np.intp))
@@ -506,7 +521,7 @@ class Search:
         out = None
         lp = RowGenerationLP(c, lb, ub, self._warm.get(with_h))
         keyed = True
-        for _ in range(_EXCHANGE):
+        for round_ in range(_EXCHANGE):
             lp.add_candidates(self._rows(h, d, pts, trust, box, with_h, soft, keyed))
             keyed = False
             self.lp_solves += 1
@@ -514,13 +529,14 @@ class Search:
             if x is None:
                 self._warm.pop(with_h, None)
                 return out
-            if _WARM:
-                self._warm[with_h] = lp.warm_state()
+            self._warm[with_h] = lp.warm_state()
             h_new = h * (1.0 + x[:n_seg])
             d_new = d.copy()
             step = x[n_seg: n_seg + nj * nf].reshape(nj, nf)
             d_new[self.fk, self.fc, :] += (step * self.sigma[self.fc, :].T).T
             out = (h_new, d_new)
+            if round_ == _EXCHANGE - 1:
+                break
             new = self.violated_points(h_new, d_new)
             if not with_h:
                 new.pop(1, None), new.pop(2, None), new.pop(3, None)  # elastic there
@@ -558,7 +574,7 @@ class Search:
         """The LP step made feasible: the best knot data at the new intervals (exact there:
         the constraints are linear in the data; positions hard, the largest excess of
         velocity..jerk minimised) if they need less scaling, then the uniform scaling."""
-        fixed = self._lp(h_new, d_new, trust, False) if _RESTORE else None
+        fixed = self._lp(h_new, d_new, trust, False)
         if fixed is not None and self.positions_ok(*fixed) and (
                 not self.positions_ok(h_new, d_new)
                 or self.needed(*fixed) <= self.needed(h_new, d_new)):
@@ -668,7 +684,7 @@ class RowGenerationLP:
         first[np.argsort(b, kind="stable")[:max(self.n, int(_LP_FIRST_ROWS * b.size))]] = True
         warm, self.warm = self.warm, None
         active = None
-        if warm is not None and _WARM:
+        if warm is not None:
             active = (rows.keys >= 0) & np.isin(rows.keys, warm.active)
             first |= active
         self._add(rows.take(first))
