@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from splinetraj import Limits, check_limits, min_time_spline
-from splinetraj.trig._slp import RowGenerationLP, Search, _unit_block, _UnitBasis, rest_to_rest
+from splinetraj.trig._row_lp import RowGenerationLP
+from splinetraj.trig._slp import Search, _unit_block, _UnitBasis, rest_to_rest
 
 LIM = Limits(max_velocity=[1.0, 1.5], max_acceleration=[2.0, 3.0], max_jerk=[20.0, 30.0],
              min_position=[-1.0, -2.0], max_position=[1.0, 2.0])

@@ -32,12 +32,13 @@ from __future__ import annotations
 
 import math
 from functools import lru_cache
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..limits.spec import QUANTITIES, Limits
+from ._row_lp import RowGenerationLP, _Rows, _Warm
 from .limited import per_segment_block
 
 __all__ = ["Search", "MARGIN", "rest_to_rest"]
@@ -57,16 +58,6 @@ _NEWTON = 3
 #: (measured: 3 rounds gave 0.5-1 % shorter results at twice the LP time; the
 #: restoration LP and the line search recover most of it).
 _EXCHANGE = 1
-
-#: HiGHS options besides presolve off, measured on the search's own LPs (5 and 10 via
-#: points, captured from the benchmark): Devex pricing and no scaling (the rows are
-#: normalised by their limit already) solve them 1.3-1.9x faster than the defaults.
-_HIGHS_OPTIONS = {"simplex_dual_edge_weight_strategy": 1, "simplex_scale_strategy": 0}
-
-#: Rows of the LP given to HiGHS first (the smallest slacks; at least one per
-#: variable): the others are added when the solution violates them (the optimum is the
-#: full LP's, at about half the time on the benchmark sets).
-_LP_FIRST_ROWS = 0.1
 
 #: Relative margin of the limits in the search (the exact finish restores them).
 MARGIN = 2e-4
@@ -221,6 +212,9 @@ class Search:
         self._ext_cache: dict[tuple[bytes, bytes], Any] = {}
         self._sample_static: dict[int, tuple[FloatArray, NDArray[np.intp]]] = {}
         self._warm: dict[bool, _Warm] = {}
+        s_e, j_e = (a.ravel() for a in np.indices((n_seg, nj)))
+        self._ext_points = (np.concatenate([s_e, s_e]), np.concatenate([j_e, j_e]))
+        self._ext_static = self._static_terms(*self._ext_points)
         # per order: the tightened bounds (2, J) (upper, lower; 0 where absent), where
         # they exist, and 1 / the scale of the rows
         self._tight = {}
@@ -232,13 +226,16 @@ class Search:
             self._tight[r] = (np.where(fin, tight, 0.0), fin, 1.0 / scl)
         self.range_ok = self._range_ok() if 0 in self.lims else (np.zeros(0), np.zeros(0))
         # via points on a bound (within the margin): (knots, joints) at the upper, lower
-        none = (np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp))
-        self.on_bound = (none, none)
-        if 0 in self.lims:
-            lo, hi, span = self.lims[0]
-            near = self.via[:, None]
-            self.on_bound = (np.nonzero(near & (d[:, 0] >= hi - MARGIN * span)),
-                             np.nonzero(near & (d[:, 0] <= lo + MARGIN * span)))
+        self.on_bound: list[tuple[NDArray[np.intp], NDArray[np.intp]]] = []
+        for side in (1.0, -1.0):
+            if 0 in self.lims:
+                lo, hi, span = self.lims[0]
+                bound = hi if side > 0 else lo
+                near = self.via[:, None] & (side * (d[:, 0] - bound) >= -MARGIN * span)
+                knots, joints = np.nonzero(near)
+                self.on_bound.append((knots, joints))
+            else:
+                self.on_bound.append((np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp)))
 
     # ------------------------------------------------------------ evaluation
     def _y(self, h: FloatArray, d: FloatArray) -> FloatArray:
@@ -356,13 +353,10 @@ class Search:
         """Points where the limits are linearised: every sample of every segment and
         joint, and each segment's current extremes; per order r a list of
         ``(segment, unit time, joint)`` arrays."""
-        n_seg, nj = self.n_seg, self.nj
         pts: dict[int, list[tuple[NDArray[np.intp], FloatArray, NDArray[np.intp]]]] = {}
-        s_e, j_e = (a.ravel() for a in np.indices((n_seg, nj)))
+        s_e, j_e = self._ext_points
         for r, (umax, _, umin, _) in self.extremes(h, d).items():
-            pts[r] = [self._samples,
-                      (np.concatenate([s_e, s_e]), np.concatenate([umax.ravel(), umin.ravel()]),
-                       np.concatenate([j_e, j_e]))]
+            pts[r] = [self._samples, (s_e, np.concatenate([umax.ravel(), umin.ravel()]), j_e)]
         return pts
 
     def violated_points(self, h: FloatArray, d: FloatArray
@@ -394,12 +388,21 @@ class Search:
         hr = h[s_i] ** -r
         val = np.einsum("pc,pc->p", basis_rows, yp) * hr
         gd = np.einsum("pc,pc->p", basis_rows * (self.rho - r)[None, :], yp) * hr
-        # knot data of both ends: global column (or -1 where pinned) and coefficient
+        if s_i is self._ext_points[0]:
+            col, sig = self._ext_static
+        else:
+            col, sig = self._static_terms(s_i, j_i)
+        coef = basis_rows * (h[:, None] ** (self._c_of - r)[None, :])[s_i] * sig
+        return val, gd, coef, col
+
+    def _static_terms(self, s_i: NDArray[np.intp], j_i: NDArray[np.intp]
+                      ) -> tuple[NDArray[np.intp], FloatArray]:
+        """Columns of the two knots' data at points of segments `s_i`, joints `j_i` (-1
+        where pinned) and their scale (0 where pinned), (P, 2m) each."""
         fcol = self.fidx[s_i[:, None] + self._end_of[None, :], self._c_of[None, :]]
         col = np.where(fcol >= 0, self.n_seg + j_i[:, None] * self.nf + fcol, -1)
-        coef = np.where(fcol >= 0, basis_rows * h[s_i, None] ** (self._c_of - r)[None, :]
-                        * self.sigma[self._c_of[None, :], j_i[:, None]], 0.0)
-        return val, gd, coef, col
+        sig = np.where(fcol >= 0, self.sigma[self._c_of[None, :], j_i[:, None]], 0.0)
+        return col, sig
 
     def _sample_terms(self, h: FloatArray, y: FloatArray, r: int
                       ) -> tuple[FloatArray, FloatArray, FloatArray, NDArray[np.intp]]:
@@ -612,119 +615,3 @@ class Search:
         return {"iterations": iterations, "accepted_steps": accepted,
                 "lp_solves": self.lp_solves, "start_duration": start_total,
                 "search_duration": float(self.h.sum())}
-
-
-class _Rows(NamedTuple):
-    """Rows ``sum_w vals[:, w] x[cols[:, w]] <= rhs`` of a fixed width (col -1: none)."""
-
-    cols: NDArray[np.intp]
-    vals: FloatArray
-    rhs: FloatArray
-    keys: NDArray[np.intp]  # identity across steps (-1: none), for the warm start
-
-    def take(self, keep: NDArray[np.bool_]) -> _Rows:
-        return _Rows(self.cols[keep], self.vals[keep], self.rhs[keep], self.keys[keep])
-
-    def lhs(self, x: FloatArray) -> FloatArray:
-        return np.einsum("pw,pw->p", self.vals, np.append(x, 0.0)[self.cols])
-
-
-class _Warm(NamedTuple):
-    """The last optimal basis of an LP of the search: column statuses and the keys of
-    the rows that were not basic (active)."""
-
-    col_status: list[Any]
-    active: NDArray[np.intp]
-
-
-class RowGenerationLP:
-    """``argmin c x`` subject to candidate rows ``a x <= b`` and ``lb <= x <= ub``
-    (HiGHS dual simplex through ``highspy``, no presolve), by row generation: the
-    candidates of smallest slack first, then every candidate the solution violates,
-    until none is, so the optimum is the full LP's. Candidates added later (the
-    search's exchange rounds) re-solve from the last basis. With `warm` (the previous
-    step's basis), the rows active there are given first and the solve starts from
-    that basis (HiGHS completes it where the rows differ: an "alien" basis)."""
-
-    def __init__(self, c: FloatArray, lb: FloatArray, ub: FloatArray, warm: _Warm | None = None):
-        import highspy
-
-        self._hp = highspy
-        self._inf = highspy.kHighsInf
-        self._optimal = highspy.HighsModelStatus.kOptimal
-        self.hs = hs = highspy.Highs()
-        hs.setOptionValue("output_flag", False)
-        hs.setOptionValue("presolve", "off")
-        for key, value in _HIGHS_OPTIONS.items():
-            hs.setOptionValue(key, value)
-        hs.addCols(c.size, c, lb, ub, 0, np.zeros(1, dtype=np.int32),
-                   np.zeros(0, dtype=np.int32), np.zeros(0))
-        self.n = c.size
-        self.c, self.lb, self.ub = c, lb, ub
-        self.pending: list[_Rows] = []
-        self.all_rows: list[_Rows] = []
-        self.warm_used = False
-        self.warm = warm if warm is not None and len(warm.col_status) == c.size else None
-        self.keys: list[NDArray[np.intp]] = []
-
-    def _add(self, rows: _Rows) -> None:
-        used = rows.cols >= 0
-        start = np.concatenate([[0], np.cumsum(used.sum(axis=1))[:-1]]).astype(np.int32)
-        idx = rows.cols[used].astype(np.int32)
-        self.hs.addRows(rows.rhs.size, np.full(rows.rhs.size, -self._inf), rows.rhs, idx.size,
-                        start, idx, rows.vals[used])
-        self.keys.append(rows.keys)
-
-    def add_candidates(self, rows: _Rows) -> None:
-        b = rows.rhs
-        if b.size == 0:
-            return
-        self.all_rows.append(rows)
-        first = np.zeros(b.size, dtype=bool)
-        first[np.argsort(b, kind="stable")[:max(self.n, int(_LP_FIRST_ROWS * b.size))]] = True
-        warm, self.warm = self.warm, None
-        active = None
-        if warm is not None:
-            active = (rows.keys >= 0) & np.isin(rows.keys, warm.active)
-            first |= active
-        self._add(rows.take(first))
-        if active is not None and warm is not None:
-            st = self._hp.HighsBasisStatus
-            basis = self._hp.HighsBasis()
-            basis.col_status = warm.col_status
-            basis.row_status = [st.kUpper if a else st.kBasic for a in active[first]]
-            basis.alien = True
-            self.hs.setBasis(basis)
-            self.warm_used = True
-        if not first.all():
-            self.pending.append(rows.take(~first))
-
-    def warm_state(self) -> _Warm:
-        """The current basis as a :class:`_Warm` (after an optimal :meth:`solve`)."""
-        basis = self.hs.getBasis()
-        keys = np.concatenate(self.keys) if self.keys else np.zeros(0, dtype=np.intp)
-        basic = self._hp.HighsBasisStatus.kBasic
-        nonbasic = np.array([s != basic for s in basis.row_status], dtype=bool)
-        return _Warm(list(basis.col_status), keys[nonbasic & (keys >= 0)])
-
-    def solve(self) -> FloatArray | None:
-        """The optimum over every candidate, or None if infeasible."""
-        while True:
-            self.hs.run()
-            if self.hs.getModelStatus() != self._optimal:
-                return None
-            x = np.asarray(self.hs.getSolution().col_value, dtype=np.float64)
-            rest = []
-            added = False
-            for rows in self.pending:
-                bad = rows.lhs(x) > rows.rhs + 1e-9 * np.maximum(1.0, np.abs(rows.rhs))
-                if bad.any():
-                    added = True
-                    self._add(rows.take(bad))
-                    if not bad.all():
-                        rest.append(rows.take(~bad))
-                else:
-                    rest.append(rows)
-            self.pending = rest
-            if not added:
-                return x
