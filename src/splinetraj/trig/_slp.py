@@ -16,16 +16,23 @@ against alternatives in docs/limits.md):
 2. linearise every limit at sample points (``_SAMPLES`` per segment) and at each
    segment's current extremes in ``(dh/h, d)`` and solve the LP "shortest total
    duration" inside a trust region (HiGHS dual simplex through ``highspy``, rows by
-   row generation: :class:`RowGenerationLP`); rows that cannot reach their limit
-   inside the trust region are left out;
+   row generation, warm-started from the previous step's basis:
+   :class:`~splinetraj.trig._row_lp.RowGenerationLP`); rows that cannot reach their
+   limit inside the trust region, or that no step can change, are left out;
 3. the step is made feasible without the linearisation: positions by an LP in the
    knot data at the new intervals (exact there), velocity, acceleration and jerk by
-   one uniform time scaling; it is kept if the total duration fell;
+   one uniform time scaling; it is kept if the total duration fell, else the fractions
+   ``_LINE`` of the LP's step are tried (no LP) before the trust region shrinks;
 4. stop when two steps in a row gain less than `tolerance` of the duration, or the
    trust region has shrunk below ``_TRUST_MIN``, or after `max_iterations`.
 
-Measured (``python benchmarks/bench_limits.py --only-min-time``; docs/limits.md):
-the LP solves and the assembly of their rows take most of the time.
+A via point on (within the margin of) a bound of the joint range can only be touched:
+its velocity (and jerk) stay 0 and its acceleration points inward, and the range the
+search keeps positions in is widened there by the knot's own rounding.
+
+Measured (``python benchmarks/bench_limits.py --only-min-time``; docs/limits.md): per
+step two LPs (about 1.5 / 4 ms of HiGHS at 5 / 10 via points), the assembly of their
+rows (about 3 ms each, numpy) and 3-4 evaluations of the extremes (about 1 ms each).
 """
 
 from __future__ import annotations
@@ -111,9 +118,15 @@ class _UnitBasis:
     def at(self, u: FloatArray, r: int) -> FloatArray:
         """(P, 2m): derivative `r` of the basis at unit times `u`."""
         z, sv = self.zs(u)
-        zp = z[:, None] ** np.arange(self.m + 1)[None, :]
-        st = self.stack[r]
-        return zp @ st[: self.m + 1] + sv[:, None] * (zp[:, : self.m] @ st[self.m + 1:])
+        m = self.m
+        design = np.empty((u.size, 2 * m + 1))  # [1, z, .., z^m, S, S z, .., S z^(m-1)]
+        design[:, 0] = 1.0
+        design[:, m + 1] = sv
+        for k in range(1, m + 1):
+            design[:, k] = design[:, k - 1] * z
+            if k < m:
+                design[:, m + 1 + k] = design[:, m + k] * z
+        return design @ self.stack[r]
 
     def project(self, yp: FloatArray, r: int) -> FloatArray:
         """Polynomial coefficients (P, 2m+1) of derivative `r` of the segments with
@@ -204,6 +217,8 @@ class Search:
         self._end_of = np.repeat([0, 1], m)  # knot (0: left, 1: right) of data column
         self.ub = _UnitBasis(m, 5)
         self.basis = {r: self.ub.at(self.u, r) for r in range(4)}
+        self._sample_both = {r: np.concatenate([b, b * (self.rho - r)[None, :]])
+                             for r, b in self.basis.items()}
         # every sample of every segment and joint, and the basis there (rows reuse it)
         s_i, k_i, j_i = (a.ravel() for a in np.indices((n_seg, self.u.size, nj)))
         self._samples = (s_i, self.u[k_i], j_i)
@@ -215,6 +230,7 @@ class Search:
         s_e, j_e = (a.ravel() for a in np.indices((n_seg, nj)))
         self._ext_points = (np.concatenate([s_e, s_e]), np.concatenate([j_e, j_e]))
         self._ext_static = self._static_terms(*self._ext_points)
+        self._bounds_cache: dict[tuple[int, int], Any] = {}
         # per order: the tightened bounds (2, J) (upper, lower; 0 where absent), where
         # they exist, and 1 / the scale of the rows
         self._tight = {}
@@ -414,12 +430,26 @@ class Search:
                                                 self._samples[1], j_i)
             got = self._sample_static[r] = (coef.reshape(self.n_seg, -1, 2 * self.m), col)
         coef1, col = got
-        b = self.basis[r]
-        hr = (h**-r)[:, None, None]
-        val = (np.einsum("kc,scj->skj", b, y) * hr).reshape(-1)
-        gd = (np.einsum("kc,scj->skj", b * (self.rho - r)[None, :], y) * hr).reshape(-1)
+        both = self._sample_both[r]  # (2K, 2m): the basis, and times (c - r)
+        k = both.shape[0] // 2
+        vg = np.matmul(both, y) * (h**-r)[:, None, None]  # (S, 2K, J)
+        val = vg[:, :k].reshape(-1)
+        gd = vg[:, k:].reshape(-1)
         coef = (coef1 * (h[:, None] ** (self._c_of - r))[:, None, :]).reshape(-1, 2 * self.m)
         return val, gd, coef, col
+
+    def _bounds_at(self, r: int, j_i: NDArray[np.intp]
+                   ) -> tuple[FloatArray, NDArray[np.bool_], FloatArray]:
+        """The tightened bounds of order `r` at joints `j_i` (2, P) (upper, lower), where
+        they exist (2, P), and 1 / the row scale (P,); kept for the fixed point sets."""
+        key = (r, id(j_i))
+        got = self._bounds_cache.get(key)
+        if got is None:
+            tight, finite, inv_scl = self._tight[r]
+            got = (tight[:, j_i], finite[:, j_i], inv_scl[j_i])
+            if j_i is self._samples[2] or j_i is self._ext_points[1]:
+                self._bounds_cache[key] = got
+        return got
 
     def _rows(self, h: FloatArray, d: FloatArray,
               pts: dict[int, list[tuple[NDArray[np.intp], FloatArray, NDArray[np.intp]]]],
@@ -438,21 +468,20 @@ class Search:
         slack_col = n_seg + nj * nf
         side = np.array([1.0, -1.0])
         for r, groups in pts.items():
-            tight, finite, inv_scl_j = self._tight[r]
             oi = self.orders.index(r)
             for gi, (s_i, u_flat, j_i) in enumerate(groups):
                 if u_flat is self._samples[1]:
                     val, gd, coef, col = self._sample_terms(h, y, r)
                 else:
                     val, gd, coef, col = self._point_terms(h, y, r, s_i, u_flat, j_i)
-                inv_scl = inv_scl_j[j_i]
+                tight, finite, inv_scl = self._bounds_at(r, j_i)
                 reach = (np.abs(gd) * (trust * with_h) + np.abs(coef).sum(axis=1) * data_box
                          ) * inv_scl
                 # both sides at once (2, P): upper, lower
-                slack = side[:, None] * (tight[:, j_i] - val[None, :]) * inv_scl[None, :]
+                slack = side[:, None] * (tight - val[None, :]) * inv_scl[None, :]
                 # (rows no step can change, e.g. the position at a via point, are left
                 # out too: one on a bound would make the LP infeasible)
-                keep = finite[:, j_i] & (slack <= reach[None, :]) & (reach > 1e-12)[None, :]
+                keep = finite & (slack <= reach[None, :]) & (reach > 1e-12)[None, :]
                 si, pi = np.nonzero(keep)
                 if pi.size == 0:
                     continue
