@@ -39,9 +39,12 @@ Planning within the limits (``--min-time``, or ``--only-min-time``), on the same
   via points at chord-proportional path parameters, rest to rest, minimum duration,
   solved by Drake's default solver for the program); per set: the duration ratio to
   TOPP-RA, the planning time, the exact check, the largest 10 kHz sampled ratio and
-  the samples outside the joint range.
+  the samples outside the joint range; then, from a second pass over the same sets with
+  timers, where ``min_time_spline``'s time goes (LP solves, the assembly of the rows,
+  the extremes, the rest) and its steps and LPs per plan.
 
-Run: ``python benchmarks/bench_limits.py [--trials N] [--quick] [--min-time | --only-min-time]``.
+Run: ``python benchmarks/bench_limits.py [--trials N] [--quick] [--min-time | --only-min-time]
+[--tolerance T]``.
 """
 
 from __future__ import annotations
@@ -295,7 +298,8 @@ def sampled_all(traj: Any, rate: float = 1e4) -> tuple[float, int]:
     return worst, outside
 
 
-def run_min_time(n_points: int, trials: int, seed: int, with_drake: bool) -> None:
+def run_min_time(n_points: int, trials: int, seed: int, with_drake: bool,
+                 options: dict[str, Any]) -> None:
     from splinetraj import min_time_spline
 
     rng = np.random.default_rng(seed)
@@ -304,11 +308,13 @@ def run_min_time(n_points: int, trials: int, seed: int, with_drake: bool) -> Non
     rows: dict[str, list[float]] = {k: [] for k in (
         "ratio", "time", "ref_time", "check", "ok", "kHz", "outside", "drake_ratio",
         "drake_time", "drake_fail", "drake_j", "drake_range", "ref_dur")}
+    sets = []
     for _ in range(trials):
         q = rng.uniform(lo, hi, (n_points, 7))
+        sets.append(q)
         dur_ref, t_ref, _ = toppra_plan(chord_parameter(q), q)
         t0 = time.perf_counter()
-        traj = min_time_spline(q, LIM_ALL)
+        traj = min_time_spline(q, LIM_ALL, **options)
         elapsed = time.perf_counter() - t0
         rep = check_limits(traj, LIM_ALL)
         worst, outside = sampled_all(traj)
@@ -352,10 +358,59 @@ def run_min_time(n_points: int, trials: int, seed: int, with_drake: bool) -> Non
                   f"{int(np.nansum(r['drake_range'])):>9}")
         print(f"Drake: {int(sum(r['drake_fail']))}/{trials} solves failed; its 10kHz column is "
               "the largest sampled jerk ratio only (1 kHz grid for v, a), outside = sets")
+    search_breakdown(sets, options)
     print("goals: ratio median <= 1.05, p90 <= 1.10; planning median <= TOPP-RA's: "
           f"{'met' if np.median(ratio) <= 1.05 else 'NOT met'} / "
           f"{'met' if np.percentile(ratio, 90) <= 1.10 else 'NOT met'} / "
           f"{'met' if np.median(r['time']) <= np.median(r['ref_time']) else 'NOT met'}")
+
+
+def search_breakdown(sets: list[np.ndarray], options: dict[str, Any]) -> None:
+    """Where min_time_spline's time goes: a second pass over the same sets with timers
+    around the LPs (building the HiGHS model, its solves, the row generation's checks,
+    the warm-start basis), the assembly of the rows and the extremes of the search (the
+    rest: the start, the exact finish, bookkeeping); and the steps and LPs per plan."""
+    from splinetraj import min_time_spline
+    from splinetraj.trig import _row_lp, _slp
+
+    lp = _row_lp.RowGenerationLP
+    parts: dict[tuple[Any, str], str] = {
+        (lp, "__init__"): "LPs", (lp, "add_candidates"): "LPs", (lp, "solve"): "LPs",
+        (lp, "warm_state"): "LPs",
+        (_slp.Search, "_rows"): "row assembly",
+        (_slp.Search, "extremes"): "extremes",
+    }
+    spent = dict.fromkeys(parts.values(), 0.0)
+
+    def timed(name: str, fn: Callable[..., Any]) -> Callable[..., Any]:
+        def wrapper(*args: Any, **kwargs: Any) -> Any:
+            t0 = time.perf_counter()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                spent[name] += time.perf_counter() - t0
+        return wrapper
+
+    originals = {key: getattr(*key) for key in parts}
+    steps, lps = [], []
+    total = 0.0
+    try:
+        for (owner, attr), name in parts.items():
+            setattr(owner, attr, timed(name, originals[owner, attr]))
+        for q in sets:
+            t0 = time.perf_counter()
+            info = min_time_spline(q, LIM_ALL, **options).info["min_time"]
+            total += time.perf_counter() - t0
+            steps.append(info["iterations"])
+            lps.append(info["lp_solves"])
+    finally:
+        for (owner, attr), fn in originals.items():
+            setattr(owner, attr, fn)
+    shares = ", ".join(f"{name} {100 * t / total:.0f} %" for name, t in spent.items())
+    rest = 100 * (1 - sum(spent.values()) / total)
+    print(f"min_time_spline per plan (median): {np.median(steps):.0f} steps, "
+          f"{np.median(lps):.0f} LPs; time (second pass with timers, "
+          f"{1e3 * total / len(sets):.0f} ms per plan): {shares}, rest {rest:.0f} %")
 
 
 def main() -> None:
@@ -367,6 +422,8 @@ def main() -> None:
                     help="also plan within the limits (min_time_spline vs TOPP-RA, Drake)")
     ap.add_argument("--only-min-time", action="store_true",
                     help="only the planning-within-limits comparison")
+    ap.add_argument("--tolerance", type=float, default=None,
+                    help="min_time_spline's tolerance (default: the library's)")
     args = ap.parse_args()
     import toppra as ta
 
@@ -381,7 +438,8 @@ def main() -> None:
             with_drake = False
             print("pydrake is not importable: Drake's KinematicTrajectoryOptimization skipped")
         for n in (5, 10):
-            run_min_time(n, trials, args.seed + n, with_drake)
+            run_min_time(n, trials, args.seed + n, with_drake,
+                         {} if args.tolerance is None else {"tolerance": args.tolerance})
         if args.only_min_time:
             return
     print("columns: ratio = duration ours / TOPP-RA (chord path): median, 90th percentile, "
