@@ -30,9 +30,9 @@ A via point on (within the margin of) a bound of the joint range can only be tou
 its velocity (and jerk) stay 0 and its acceleration points inward, and the range the
 search keeps positions in is widened there by the knot's own rounding.
 
-Measured (``python benchmarks/bench_limits.py --only-min-time``; docs/limits.md): per
-step two LPs (about 1.5 / 4 ms of HiGHS at 5 / 10 via points), the assembly of their
-rows (about 3 ms each, numpy) and 3-4 evaluations of the extremes (about 1 ms each).
+Measured (``python benchmarks/bench_limits.py --only-min-time``, its breakdown line;
+docs/limits.md): about 10 steps of two LPs each; the LPs take 40-50 % of the time, the
+assembly of their rows and the extremes about 20 % each.
 """
 
 from __future__ import annotations

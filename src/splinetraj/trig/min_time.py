@@ -107,8 +107,8 @@ def min_time_spline(
         ``times[0]``). Default: per interval the slowest joint's rest-to-rest time.
     tolerance : float
         Stop when a step shortens the motion by less than this fraction (twice in a
-        row). In (0, 0.1). Default 5e-3 (measured on the benchmark sets: 1e-3 gives
-        0.5-1 % shorter motions in about twice the planning time).
+        row). In (0, 0.1). Default 5e-3 (on the benchmark sets, docs/limits.md: 1e-3
+        gives motions about 1-2 % shorter in about 1.8x the planning time).
     max_iterations : int
         Largest number of LP steps of the search (>= 1).
     unit, joint_names : optional
