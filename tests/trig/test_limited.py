@@ -444,8 +444,7 @@ def test_trig_spline_within_a_range_plans_on_any_intervals(data):
     h = np.array(data.draw(st.lists(st.floats(0.25, 1.0), min_size=n, max_size=n), label="h"))
     h[data.draw(st.integers(0, n - 1), label="long")] *= data.draw(st.floats(1.0, 12.0))
     t = np.concatenate([[0.0], np.cumsum(h)])
-    # via points inside the range (not on it: next to a via point on the bound the
-    # 1e-9 margin of the QP's rows cannot hold; docs/limits.md)
+    # via points inside the range (on a bound: test_via_points_on_a_bound_...)
     q = np.array(data.draw(st.lists(st.lists(st.floats(-0.999, 0.999), min_size=2, max_size=2),
                                     min_size=n + 1, max_size=n + 1), label="q"))
     lim = Limits(min_position=[-1.0, -1.0], max_position=[1.0, 1.0])
@@ -456,6 +455,51 @@ def test_trig_spline_within_a_range_plans_on_any_intervals(data):
     assert theta.max() <= np.pi * (1.0 + 1e-12)
     if (np.pi * n / (m * t[-1])) * h.max() <= np.pi:  # eq (7) already fine: unchanged
         assert traj.info["time_scale"] == pytest.approx(np.pi * n / (m * t[-1]), rel=1e-15)
+
+
+def test_a_creeping_extreme_is_settled_by_the_blend_to_the_anchor():
+    # found by hypothesis: the 8 s segment's peak creeps past the range bound by ~1e-9
+    # from round to round until DAQP calls the QP infeasible; the blend towards rest at
+    # every knot (inside the range) by the least fraction that passes returns a plan
+    h = np.array([0.5, 0.25, 8.0, 1.0])
+    t = np.concatenate([[0.0], np.cumsum(h)])
+    q = np.zeros((5, 2))
+    q[:, 1] = [0.0, 0.0, 0.5, 0.5, 0.0]
+    lim = Limits(min_position=[-1.0, -1.0], max_position=[1.0, 1.0])
+    traj = trig_spline(t, q, order=3, limits=lim)
+    plan = traj.info["limits_plan"]
+    assert plan["constrained"] and [j for j, _ in plan["blended"]] == [1]
+    lam = plan["blended"][0][1]
+    assert 0.0 < lam <= 1e-6  # a rounding repair, not a different plan
+    assert check_limits(traj, lim).ok and sampled_inside(traj, lim)
+    np.testing.assert_allclose(traj.knot_positions, q, atol=1e-12)
+    # the blend costs next to nothing: the unconstrained optimum is only 4 % beyond
+    # the bound, and rest at every knot costs more than the plan by far
+    free = trig_spline(t, q, order=3)
+    rest = trig_spline(t, q, order=3, derivatives=np.zeros((5, 2, 2)))
+    assert free.info["cost"][1] < traj.info["cost"][1] < rest.info["cost"][1]
+    assert traj.info["cost"][0] == free.info["cost"][0]  # joint 0 untouched (all zero)
+
+
+@pytest.mark.parametrize("m", [3, 4, 5, 6])
+def test_via_points_on_a_bound_hold_their_velocity_at_zero(m):
+    t = [0.0, 1.0, 2.0, 3.0, 4.0]
+    q = np.array([[0.0, 0.3], [1.0, -1.0], [0.2, 0.4], [-1.0, 1.0], [0.0, 0.0]])
+    lim = Limits(min_position=[-1.0, -1.0], max_position=[1.0, 1.0])
+    traj = trig_spline(t, q, order=m, limits=lim)
+    assert traj.info["limits_plan"]["constrained"]
+    assert check_limits(traj, lim).ok and sampled_inside(traj, lim)
+    kd = traj.info["knot_derivatives"]
+    np.testing.assert_array_equal(kd[[1, 3], 1, :], 0.0)  # on the bound: at rest there
+    # the same as the QP with those velocities pinned by the caller: nothing is lost
+    mask = np.zeros((5, m, 2), dtype=bool)
+    mask[0] = mask[-1] = True
+    mask[[1, 3], 1, :] = True
+    pinned, _ = min_jerk_derivatives(t, q, m, fixed=(mask, np.zeros((5, m, 2))), limits=lim)
+    np.testing.assert_allclose(kd, pinned, rtol=1e-9, atol=1e-9)
+    # and it is better than rest at every knot
+    rest = trig_spline(t, q, order=m, derivatives=np.zeros((5, m - 1, 2)))
+    assert np.all(traj.info["cost"] < rest.info["cost"])
 
 
 def test_range_refusal_names_the_long_segment_and_the_time_scale():

@@ -31,12 +31,23 @@ times infeasible. Then a phase-1 LP (HiGHS through :func:`scipy.optimize.linprog
 smallest uniform excess of the limits that the joint can reach) names the joint, the
 quantity, the segment and the time of the binding constraint, in an
 :class:`~splinetraj.exceptions.InfeasibleLimitsError`.
+
+Rounding: where an extreme creeps between rounds (e.g. a long segment's flat peak at
+the range bound), the rows added at its successive times become nearly parallel and
+the QP can stall or be declared infeasible at a point that misses the limit by ~1e-9.
+Then, if the *anchor* (every free derivative zero: at rest at each knot, monotone
+segments inside the range) passes the exact check for that joint, the joint's last QP
+point is moved towards the anchor by the smallest fraction ``lambda`` of a geometric
+ladder (``_BLEND``) that passes it: the constraint set is convex, so the blend is
+within the limits, and its cost exceeds the QP's by ``O(lambda)`` (typically
+``lambda`` = 1e-8). The report's ``'blended'`` lists ``(joint, lambda)``; a joint
+whose anchor fails too is refused as above.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, NoReturn
 
 import numpy as np
@@ -69,6 +80,9 @@ _MAX_ROUNDS = 30
 
 #: Rounds of constraint generation on the samples within one check round.
 _MAX_SAMPLE_ROUNDS = 20
+
+#: Fractions tried, in order, to move a stalled joint's QP point towards the anchor.
+_BLEND = (1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 0.1, 0.5, 1.0)
 
 
 @dataclass(frozen=True, eq=False)
@@ -240,6 +254,7 @@ class _Joint:
     keys: set[tuple[int, int, float]] = field(default_factory=set)
     x: FloatArray | None = None
     dirty: bool = True
+    blend: float | None = None  # set once the joint is settled by `_blend_to_anchor`
 
     def add(self, key: tuple[int, int, float]) -> None:
         if key not in self.keys:
@@ -310,6 +325,12 @@ def _solve_qp(h: FloatArray, g: FloatArray, a: FloatArray, lo: FloatArray, hi: F
 
     if a.shape[0] == 0:
         return np.asarray(np.linalg.solve(h, -g), dtype=np.float64)
+    # rows of unit norm: next to a knot on a bound a row's coefficients can be 1e-5
+    # of its neighbours' while its margin is 1e-9, which DAQP's absolute primal
+    # tolerance then reads as infeasible (the same constraints, better scaled)
+    norm = np.linalg.norm(a, axis=1)
+    norm[norm == 0.0] = 1.0
+    a, lo, hi = a / norm[:, None], lo / norm, hi / norm
     lo = np.where(np.isfinite(lo), lo, -1e30)
     hi = np.where(np.isfinite(hi), hi, 1e30)
     x, _, flag, _ = daqp.solve(
@@ -369,9 +390,18 @@ def solve_within_limits(ft: FixedTimes, lim: Limits, start: FloatArray | None = 
         None if start is None else np.asarray(start[:, :, jp.j]).reshape(-1) * units
         for jp in joints
     ]
-    kd = np.array(ft.values, dtype=np.float64)
+
+    def settle(jp: _Joint) -> bool:
+        lam = _blend_to_anchor(ft, lim, jp, joints, units)
+        if lam is not None:
+            jp.blend = lam
+            jp.dirty = False
+        return lam is not None
+
     for _ in range(_MAX_ROUNDS):
         for jp, sd in zip(joints, seed, strict=True):
+            if jp.blend is not None:
+                continue
             # constraint generation on the samples
             x_cur = jp.x if jp.x is not None else (sd[jp.free] if sd is not None else None)
             for _ in range(_MAX_SAMPLE_ROUNDS):
@@ -390,30 +420,78 @@ def solve_within_limits(ft: FixedTimes, lim: Limits, start: FloatArray | None = 
                 qp_solves += 1
                 x_new = _solve_qp(jp.H, jp.g, a, lo_v, hi_v)
                 if x_new is None:
+                    if settle(jp):
+                        break
                     _raise_infeasible(ft, jp, limits, lim.joint_label(jp.j))
                 jp.x = x_cur = x_new
                 jp.dirty = False
-        for jp in joints:
-            full_x = jp.known.copy()
-            full_x[jp.free] = jp.x
-            kd[:, :, jp.j] = (full_x / units).reshape(-1, mo)
-        kd[ft.mask] = ft.values[ft.mask]
-        block = per_segment_block(ft.theta, ft.scale, kd, ft.order)
-        report = check_limits(trajectory_of(ft, block), lim)
+        kd, block, report = _checked(ft, lim, joints, units)
         checks += 1
         if report.ok:
             out = {
                 "solver": SOLVER, "check_rounds": checks, "qp_solves": qp_solves,
                 "constraints": [len(jp.rows) for jp in joints],
+                "blended": [(jp.j, jp.blend) for jp in joints if jp.blend is not None],
             }
             if keep_rows:
                 out["working_sets"] = [list(jp.rows) for jp in joints]
             return kd, block, out
         _add_extremes(ft, joints, report)
+    failing = [jp for jp in joints if _joint_ratio(report, jp.j) > 1.0]
+    if all(settle(jp) for jp in failing):  # the rounds ran out within rounding
+        kd, block, report = _checked(ft, lim, joints, units)
+        if report.ok:
+            return kd, block, {
+                "solver": SOLVER, "check_rounds": checks + 1, "qp_solves": qp_solves,
+                "constraints": [len(jp.rows) for jp in joints],
+                "blended": [(jp.j, jp.blend) for jp in joints if jp.blend is not None],
+            }
     raise InfeasibleLimitsError(  # pragma: no cover - not reached in the tests
         f"the limits could not be met exactly after {_MAX_ROUNDS} rounds of the exact check "
         f"(largest ratio {report.max_ratio():.12g})"
     )
+
+
+def _knot_data(ft: FixedTimes, joints: list[_Joint], units: FloatArray) -> FloatArray:
+    """Knot data (n+1, mo, nj) in real-time units from every joint's current point."""
+    kd = np.array(ft.values, dtype=np.float64)
+    for jp in joints:
+        full_x = jp.known.copy()
+        if jp.x is not None:
+            full_x[jp.free] = jp.x
+        kd[:, :, jp.j] = (full_x / units).reshape(-1, ft.cost_order)
+    kd[ft.mask] = ft.values[ft.mask]
+    return kd
+
+
+def _checked(ft: FixedTimes, lim: Limits, joints: list[_Joint], units: FloatArray
+             ) -> tuple[FloatArray, TrigonometricBlock, Any]:
+    """The knot data of the joints' points, their segments and ``check_limits``."""
+    kd = _knot_data(ft, joints, units)
+    block = per_segment_block(ft.theta, ft.scale, kd, ft.order)
+    return kd, block, check_limits(trajectory_of(ft, block), lim)
+
+
+def _joint_ratio(report: Any, j: int) -> float:
+    """The largest ratio to its limit of any checked quantity of joint `j`."""
+    return max((float(np.max(r[:, j])) for r in report.ratios.values()), default=0.0)
+
+
+def _blend_to_anchor(ft: FixedTimes, lim: Limits, jp: _Joint, joints: list[_Joint],
+                     units: FloatArray) -> float | None:
+    """Move joint `jp`'s point ``x`` (its last QP point; before any, the unconstrained
+    optimum) to ``(1 - lambda) x`` (the anchor: free data zero) for the first `_BLEND`
+    fraction whose exact check passes for that joint; return it (``jp.x`` updated), or
+    None (``jp.x`` unchanged) if even the anchor fails."""
+    before = jp.x
+    x: FloatArray = (before if before is not None
+                     else np.asarray(np.linalg.solve(jp.H, -jp.g), dtype=np.float64))
+    for lam in _BLEND:
+        jp.x = (1.0 - lam) * x
+        if _joint_ratio(_checked(ft, lim, joints, units)[2], jp.j) <= 1.0:
+            return lam
+    jp.x = before
+    return None
 
 
 def _add_extremes(ft: FixedTimes, joints: list[_Joint], report: Any) -> None:
@@ -550,5 +628,24 @@ def plan_trig(t: FloatArray, q: FloatArray, mo: int, p: int, mode: str,
                                  info={}, scalar_joint=False)
     if check_limits(closed, lim).ok:
         return kd_closed, block, {"constrained": False, "solver": SOLVER}
-    kd, built, report = solve_within_limits(ft, lim, start=kd_closed)
+    kd, built, report = solve_within_limits(_held_on_bounds(ft, lim), lim, start=kd_closed)
     return kd, built, {"constrained": True, **report}
+
+
+def _held_on_bounds(ft: FixedTimes, lim: Limits) -> FixedTimes:
+    """`ft` with the velocity pinned to 0 at every interior via point that lies on a
+    bound of its joint's range: the path must not cross the bound on either side of
+    the knot, so its (continuous) velocity there is 0 in every feasible plan; pinning
+    it loses nothing and spares the QP rows that cannot hold their margin there."""
+    nj = ft.n_joints
+    hi, lo = lim.upper("position", nj), lim.lower("position", nj)
+    if hi is None or lo is None or ft.cost_order < 2:
+        return ft
+    q = ft.values[1:-1, 0]
+    on = ((q >= hi) | (q <= lo)) & ~ft.mask[1:-1, 1]
+    if not on.any():
+        return ft
+    mask, values = ft.mask.copy(), ft.values.copy()
+    mask[1:-1, 1] |= on
+    values[1:-1, 1][on] = 0.0
+    return replace(ft, mask=mask, values=values, _cache={})
