@@ -288,6 +288,32 @@ def all_finite(x):  # pragma: no cover - compiled
     return True
 
 
+@kernel("f8(f8[:, :, ::1], i8[::1], f8[::1])")
+def rows_scale(c, rows, lengths):  # pragma: no cover - compiled
+    """``max |c[rows]| * max(1, max lengths)**(c.shape[1] - 1)``, the product of floats
+    (inf when it overflows), NaN when an entry of either is NaN: the size that
+    ``PolynomialBlock.proves_finite`` bounds (one pass, no numpy temporaries)."""
+    top = 0.0
+    for k in range(rows.shape[0]):
+        i = rows[k]
+        for d in range(c.shape[1]):
+            for j in range(c.shape[2]):
+                a = abs(c[i, d, j])
+                if not a <= top:
+                    if a != a:
+                        return a
+                    top = a
+    h = 1.0
+    for k in range(lengths.shape[0]):
+        if not lengths[k] <= h:
+            if lengths[k] != lengths[k]:
+                return lengths[k]
+            h = lengths[k]
+    for _ in range(c.shape[1] - 1):
+        top *= h
+    return top
+
+
 @helper
 def _nb_spd_solve(a, b):  # pragma: no cover - compiled
     """Solve ``a x = b`` in place (x into `b`) for a small symmetric positive definite

@@ -467,16 +467,8 @@ def check_segments_finite(
     `source` names the cause in the message; `label(j)` names joint ``j``; `segments`
     and `breaks` give the segments' indices and times in the trajectory.
     """
-    if isinstance(block, PolynomialBlock) and lengths.size:
-        # |derivative r <= 3| <= (deg + 1) max|c| deg**3 max(h, 1)**deg: finite when small
-        # (over all of the block's rows when `rows` are as many: a bound all the same)
-        c = block.coefficients
-        c = c if rows is None or rows.size == c.shape[0] else c[rows]
-        deg = max(c.shape[1] - 1, 1)
-        h = max(float(lengths.max()), 1.0)
-        # Python floats: products overflow to inf, not to an exception (h**deg might)
-        if h < 1e30 and max(float(c.max()), -float(c.min())) * (deg + 1) * deg**3 * h**deg < 1e300:
-            return  # False for NaN and inf
+    if block.proves_finite(rows, lengths):  # a bound from the coefficients (the blocks')
+        return
     idx = np.arange(lengths.size, dtype=np.intp) if rows is None else rows
     two = np.repeat(idx, 2)
     x = np.zeros(two.size)

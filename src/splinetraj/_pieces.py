@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import bisect
 from collections.abc import Sequence
+from functools import lru_cache
 from itertools import accumulate
 from typing import Any, cast
 
@@ -565,3 +566,21 @@ def _window_tables(n: int, start_via: bool) -> tuple[IntArray, IntArray, NDArray
             [0] + np.cumsum(via).tolist(),
         )  # benign race: equal tables
     return got
+
+
+def single_tables(n_seg: int, via: NDArray[np.bool_] | None
+                  ) -> tuple[IntArray, IntArray, NDArray[np.bool_]]:
+    """Read-only tables of one block holding `n_seg` segments in order: block 0, rows
+    ``0..n_seg-1`` and the via flags (`via` flagged read-only, or all True); shared
+    between trajectories up to 4096 segments (read-only: sharing is safe)."""
+    zeros, index, ones = _single_tables(n_seg) if n_seg <= 4096 else _make_single(n_seg)
+    return zeros, index, ones if via is None else readonly(via)
+
+
+def _make_single(n_seg: int) -> tuple[IntArray, IntArray, NDArray[np.bool_]]:
+    return (readonly(np.zeros(n_seg, dtype=np.intp)),
+            readonly(np.arange(n_seg, dtype=np.intp)),
+            readonly(np.ones(n_seg + 1, dtype=bool)))
+
+
+_single_tables = lru_cache(maxsize=32)(_make_single)

@@ -13,12 +13,13 @@ from __future__ import annotations
 import contextlib
 import re
 import reprlib
-from collections.abc import Iterable, Iterator, Mapping
-from typing import Any
+from collections.abc import Iterable, Mapping
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._frozen import MAX_INFO_DEPTH, FrozenDict, FrozenList, frozen  # noqa: F401 (pickles)
 from .exceptions import FileFormatError, IllConditionedError, InputError, TimeDomainError, UnitError
 from .units import UNITS
 
@@ -175,86 +176,36 @@ def as_joint_names(value: Any, n_joints: int, name: str = "joint_names") -> tupl
     return names
 
 
-#: Deepest nesting of lists and mappings accepted in ``Trajectory.info``.
-MAX_INFO_DEPTH = 32
+class _OverflowGuard:
+    """`overflow_guard`'s context (a class: cheaper to enter than a generator's)."""
+
+    __slots__ = ("_what", "_state")
+
+    def __init__(self, what: str) -> None:
+        self._what = what
+        self._state = np.errstate(over="ignore", invalid="ignore", divide="ignore",
+                                  under="ignore")
+
+    def __enter__(self) -> None:
+        self._state.__enter__()
+
+    def __exit__(self, kind: Any, exc: Any, tb: Any) -> None:
+        self._state.__exit__(kind, exc, tb)
+        if kind is not None and issubclass(kind, (OverflowError, ZeroDivisionError,
+                                                  FloatingPointError)):
+            raise IllConditionedError(
+                f"{self._what} overflow double precision ({exc}); rescale `times` or "
+                "`positions`"
+            ) from None
 
 
-class FrozenDict(dict):  # type: ignore[type-arg]
-    """A dict that refuses changes (``json.dumps`` and ``==`` with dicts still work)."""
-
-    def _refuse(self, *args: Any, **kwargs: Any) -> None:
-        raise TypeError("this mapping is read-only (part of an immutable trajectory)")
-
-    __setitem__ = __delitem__ = __ior__ = _refuse  # type: ignore[assignment]
-    clear = pop = popitem = setdefault = update = _refuse  # type: ignore[assignment]
-
-    def __reduce__(self) -> tuple[Any, ...]:
-        return (FrozenDict, (dict(self),))
-
-
-class FrozenList(list):  # type: ignore[type-arg]
-    """A list that refuses changes (``==`` with lists and ``json.dumps`` still work)."""
-
-    def _refuse(self, *args: Any, **kwargs: Any) -> None:
-        raise TypeError("this list is read-only (part of an immutable trajectory)")
-
-    __setitem__ = __delitem__ = __iadd__ = __imul__ = _refuse  # type: ignore[assignment]
-    append = clear = extend = insert = pop = remove = reverse = sort = _refuse  # type: ignore
-
-    def __reduce__(self) -> tuple[Any, ...]:
-        return (FrozenList, (list(self),))
-
-
-_ATOMS = frozenset({str, float, int, bool, type(None)})
-
-
-def frozen(value: Any, name: str = "info", depth: int = 0, _path: tuple[str, ...] = ()) -> Any:
-    """A deeply immutable copy of plain data: mappings become :class:`FrozenDict`,
-    lists :class:`FrozenList` (tuples stay tuples, sets become frozensets); writable
-    arrays are copied and flagged read-only. Already frozen containers are reused.
-
-    Every producer's result passes here, so the common leaves (str, float, int, bool,
-    None) return at once and the path that names a too-deep value (``name['key'][0]``)
-    is built only for the error."""
-    if value.__class__ in _ATOMS or isinstance(value, (FrozenDict, FrozenList)):
-        return value  # a leaf, or built by this function: frozen all the way down
-    if depth > MAX_INFO_DEPTH:
-        where = name + "".join(f"[{p}]" for p in _path)
-        raise InputError(f"`{where}` is nested deeper than {MAX_INFO_DEPTH} levels")
-    if isinstance(value, np.ndarray):
-        if value.flags.writeable:
-            value = value.copy()
-            value.setflags(write=False)
-        return value
-    d = depth + 1
-    if isinstance(value, Mapping):
-        return FrozenDict({
-            k: v if v.__class__ in _ATOMS else frozen(v, name, d, (*_path, repr(k)))
-            for k, v in value.items()
-        })
-    if isinstance(value, (list, tuple)):
-        items = [v if v.__class__ in _ATOMS else frozen(v, name, d, (*_path, str(i)))
-                 for i, v in enumerate(value)]
-        return FrozenList(items) if isinstance(value, list) else tuple(items)
-    if isinstance(value, (set, frozenset)):
-        return frozenset(value)
-    return value
-
-
-@contextlib.contextmanager
-def overflow_guard(what: str = "the knot data") -> Iterator[None]:
+def overflow_guard(what: str = "the knot data") -> contextlib.AbstractContextManager[None]:
     """For a producer's arithmetic on validated input: numpy's floating-point warnings
     are silenced and Python's overflow errors become :class:`IllConditionedError`,
     because the producer then checks its result (``Trajectory._require_finite``:
     position..jerk finite on every segment), which is where an overflow that matters
     shows (e.g. intervals of 1e-103 s, whose derivatives exceed 1e308)."""
-    try:
-        with np.errstate(over="ignore", invalid="ignore", divide="ignore", under="ignore"):
-            yield
-    except (OverflowError, ZeroDivisionError, FloatingPointError) as exc:
-        raise IllConditionedError(
-            f"{what} overflow double precision ({exc}); rescale `times` or `positions`"
-        ) from None
+    return _OverflowGuard(what)
 
 
 def check_finite(arr: NDArray[np.float64], name: str) -> None:
@@ -330,6 +281,10 @@ def as_knots(
 
 def as_boundary(value: ArrayLike, n_joints: int, name: str) -> NDArray[np.float64]:
     """Validate a boundary value (scalar, or one per joint) -> shape (n_joints,)."""
+    if type(value) in _FAST_SCALARS and -1e300 < cast(float, value) < 1e300:  # finite
+        out = np.empty(n_joints)
+        out.fill(cast(float, value))
+        return out
     v = as_float_array(value, name)
     if v.ndim == 0:
         v = np.full(n_joints, float(v))
@@ -340,6 +295,11 @@ def as_boundary(value: ArrayLike, n_joints: int, name: str) -> NDArray[np.float6
         )
     check_finite(v, name)
     return v.astype(np.float64, copy=True)
+
+
+#: Scalar types whose finite values `as_boundary` takes without numpy's conversion
+#: (bool is not among them: it is refused).
+_FAST_SCALARS = frozenset({float, int, np.float64})
 
 
 def as_choice(value: Any, name: str, choices: Iterable[str]) -> str:

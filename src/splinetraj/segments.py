@@ -138,6 +138,13 @@ class SegmentBlock(ABC):
         has none (limit checks then estimate one from samples)."""
         return None
 
+    def proves_finite(self, rows: IntArray | None, lengths: FloatArray) -> bool:
+        """Optional: True when a bound from the coefficients alone proves that
+        position..jerk of the segments `rows` (all when None; local lengths `lengths`,
+        seconds) evaluate to finite numbers everywhere on them; False when the bound is
+        inconclusive (the caller then evaluates them: ``check_segments_finite``)."""
+        return False
+
     def extremes(
         self, rows: IntArray, lengths: FloatArray, derivatives: Sequence[int], *,
         times: bool = True,
@@ -269,6 +276,18 @@ class PolynomialBlock(SegmentBlock):
             np.ascontiguousarray(x, dtype=np.float64), out,
         )
         return list(out)
+
+    def proves_finite(self, rows: IntArray | None, lengths: FloatArray) -> bool:
+        """For ``r <= 3`` and ``0 <= x <= h``: ``|p^(r)(x)| <= sum_k k**r |c_k| x**(k-r)
+        <= (deg + 1) deg**3 max|c| max(h, 1)**deg``; below 1e300 (eight decades under
+        overflow, far more than the rounding of Horner's rule and of this test) every
+        value is finite (`_kernels.rows_scale` gives ``max|c| max(h, 1)**deg``)."""
+        if lengths.size == 0 or self._c.size == 0:
+            return False
+        rows = np.arange(lengths.size, dtype=np.intp) if rows is None else rows
+        deg = max(self._c.shape[1] - 1, 1)
+        # a Python float: NaN and inf fail the comparison
+        return float(_kernels.rows_scale(self._c, rows, lengths)) * (deg + 1) * deg**3 < 1e300
 
     def _differentiated(self, r: int) -> FloatArray:
         """Coefficients of derivative `r`, (n_segments, degree+1-r, n_joints), cached."""

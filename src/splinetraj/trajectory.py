@@ -24,7 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _kernels
 from ._outputs import Samples, TrajectoryOutputs, check_segments_finite
-from ._pieces import Flat, Pieces, flatten, knot_window, splice_end
+from ._pieces import Flat, Pieces, flatten, knot_window, single_tables, splice_end
 from ._pieces import splice as splice_pieces
 from ._validation import (
     as_choice,
@@ -193,9 +193,7 @@ class Trajectory(TrajectoryOutputs):
         self._set(
             readonly(breaks),
             (block,),
-            readonly(np.zeros(n_seg, dtype=np.intp)),
-            readonly(np.arange(n_seg, dtype=np.intp)),
-            readonly(np.ones(n_seg + 1, dtype=bool) if via is None else via),
+            *single_tables(n_seg, via),
             method,
             info,
             scalar_joint,

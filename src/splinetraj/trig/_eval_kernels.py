@@ -144,6 +144,93 @@ def overshoot_ratio(stack, s, par, back, t, q, k, where):  # pragma: no cover - 
     return worst
 
 
+@kernel("f8(f8[:, :, ::1], f8[:, ::1], b1[::1], f8[::1], f8[::1], i8[::1], f8[::1], f8)")
+def front_scale(c, par, back, s, theta, rows, lengths, k):  # pragma: no cover - compiled
+    """``max |c[rows]| * max(1, k max rate)**3`` over the segments `rows` of local
+    `lengths` (``rate = par[3]``), the product of floats (inf when it overflows); inf
+    if one of them is a back segment or longer than ``(1 + 1e-9) theta / s``, NaN for
+    NaN coefficients: what ``TrigonometricBlock.proves_finite`` bounds (one pass)."""
+    top = 0.0
+    g = 1.0
+    for r in range(rows.shape[0]):
+        i = rows[r]
+        if back[i] or not s[i] * lengths[r] <= theta[i] * (1.0 + 1e-9):
+            return np.inf
+        g = max(g, k * par[3, i])
+        for d in range(c.shape[1]):
+            for j in range(c.shape[2]):
+                a = abs(c[i, d, j])
+                if not a <= top:
+                    if a != a:
+                        return a
+                    top = a
+    return top * g * g * g
+
+
+@kernel("f8(f8[:, :, ::1], b1[::1], f8[:, ::1], f8[::1])")
+def overshoot_bounds(c, back, q, out):  # pragma: no cover - compiled
+    """``out[i]``: an upper bound of `overshoot_ratio`'s ratio on segment i at any samples,
+    from the (E, O) coefficients `c` alone (``TrigonometricBlock.overshoot_bound`` has
+    the proof); inf on back segments and for spans under 1e-290, NaN for NaN data.
+    Returns the largest."""
+    return _overshoot_bounds_impl(c, back, q, out, c.shape[1] // 2)
+
+
+@kernel("f8(f8[:, :, ::1], b1[::1], f8[:, ::1], f8[::1])")
+def overshoot_bounds_m4(c, back, q, out):  # pragma: no cover - compiled
+    """`overshoot_bounds` for ``M = 4`` (a constant: the loops unrolled)."""
+    return _overshoot_bounds_impl(c, back, q, out, 4)
+
+
+@inline
+def _overshoot_bounds_impl(c, back, q, out, big_m):  # pragma: no cover - compiled
+    nj = c.shape[2]
+    inv_span = np.empty(nj)
+    for j in range(nj):
+        lo = q[0, j]
+        hi = q[0, j]
+        for i in range(1, q.shape[0]):
+            lo = min(lo, q[i, j])
+            hi = max(hi, q[i, j])
+        span = hi - lo  # as `overshoot_ratio` computes it; 0: skipped by both
+        inv_span[j] = 0.0 if span == 0.0 else (1.0 + 1e-12) / span if span > 1e-290 else np.inf
+    slack = 4.0**big_m * 1e-12
+    w = np.empty(2 * big_m)
+    top = 0.0
+    for i in range(c.shape[0]):
+        worst = np.inf if back[i] else 0.0
+        for j in range(nj):
+            if inv_span[j] == 0.0 or not worst < np.inf:
+                continue
+            a = q[i, j]
+            b = q[i + 1, j]
+            size = abs(a) + abs(b)
+            for k in range(2 * big_m):
+                w[k] = c[i, k, j]
+                size += abs(w[k])
+            # E(1 + x) and O(1 + x) by Taylor shifts (additions only); x = -(1 - z)
+            for step in range(big_m - 1):
+                for k in range(big_m - 2, step - 1, -1):
+                    w[k] += w[k + 1]
+                    w[big_m + k] += w[big_m + k + 1]
+            odd = 0.0
+            for k in range(big_m):
+                odd += abs(w[big_m + k])
+            up = w[0] + odd
+            down = w[0] - odd
+            for k in range(1, big_m):
+                e = -w[k] if k % 2 else w[k]
+                up += max(e, 0.0)
+                down += min(e, 0.0)
+            ratio = (max(up - max(a, b), min(a, b) - down) + slack * size) * inv_span[j]
+            if ratio > worst or ratio != ratio:
+                worst = ratio
+        out[i] = worst
+        if worst > top or worst != worst:
+            top = worst
+    return top
+
+
 @kernel(
     "void(f8[:, :, :, ::1], f8[::1], f8[:, ::1], b1[::1], i8[::1], f8[::1], i8[::1], "
     "f8[:, :, ::1])"

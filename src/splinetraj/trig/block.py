@@ -65,6 +65,9 @@ from ._eval_kernels import (
     _nb_evaluate_times,
     _nb_state,
     _nb_state_at,
+    front_scale,
+    overshoot_bounds,
+    overshoot_bounds_m4,
     overshoot_ratio,
 )
 from ._gram_kernels import _nb_cost, _nb_grams
@@ -368,6 +371,27 @@ class TrigonometricBlock(SegmentBlock):
                                 np.ascontiguousarray(knots, dtype=np.float64), int(samples), where)
         return float(ratio), int(where[0]), int(where[1])
 
+    def overshoot_bound(self, knots: FloatArray) -> tuple[float, FloatArray]:
+        """``(largest, per segment)``: upper bounds of :meth:`overshoot_ratio`'s ratio on
+        each segment, whatever its samples, from the coefficients alone (inf on back
+        segments, NaN for NaN coefficients); one pass, no derivative stack.
+
+        In ``w = 1 - z in [0, 1]`` (front segments) the parts are ``E = sum_k e_k w**k``
+        and ``O = sum_k o_k w**k`` (``e_k = (-1)**k sum_{j>=k} C(j, k) E_j``, same for O);
+        ``e_0 +- o_0`` are the segment's end values (``w = 0``, ``S = +-1``) and
+        ``|S| <= 1``, so ``y <= e_0 + |o_0| + sum_{k>=1} max(e_k, 0) + sum_{k>=1} |o_k|``
+        and ``y >= e_0 - |o_0| + sum_{k>=1} min(e_k, 0) - sum_{k>=1} |o_k|``. The shift
+        and these sums round by less than ``M 2**M eps sum|c|``, the check's evaluation
+        (computed ``0 <= z, |S| <= 1 + 4 eps``) by less than ``(2M + 4) eps sum|c|``:
+        ``4**M 1e-12 (sum|c| + |knots|)`` is added for both, and the ratio to the span
+        is raised by 1e-12 for its own rounding, so a bound ``<= r`` proves that the
+        check's computed ratio is ``<= r`` too.
+        """
+        out = np.empty(self.n_segments)
+        kernel = overshoot_bounds_m4 if self._big_m == 4 else overshoot_bounds
+        top = kernel(self._c, self._back, np.ascontiguousarray(knots, dtype=np.float64), out)
+        return float(top), out
+
     def derivative_bound(self, rows: IntArray, derivative: int) -> FloatArray:
         """Upper bound of ``|derivative|`` over each segment `rows`, (len(rows), nj).
 
@@ -386,6 +410,31 @@ class TrigonometricBlock(SegmentBlock):
         even = (np.abs(c[:, : big_m + 1]) * powers[:, :, None]).sum(axis=1)
         odd = (np.abs(c[:, big_m + 1 :]) * powers[:, :big_m, None]).sum(axis=1)
         return (even + s_max[:, None] * odd) * (1.0 + 1e-12)
+
+    def proves_finite(self, rows: IntArray | None, lengths: FloatArray) -> bool:
+        """True when position..jerk of front segments no longer than their own
+        ``theta / s`` are provably finite (False: unknown).
+
+        There (``theta <= pi``) ``0 <= z <= 1`` and ``|S| <= 1``, so
+        ``N = sum_k |E_k| + sum_k |O_k|`` bounds ``|E(z) + S O(z)|``. One ``D`` step
+        (`_nb_derivative_sets`: odd part ``A (k+1) E_{k+1}``, even part
+        ``B [(2k+1) O_k - 2c k O_{k-1}]``) multiplies ``N`` by at most
+        ``max(A M, B (2M - 1 + 2 c M)) <= (pi/2) (3M - 1) = K`` (``A <= 2``,
+        ``B <= pi/2``, ``c <= 1/2`` for ``theta <= pi``; 1 % added for their rounding),
+        and a real-time derivative is ``rate = 2 s / theta`` times one: derivative
+        ``r <= 3`` is at most ``(2M + 1) max|coefficient| max(1, rate K)**3``
+        (`front_scale`). Below 1e300 (eight decades under overflow, far more than the
+        relative rounding, ~1e-13, of the stack and of Horner's rule with the computed
+        ``z, |S| <= 1 + 4 eps``; lengths up to ``(1 + 1e-9) theta / s`` add as little)
+        every value is finite. Any back segment or longer segment: False.
+        """
+        if lengths.size == 0 or self._c.size == 0:
+            return False
+        rows = np.arange(lengths.size, dtype=np.intp) if rows is None else rows
+        k = 1.01 * 0.5 * math.pi * (3 * self._big_m - 1)
+        size = front_scale(self._c, self._par, self._back, self._s, self._theta, rows,
+                           lengths, k)
+        return float(size) * (2 * self._big_m + 1) < 1e300  # NaN and inf: False
 
     def state(
         self, seg: int, x: float, max_derivative: int, out: FloatArray | None = None

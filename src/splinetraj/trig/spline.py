@@ -99,6 +99,8 @@ def _warn_overshoot(t: FloatArray, q: FloatArray, block: TrigonometricBlock, mod
     the block of the other `optimize_with` for the message (only when warning)."""
     if getattr(_REPLANNING, "active", False):  # the other choice, for a message: no check
         return
+    if block.overshoot_bound(q)[0] <= OVERSHOOT_WARNING_RATIO:  # no sample can exceed it
+        return
     ratio, i, j = block.overshoot_ratio(t, q, _OVERSHOOT_SAMPLES)
     if ratio <= OVERSHOOT_WARNING_RATIO:
         return
