@@ -1,6 +1,6 @@
 """The trigonometric block's cheap bounds (issue 12, construction speed): the
 finiteness bound (``proves_finite``) never vouches for a segment whose position..jerk
-overflow and vouches for ordinary splines; the overshoot bound (``overshoot_bound``) is
+overflow and vouches for ordinary splines; the overshoot bound (``screen``) is
 never below the overshoot of any sample, so trig_spline's OvershootWarning fires exactly
 when the sampled check says so."""
 
@@ -11,11 +11,11 @@ import warnings
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from splinetraj import Trajectory, trig_spline
-from splinetraj.exceptions import IllConditionedError, OvershootWarning
+from splinetraj.exceptions import IllConditionedError, InputError, OvershootWarning
 from splinetraj.trig import TrigonometricBlock
 from splinetraj.trig.spline import _OVERSHOOT_SAMPLES, OVERSHOOT_WARNING_RATIO
 
@@ -53,6 +53,8 @@ def test_finite_bound_never_vouches_for_an_overflow(n_seg, m, nj, pool, thetas, 
     if block.proves_finite(rows, lengths):
         assert exact_finite(block, rows, lengths)
         assert stretch < 1.5 and theta.max() <= math.pi
+    if block.screen(np.zeros((n_seg + 1, nj)), lengths)[2]:  # the one-pass variant
+        assert exact_finite(block, rows, lengths)
     breaks = np.concatenate([[0.0], np.cumsum(lengths)])
     if not (np.isfinite(breaks).all() and np.all(np.diff(breaks) > 0)):
         return
@@ -117,10 +119,13 @@ def test_overshoot_bound_is_above_every_sample(n, nj, mode, m, spread, seed):
     q[:, 0] = q[0, 0]  # a joint that does not move is skipped by both
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        traj = trig_spline(t, q, m, optimize_with=mode)
+        try:
+            traj = trig_spline(t, q, m, optimize_with=mode)
+        except (IllConditionedError, InputError):  # segments past the order's limits
+            assume(False)
     block = traj.blocks[0]
-    top, per = block.overshoot_bound(q)
-    assert top == per.max()
+    top, per, finite = block.screen(q, np.diff(t))
+    assert top == per.max() and finite == (block.theta.max() <= math.pi)
     assert np.all(sampled_excess(block, t, q, 40) <= per)
     ratio, i, _ = block.overshoot_ratio(t, q, _OVERSHOOT_SAMPLES)
     assert ratio <= per[i] and ratio <= top
@@ -134,15 +139,22 @@ def test_overshoot_bound_on_ordinary_moves_is_conclusive():
               np.concatenate([[0.0], np.cumsum(rng.uniform(0.5, 1.5, 1000))])):
         q = rng.uniform(-1, 1, (1001, 2))
         block = trig_spline(t, q, optimize_with="equal").blocks[0]
-        assert block.overshoot_bound(q)[0] <= OVERSHOOT_WARNING_RATIO
+        top, _, finite = block.screen(q, np.diff(t))
+        assert top <= OVERSHOOT_WARNING_RATIO and finite
 
 
-def test_overshoot_bound_of_back_and_nan_segments_is_not_finite():
-    back = TrigonometricBlock([4.0], [1.0], [4], np.ones((1, 8, 1)))
-    assert back.overshoot_bound(np.array([[0.0], [1.0]]))[0] == np.inf
-    nan = TrigonometricBlock([1.0, 1.0], [1.0, 1.0], [4, 4], np.ones((2, 8, 1)))
-    c = nan.coefficients.copy()
-    c[0, 2, 0] = np.nan
-    nan = TrigonometricBlock([1.0, 1.0], [1.0, 1.0], [4, 4], c)
-    top, per = nan.overshoot_bound(np.array([[0.0], [1.0], [2.0]]))
-    assert math.isnan(top) and math.isnan(per[0]) and np.isfinite(per[1])
+@pytest.mark.parametrize("m", [3, 4])
+def test_screen_of_back_and_nan_segments_proves_nothing(m):
+    back = TrigonometricBlock([4.0], [1.0], [m], np.ones((1, 2 * m, 1)))
+    top, _, finite = back.screen(np.array([[0.0], [1.0]]), np.array([4.0]))
+    assert top == np.inf and not finite
+    c = np.ones((3, 2 * m, 2))
+    c[1, 2, 1] = np.nan
+    nan = TrigonometricBlock([1.0] * 3, [1.0] * 3, [m] * 3, c)
+    top, per, finite = nan.screen(np.array([[0.0, 0], [1, 1], [2, 2], [3, 3]]), np.ones(3))
+    assert math.isnan(top) and math.isnan(per[1]) and np.isfinite(per[[0, 2]]).all()
+    assert not finite
+    ok = TrigonometricBlock([1.0] * 3, [1.0] * 3, [m] * 3, np.ones((3, 2 * m, 2)))
+    knots = np.array([[0.0, 0], [1, 1], [2, 2], [3, 3]])
+    assert ok.screen(knots, np.ones(3))[2]
+    assert not ok.screen(knots, np.ones(3) * 1.01)[2]  # longer than theta / s

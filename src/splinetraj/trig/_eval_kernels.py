@@ -167,24 +167,109 @@ def front_scale(c, par, back, s, theta, rows, lengths, k):  # pragma: no cover -
     return top * g * g * g
 
 
-@kernel("f8(f8[:, :, ::1], b1[::1], f8[:, ::1], f8[::1])")
-def overshoot_bounds(c, back, q, out):  # pragma: no cover - compiled
-    """``out[i]``: an upper bound of `overshoot_ratio`'s ratio on segment i at any samples,
-    from the (E, O) coefficients `c` alone (``TrigonometricBlock.overshoot_bound`` has
-    the proof); inf on back segments and for spans under 1e-290, NaN for NaN data.
-    Returns the largest."""
-    return _overshoot_bounds_impl(c, back, q, out, c.shape[1] // 2)
+_SCREEN = "f8(f8[:, :, ::1], f8[:, ::1], b1[::1], f8[::1], f8[::1], f8[::1], f8[:, ::1], f8, " \
+    "f8[::1], f8[::1])"
 
 
-@kernel("f8(f8[:, :, ::1], b1[::1], f8[:, ::1], f8[::1])")
-def overshoot_bounds_m4(c, back, q, out):  # pragma: no cover - compiled
-    """`overshoot_bounds` for ``M = 4`` (a constant: the loops unrolled)."""
-    return _overshoot_bounds_impl(c, back, q, out, 4)
+@kernel(_SCREEN)
+def screen(c, par, back, s, theta, lengths, q, k, out, fin):  # pragma: no cover - compiled
+    """Both cheap bounds of a block's segments ``0..n-1`` of local `lengths` with knots
+    `q` (``TrigonometricBlock.screen`` has the proofs), in one pass: returns the largest
+    ``out[i]``, an upper bound of `overshoot_ratio`'s ratio on segment i at any samples
+    (inf on back segments and for spans under 1e-290, NaN for NaN data), and sets
+    ``fin[0] = max_ij sum_k |c_ijk| * max(1, k max rate)**3`` (inf if a segment is a
+    back one or longer than ``(1 + 1e-9) theta / s``, NaN for NaN data)."""
+    big_m = c.shape[1] // 2
+    nj = c.shape[2]
+    inv_span = _inverse_spans(q)
+    slack = 4.0**big_m * 1e-12
+    w = np.empty(2 * big_m)
+    top = 0.0
+    size_max = 0.0
+    g = 1.0
+    for i in range(c.shape[0]):
+        worst = np.inf if back[i] else 0.0
+        if back[i] or not s[i] * lengths[i] <= theta[i] * (1.0 + 1e-9):
+            size_max = np.inf
+        g = max(g, k * par[3, i])
+        for j in range(nj):
+            size = 0.0
+            for kk in range(2 * big_m):
+                w[kk] = c[i, kk, j]
+                size += abs(w[kk])
+            size_max = _worse(size_max, size)
+            if inv_span[j] == 0.0 or not worst < np.inf:  # spans 0: skipped by the check
+                continue
+            a = q[i, j]
+            b = q[i + 1, j]
+            # E(1 + x) and O(1 + x) by Taylor shifts (additions only); x = -(1 - z)
+            for step in range(big_m - 1):
+                for kk in range(big_m - 2, step - 1, -1):
+                    w[kk] += w[kk + 1]
+                    w[big_m + kk] += w[big_m + kk + 1]
+            odd = 0.0
+            for kk in range(big_m):
+                odd += abs(w[big_m + kk])
+            up = w[0] + odd
+            down = w[0] - odd
+            for kk in range(1, big_m):
+                e = -w[kk] if kk % 2 else w[kk]
+                up += max(e, 0.0)
+                down += min(e, 0.0)
+            excess = max(up - max(a, b), min(a, b) - down) + slack * (size + abs(a) + abs(b))
+            worst = _worse(worst, excess * inv_span[j])
+        out[i] = worst
+        top = _worse(top, worst)
+    fin[0] = size_max * g * g * g
+    return top
+
+
+@kernel(_SCREEN)
+def screen_m4(c, par, back, s, theta, lengths, q, k, out, fin):  # pragma: no cover - compiled
+    """`screen` for ``M = 4`` with the Taylor shifts written out (scalars in registers):
+    ``E(1 - w)`` has the coefficients ``sum E, -(E1 + 2 E2 + 3 E3), E2 + 3 E3, -E3``."""
+    nj = c.shape[2]
+    inv_span = _inverse_spans(q)
+    slack = 4.0**4 * 1e-12
+    top = 0.0
+    size_max = 0.0
+    g = 1.0
+    for i in range(c.shape[0]):
+        worst = np.inf if back[i] else 0.0
+        if back[i] or not s[i] * lengths[i] <= theta[i] * (1.0 + 1e-9):
+            size_max = np.inf
+        g = max(g, k * par[3, i])
+        for j in range(nj):
+            e0, e1, e2, e3 = c[i, 0, j], c[i, 1, j], c[i, 2, j], c[i, 3, j]
+            o0, o1, o2, o3 = c[i, 4, j], c[i, 5, j], c[i, 6, j], c[i, 7, j]
+            size = ((abs(e0) + abs(e1)) + (abs(e2) + abs(e3))
+                    + ((abs(o0) + abs(o1)) + (abs(o2) + abs(o3))))
+            size_max = _worse(size_max, size)
+            if inv_span[j] == 0.0 or not worst < np.inf:
+                continue
+            a = q[i, j]
+            b = q[i + 1, j]
+            w0 = (e0 + e1) + (e2 + e3)
+            w1 = -(e1 + 2.0 * e2 + 3.0 * e3)
+            w2 = e2 + 3.0 * e3
+            odd = (abs((o0 + o1) + (o2 + o3)) + abs(o1 + 2.0 * o2 + 3.0 * o3)
+                   + (abs(o2 + 3.0 * o3) + abs(o3)))
+            up = w0 + odd + (max(w1, 0.0) + max(w2, 0.0) + max(-e3, 0.0))
+            down = w0 - odd + (min(w1, 0.0) + min(w2, 0.0) + min(-e3, 0.0))
+            excess = max(up - max(a, b), min(a, b) - down) + slack * (size + abs(a) + abs(b))
+            worst = _worse(worst, excess * inv_span[j])
+        out[i] = worst
+        top = _worse(top, worst)
+    fin[0] = size_max * g * g * g
+    return top
 
 
 @inline
-def _overshoot_bounds_impl(c, back, q, out, big_m):  # pragma: no cover - compiled
-    nj = c.shape[2]
+def _inverse_spans(q):  # pragma: no cover - compiled
+    """``(1 + 1e-12) / span`` of each joint's knots (`overshoot_ratio`'s span, computed
+    the same way); 0 for a joint whose knots are all equal (skipped by both), inf for
+    spans under 1e-290."""
+    nj = q.shape[1]
     inv_span = np.empty(nj)
     for j in range(nj):
         lo = q[0, j]
@@ -192,43 +277,17 @@ def _overshoot_bounds_impl(c, back, q, out, big_m):  # pragma: no cover - compil
         for i in range(1, q.shape[0]):
             lo = min(lo, q[i, j])
             hi = max(hi, q[i, j])
-        span = hi - lo  # as `overshoot_ratio` computes it; 0: skipped by both
+        span = hi - lo
         inv_span[j] = 0.0 if span == 0.0 else (1.0 + 1e-12) / span if span > 1e-290 else np.inf
-    slack = 4.0**big_m * 1e-12
-    w = np.empty(2 * big_m)
-    top = 0.0
-    for i in range(c.shape[0]):
-        worst = np.inf if back[i] else 0.0
-        for j in range(nj):
-            if inv_span[j] == 0.0 or not worst < np.inf:
-                continue
-            a = q[i, j]
-            b = q[i + 1, j]
-            size = abs(a) + abs(b)
-            for k in range(2 * big_m):
-                w[k] = c[i, k, j]
-                size += abs(w[k])
-            # E(1 + x) and O(1 + x) by Taylor shifts (additions only); x = -(1 - z)
-            for step in range(big_m - 1):
-                for k in range(big_m - 2, step - 1, -1):
-                    w[k] += w[k + 1]
-                    w[big_m + k] += w[big_m + k + 1]
-            odd = 0.0
-            for k in range(big_m):
-                odd += abs(w[big_m + k])
-            up = w[0] + odd
-            down = w[0] - odd
-            for k in range(1, big_m):
-                e = -w[k] if k % 2 else w[k]
-                up += max(e, 0.0)
-                down += min(e, 0.0)
-            ratio = (max(up - max(a, b), min(a, b) - down) + slack * size) * inv_span[j]
-            if ratio > worst or ratio != ratio:
-                worst = ratio
-        out[i] = worst
-        if worst > top or worst != worst:
-            top = worst
-    return top
+    return inv_span
+
+
+@inline
+def _worse(worst, ratio):  # pragma: no cover - compiled
+    """The larger of two values, NaN once either is NaN."""
+    if ratio != ratio or worst != worst:
+        return np.nan
+    return ratio if ratio > worst else worst
 
 
 @kernel(

@@ -66,9 +66,9 @@ from ._eval_kernels import (
     _nb_state,
     _nb_state_at,
     front_scale,
-    overshoot_bounds,
-    overshoot_bounds_m4,
     overshoot_ratio,
+    screen,
+    screen_m4,
 )
 from ._gram_kernels import _nb_cost, _nb_grams
 from ._kernels import _COEFFICIENTS_BY_ORDER, _nb_coefficients, _nb_derivative_sets, _nb_setup
@@ -371,10 +371,12 @@ class TrigonometricBlock(SegmentBlock):
                                 np.ascontiguousarray(knots, dtype=np.float64), int(samples), where)
         return float(ratio), int(where[0]), int(where[1])
 
-    def overshoot_bound(self, knots: FloatArray) -> tuple[float, FloatArray]:
-        """``(largest, per segment)``: upper bounds of :meth:`overshoot_ratio`'s ratio on
-        each segment, whatever its samples, from the coefficients alone (inf on back
-        segments, NaN for NaN coefficients); one pass, no derivative stack.
+    def screen(self, knots: FloatArray, lengths: FloatArray) -> tuple[float, FloatArray, bool]:
+        """``(largest, per segment, finite)``: upper bounds of :meth:`overshoot_ratio`'s
+        ratio on each segment whatever its samples (inf on back segments, NaN for NaN
+        coefficients), and whether :meth:`proves_finite` holds for segments
+        ``0..n-1`` of local `lengths`, from the coefficients alone, in one pass (no
+        derivative stack).
 
         In ``w = 1 - z in [0, 1]`` (front segments) the parts are ``E = sum_k e_k w**k``
         and ``O = sum_k o_k w**k`` (``e_k = (-1)**k sum_{j>=k} C(j, k) E_j``, same for O);
@@ -385,12 +387,17 @@ class TrigonometricBlock(SegmentBlock):
         (computed ``0 <= z, |S| <= 1 + 4 eps``) by less than ``(2M + 4) eps sum|c|``:
         ``4**M 1e-12 (sum|c| + |knots|)`` is added for both, and the ratio to the span
         is raised by 1e-12 for its own rounding, so a bound ``<= r`` proves that the
-        check's computed ratio is ``<= r`` too.
+        check's computed ratio is ``<= r`` too. `finite` uses the largest
+        ``N = sum_k |c_k|`` of a segment and joint itself (see :meth:`proves_finite`).
         """
         out = np.empty(self.n_segments)
-        kernel = overshoot_bounds_m4 if self._big_m == 4 else overshoot_bounds
-        top = kernel(self._c, self._back, np.ascontiguousarray(knots, dtype=np.float64), out)
-        return float(top), out
+        fin = np.empty(1)
+        kernel = screen_m4 if self._big_m == 4 else screen
+        top = kernel(self._c, self._par, self._back, self._s, self._theta,
+                     np.ascontiguousarray(lengths, dtype=np.float64),
+                     np.ascontiguousarray(knots, dtype=np.float64), _growth(self._big_m),
+                     out, fin)
+        return float(top), out, bool(self.n_segments and fin[0] < 1e300)
 
     def derivative_bound(self, rows: IntArray, derivative: int) -> FloatArray:
         """Upper bound of ``|derivative|`` over each segment `rows`, (len(rows), nj).
@@ -422,18 +429,18 @@ class TrigonometricBlock(SegmentBlock):
         ``max(A M, B (2M - 1 + 2 c M)) <= (pi/2) (3M - 1) = K`` (``A <= 2``,
         ``B <= pi/2``, ``c <= 1/2`` for ``theta <= pi``; 1 % added for their rounding),
         and a real-time derivative is ``rate = 2 s / theta`` times one: derivative
-        ``r <= 3`` is at most ``(2M + 1) max|coefficient| max(1, rate K)**3``
-        (`front_scale`). Below 1e300 (eight decades under overflow, far more than the
-        relative rounding, ~1e-13, of the stack and of Horner's rule with the computed
-        ``z, |S| <= 1 + 4 eps``; lengths up to ``(1 + 1e-9) theta / s`` add as little)
-        every value is finite. Any back segment or longer segment: False.
+        ``r <= 3`` is at most ``N max(1, rate K)**3 <= (2M + 1) max|c| max(1, rate K)**3``
+        (`front_scale`; :meth:`screen` uses N itself). Below 1e300 (eight decades under
+        overflow, far more than the relative rounding, ~1e-13, of the stack and of
+        Horner's rule with the computed ``z, |S| <= 1 + 4 eps``; lengths up to
+        ``(1 + 1e-9) theta / s`` add as little) every value is finite. Any back segment
+        or longer segment: False.
         """
         if lengths.size == 0 or self._c.size == 0:
             return False
         rows = np.arange(lengths.size, dtype=np.intp) if rows is None else rows
-        k = 1.01 * 0.5 * math.pi * (3 * self._big_m - 1)
         size = front_scale(self._c, self._par, self._back, self._s, self._theta, rows,
-                           lengths, k)
+                           lengths, _growth(self._big_m))
         return float(size) * (2 * self._big_m + 1) < 1e300  # NaN and inf: False
 
     def state(
@@ -561,6 +568,12 @@ def build_block(h: FloatArray, kd: FloatArray, m: int, s: float) -> Trigonometri
     scale = np.full(n, s)
     coeffs = _segment_coefficients(m, theta, scale, kd)
     return TrigonometricBlock._trusted(theta, scale, order_array(n, m), coeffs)
+
+
+def _growth(big_m: int) -> float:
+    """``K = (pi/2) (3M - 1)`` plus 1 %: how much one ``D`` step may multiply ``N``
+    (:meth:`TrigonometricBlock.proves_finite`)."""
+    return 1.01 * 0.5 * math.pi * (3 * big_m - 1)
 
 
 @lru_cache(maxsize=64)

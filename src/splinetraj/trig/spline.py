@@ -77,7 +77,7 @@ def default_time_scale(times: ArrayLike, order: int = 4) -> float:
 
 def _trajectory(
     t: FloatArray, block: TrigonometricBlock, m: int, scalar: bool, info: dict[str, Any],
-    labels: tuple[str | None, tuple[str, ...] | None],
+    labels: tuple[str | None, tuple[str, ...] | None], finite: bool = False,
 ) -> Trajectory:
     traj = Trajectory._trusted(
         t,  # validated by as_times, which returns a fresh array
@@ -88,22 +88,26 @@ def _trajectory(
         unit=labels[0],
         joint_names=labels[1],
     )
-    traj._require_finite("the knot data (`times`, positions and derivatives, `time_scale`)")
+    if not finite:  # else proven by `TrigonometricBlock.screen` on these very segments
+        traj._require_finite("the knot data (`times`, positions and derivatives, `time_scale`)")
     return traj
 
 
 def _warn_overshoot(t: FloatArray, q: FloatArray, block: TrigonometricBlock, mode: str,
-                    replan: Callable[[str], TrigonometricBlock]) -> None:
+                    replan: Callable[[str], TrigonometricBlock]) -> bool:
     """OvershootWarning if the chosen knot derivatives carry a joint past its via points
     by more than OVERSHOOT_WARNING_RATIO times their span; `replan(other_mode)` builds
-    the block of the other `optimize_with` for the message (only when warning)."""
+    the block of the other `optimize_with` for the message (only when warning). The
+    sampled check runs only when the bound of `TrigonometricBlock.screen` does not rule
+    it out; returns whether the screen proved the segments' position..jerk finite."""
     if getattr(_REPLANNING, "active", False):  # the other choice, for a message: no check
-        return
-    if block.overshoot_bound(q)[0] <= OVERSHOOT_WARNING_RATIO:  # no sample can exceed it
-        return
+        return False
+    bound, _, finite = block.screen(q, t[1:] - t[:-1])
+    if bound <= OVERSHOOT_WARNING_RATIO:  # no sample can exceed it
+        return finite
     ratio, i, j = block.overshoot_ratio(t, q, _OVERSHOOT_SAMPLES)
     if ratio <= OVERSHOOT_WARNING_RATIO:
-        return
+        return finite
     span = float(q[:, j].max() - q[:, j].min())
     other = "equal" if mode == "actual" else "actual"
     _REPLANNING.active = True
@@ -122,6 +126,7 @@ def _warn_overshoot(t: FloatArray, q: FloatArray, block: TrigonometricBlock, mod
         OvershootWarning,
         stacklevel=3,
     )
+    return finite
 
 
 def trig_segments(
@@ -427,6 +432,7 @@ def trig_spline(
                        start_derivatives=None, end_derivatives=None)
     with overflow_guard():
         block, cost = spline_block(t, kd, m, OBJECTIVES[objective], s, cost, exact)
+    finite = False
     if derivatives is None and lim is None:
         def replan(other: str) -> TrigonometricBlock:
             alt = trig_spline(t, q, m, objective=objective, optimize_with=other,
@@ -434,7 +440,7 @@ def trig_spline(
                               optimize_order=mo, time_scale=s_given)
             return cast(TrigonometricBlock, alt.blocks[0])
 
-        _warn_overshoot(t, q, block, mode, replan)
+        finite = _warn_overshoot(t, q, block, mode, replan)
     info = {
         "producer": "trig_spline",
         "options": options,
@@ -448,7 +454,7 @@ def trig_spline(
 
         options["limits"] = limits_fields(lim)
         info["limits_plan"] = plan_report
-    return _trajectory(t, block, m, scalar, info, labels)
+    return _trajectory(t, block, m, scalar, info, labels, finite)
 
 
 def _as_end_derivatives(value: Any, name: str, m: int, mo: int, nj: int) -> FloatArray:
