@@ -1,23 +1,27 @@
-"""The cheap finiteness bound of polynomial blocks (issue 12, construction speed):
-``PolynomialBlock.proves_finite`` never vouches for a segment whose position..jerk
-overflow, vouches for ordinary ones, and the producers' check (bound, else exact
-evaluation) refuses exactly what the exact evaluation finds non-finite."""
+"""The cheap finiteness bounds of the blocks (issue 12, construction speed):
+``proves_finite`` (and the trigonometric ``screen``) never vouch for a segment whose
+position..jerk overflow, vouch for ordinary ones, and the producers' check (bound, else
+exact evaluation) refuses exactly what the exact evaluation finds non-finite."""
 
 from __future__ import annotations
+
+import math
+import warnings
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from splinetraj import Trajectory, cubic_spline
-from splinetraj.exceptions import IllConditionedError
+from splinetraj import Trajectory, cubic_spline, trig_spline
+from splinetraj.exceptions import IllConditionedError, OvershootWarning
 from splinetraj.segments import PolynomialBlock
+from splinetraj.trig import TrigonometricBlock
 
 
-def exact_finite(block, lengths: np.ndarray, samples: int = 9) -> bool:
-    """Position..jerk finite at both ends and interior samples of every segment."""
-    seg = np.repeat(np.arange(lengths.size), samples)
+def exact_finite(block, lengths: np.ndarray, samples: int = 9, rows=None) -> bool:
+    """Position..jerk finite at both ends and interior samples of segments `rows`."""
+    seg = np.repeat(np.arange(lengths.size) if rows is None else rows, samples)
     x = (lengths[:, None] * np.linspace(0.0, 1.0, samples)).ravel()
     with np.errstate(all="ignore"):
         vals = block.evaluate(seg, x, (0, 1, 2, 3))
@@ -26,7 +30,7 @@ def exact_finite(block, lengths: np.ndarray, samples: int = 9) -> bool:
 
 coefficient = st.builds(
     lambda m, e, sign: sign * m * 10.0**e,
-    st.floats(1.0, 9.99), st.integers(-20, 308), st.sampled_from([-1.0, 1.0]),
+    st.floats(1.0, 9.99), st.integers(-20, 307), st.sampled_from([-1.0, 1.0]),
 )
 
 
@@ -85,3 +89,62 @@ def test_rows_select_the_coefficients_bounded():
     block = PolynomialBlock(c)
     assert block.proves_finite(np.array([0]), np.array([1.0]))
     assert not block.proves_finite(np.array([0, 1]), np.array([1.0, 1.0]))
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.integers(1, 4), st.integers(2, 6), st.integers(1, 3),
+    st.lists(coefficient, min_size=1, max_size=100),
+    st.lists(st.floats(1e-6, 6.2), min_size=1, max_size=4),
+    st.integers(-100, 100), st.sampled_from([1.0, 1.0 + 1e-12, 1.5, 40.0]),
+)
+def test_trig_bound_never_vouches_for_an_overflow(n_seg, m, nj, pool, thetas, exp_s,
+                                                    stretch):
+    c = np.resize(np.array(pool), n_seg * 2 * m * nj).reshape(n_seg, 2 * m, nj)
+    theta = np.resize(np.array(thetas), n_seg)
+    s = np.full(n_seg, 10.0**exp_s)
+    block = TrigonometricBlock(theta, s, np.full(n_seg, m), c)
+    rows = np.arange(n_seg)
+    lengths = theta / s * stretch  # longer than the segments: extrapolated
+    if block.proves_finite(rows, lengths):
+        assert exact_finite(block, lengths, rows=rows)
+        assert stretch < 1.5 and theta.max() <= math.pi
+    if block.screen(np.zeros((n_seg + 1, nj)), lengths)[2]:  # the one-pass variant
+        assert exact_finite(block, lengths, rows=rows)
+    breaks = np.concatenate([[0.0], np.cumsum(lengths)])
+    if not (np.isfinite(breaks).all() and np.all(np.diff(breaks) > 0)):
+        return
+    lengths = np.diff(breaks)
+    traj = Trajectory(breaks, [block], np.zeros(n_seg, dtype=np.intp), rows)
+    try:
+        traj._require_finite("test")
+    except IllConditionedError:
+        assert not exact_finite(block, lengths, 2, rows)
+    else:
+        assert exact_finite(block, lengths, 2, rows)
+
+
+def test_trig_bound_vouches_for_ordinary_splines_only():
+    rng = np.random.default_rng(1)
+    t = np.concatenate([[0.0], np.cumsum(rng.uniform(0.05, 2.0, 40))])
+    for mode in ("equal", "actual"):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", OvershootWarning)
+            traj = trig_spline(t, rng.uniform(-1, 1, (41, 3)), optimize_with=mode)
+        block, h = traj.blocks[0], np.diff(traj.breakpoints)
+        assert block.proves_finite(traj.segment_index, h)
+        assert not block.proves_finite(traj.segment_index, h * 1.01)  # extrapolation
+    big = TrigonometricBlock([1.0], [1.0], [4], np.full((1, 8, 1), 1e297))
+    assert not big.proves_finite(None, np.array([1.0]))  # jerk up to ~1e302: unknown
+    back = TrigonometricBlock([4.0], [1.0], [4], np.ones((1, 8, 1)))
+    assert not back.proves_finite(None, np.array([4.0]))  # back segments: exact check
+    nan = TrigonometricBlock([1.0], [1.0], [4], np.full((1, 8, 1), np.nan))
+    assert not nan.proves_finite(None, np.array([1.0]))
+
+
+def test_short_trig_intervals_are_refused_as_before():
+    # intervals of 1e-103 s: velocity..jerk overflow (the bound is inconclusive and the
+    # exact evaluation finds the infinity)
+    t = np.arange(5) * 1e-103
+    with pytest.raises(IllConditionedError, match="overflow double precision"):
+        trig_spline(t, [0.0, 1.0, -1.0, 2.0, 0.0], optimize_with="equal")

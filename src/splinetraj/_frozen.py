@@ -89,9 +89,12 @@ def frozen(value: Any, name: str = "info", depth: int = 0, _path: Any = None) ->
                 out[k] = frozen(v, name, d, (_path, repr(k)))
         return FrozenDict(out)
     if isinstance(value, (list, tuple)):
-        items = value if _ATOMS.issuperset(map(type, value)) else [
-            v if v.__class__ in _ATOMS else frozen(v, name, d, (_path, i))
-            for i, v in enumerate(value)]
+        if _ATOMS.issuperset(map(type, value)):  # leaves only (one C loop)
+            items = value
+        else:  # lists of leaves inline (rows of a table), the rest recursively
+            items = [v if v.__class__ in _ATOMS else FrozenList(v) if (
+                v.__class__ is list and d <= MAX_INFO_DEPTH and _ATOMS.issuperset(map(type, v))
+            ) else frozen(v, name, d, (_path, i)) for i, v in enumerate(value)]
         return FrozenList(items) if isinstance(value, list) else tuple(items)
     if isinstance(value, (set, frozenset)):
         return frozenset(value)

@@ -293,25 +293,39 @@ def rows_scale(c, rows, lengths):  # pragma: no cover - compiled
     """``max |c[rows]| * max(1, max lengths)**(c.shape[1] - 1)``, the product of floats
     (inf when it overflows), NaN when an entry of either is NaN: the size that
     ``PolynomialBlock.proves_finite`` bounds (one pass, no numpy temporaries)."""
-    top = 0.0
-    for k in range(rows.shape[0]):
-        i = rows[k]
-        for d in range(c.shape[1]):
-            for j in range(c.shape[2]):
-                a = abs(c[i, d, j])
-                if not a <= top:
-                    if a != a:
-                        return a
-                    top = a
+    top = max_abs_rows(c, rows)
     h = 1.0
     for k in range(lengths.shape[0]):
-        if not lengths[k] <= h:
-            if lengths[k] != lengths[k]:
-                return lengths[k]
-            h = lengths[k]
+        h = max(h, lengths[k])
+        if lengths[k] != lengths[k]:
+            return lengths[k]
     for _ in range(c.shape[1] - 1):
         top *= h
     return top
+
+
+@inline
+def max_abs_rows(c, rows):  # pragma: no cover - compiled
+    """``max |c[rows]|`` (NaN if one is NaN), in two independent chains per row (the
+    maxima do not wait for each other)."""
+    width = c.shape[1] * c.shape[2]
+    flat = c.reshape(c.shape[0], width)
+    top0 = 0.0
+    top1 = 0.0
+    bad = False
+    for k in range(rows.shape[0]):
+        row = flat[rows[k]]
+        for d in range(0, width - 1, 2):
+            a = abs(row[d])
+            b = abs(row[d + 1])
+            top0 = max(top0, a)
+            top1 = max(top1, b)
+            bad |= (a != a) | (b != b)
+        if width % 2:
+            a = abs(row[width - 1])
+            top0 = max(top0, a)
+            bad |= a != a
+    return np.nan if bad else max(top0, top1)
 
 
 @helper

@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._compiled import inline, kernel
-from .._kernels import _find
+from .._kernels import _find, max_abs_rows
 from ._kernels import _nb_zs
 
 
@@ -150,21 +150,13 @@ def front_scale(c, par, back, s, theta, rows, lengths, k):  # pragma: no cover -
     `lengths` (``rate = par[3]``), the product of floats (inf when it overflows); inf
     if one of them is a back segment or longer than ``(1 + 1e-9) theta / s``, NaN for
     NaN coefficients: what ``TrigonometricBlock.proves_finite`` bounds (one pass)."""
-    top = 0.0
     g = 1.0
     for r in range(rows.shape[0]):
         i = rows[r]
         if back[i] or not s[i] * lengths[r] <= theta[i] * (1.0 + 1e-9):
             return np.inf
         g = max(g, k * par[3, i])
-        for d in range(c.shape[1]):
-            for j in range(c.shape[2]):
-                a = abs(c[i, d, j])
-                if not a <= top:
-                    if a != a:
-                        return a
-                    top = a
-    return top * g * g * g
+    return max_abs_rows(c, rows) * g * g * g
 
 
 _SCREEN = "f8(f8[:, :, ::1], f8[:, ::1], b1[::1], f8[::1], f8[::1], f8[::1], f8[:, ::1], f8, " \
@@ -179,8 +171,17 @@ def screen(c, par, back, s, theta, lengths, q, k, out, fin):  # pragma: no cover
     (inf on back segments and for spans under 1e-290, NaN for NaN data), and sets
     ``fin[0] = max_ij sum_k |c_ijk| * max(1, k max rate)**3`` (inf if a segment is a
     back one or longer than ``(1 + 1e-9) theta / s``, NaN for NaN data)."""
-    big_m = c.shape[1] // 2
-    nj = c.shape[2]
+    return _screen_impl(c, par, back, s, theta, lengths, q, k, out, fin, c.shape[1] // 2)
+
+
+@kernel(_SCREEN)
+def screen_m4(c, par, back, s, theta, lengths, q, k, out, fin):  # pragma: no cover - compiled
+    """`screen` for ``M = 4`` (`_ends_form_m4`: the shifts written out, in registers)."""
+    return _screen_impl(c, par, back, s, theta, lengths, q, k, out, fin, 4)
+
+
+@inline
+def _screen_impl(c, par, back, s, theta, lengths, q, k, out, fin, big_m):  # pragma: no cover
     inv_span = _inverse_spans(q)
     slack = 4.0**big_m * 1e-12
     w = np.empty(2 * big_m)
@@ -192,30 +193,16 @@ def screen(c, par, back, s, theta, lengths, q, k, out, fin):  # pragma: no cover
         if back[i] or not s[i] * lengths[i] <= theta[i] * (1.0 + 1e-9):
             size_max = np.inf
         g = max(g, k * par[3, i])
-        for j in range(nj):
-            size = 0.0
-            for kk in range(2 * big_m):
-                w[kk] = c[i, kk, j]
-                size += abs(w[kk])
+        for j in range(c.shape[2]):
+            if big_m == 4:
+                size, up, down = _ends_form_m4(c, i, j)
+            else:
+                size, up, down = _ends_form(c, i, j, w, big_m)
             size_max = _worse(size_max, size)
             if inv_span[j] == 0.0 or not worst < np.inf:  # spans 0: skipped by the check
                 continue
             a = q[i, j]
             b = q[i + 1, j]
-            # E(1 + x) and O(1 + x) by Taylor shifts (additions only); x = -(1 - z)
-            for step in range(big_m - 1):
-                for kk in range(big_m - 2, step - 1, -1):
-                    w[kk] += w[kk + 1]
-                    w[big_m + kk] += w[big_m + kk + 1]
-            odd = 0.0
-            for kk in range(big_m):
-                odd += abs(w[big_m + kk])
-            up = w[0] + odd
-            down = w[0] - odd
-            for kk in range(1, big_m):
-                e = -w[kk] if kk % 2 else w[kk]
-                up += max(e, 0.0)
-                down += min(e, 0.0)
             excess = max(up - max(a, b), min(a, b) - down) + slack * (size + abs(a) + abs(b))
             worst = _worse(worst, excess * inv_span[j])
         out[i] = worst
@@ -224,44 +211,45 @@ def screen(c, par, back, s, theta, lengths, q, k, out, fin):  # pragma: no cover
     return top
 
 
-@kernel(_SCREEN)
-def screen_m4(c, par, back, s, theta, lengths, q, k, out, fin):  # pragma: no cover - compiled
-    """`screen` for ``M = 4`` with the Taylor shifts written out (scalars in registers):
-    ``E(1 - w)`` has the coefficients ``sum E, -(E1 + 2 E2 + 3 E3), E2 + 3 E3, -E3``."""
-    nj = c.shape[2]
-    inv_span = _inverse_spans(q)
-    slack = 4.0**4 * 1e-12
-    top = 0.0
-    size_max = 0.0
-    g = 1.0
-    for i in range(c.shape[0]):
-        worst = np.inf if back[i] else 0.0
-        if back[i] or not s[i] * lengths[i] <= theta[i] * (1.0 + 1e-9):
-            size_max = np.inf
-        g = max(g, k * par[3, i])
-        for j in range(nj):
-            e0, e1, e2, e3 = c[i, 0, j], c[i, 1, j], c[i, 2, j], c[i, 3, j]
-            o0, o1, o2, o3 = c[i, 4, j], c[i, 5, j], c[i, 6, j], c[i, 7, j]
-            size = ((abs(e0) + abs(e1)) + (abs(e2) + abs(e3))
-                    + ((abs(o0) + abs(o1)) + (abs(o2) + abs(o3))))
-            size_max = _worse(size_max, size)
-            if inv_span[j] == 0.0 or not worst < np.inf:
-                continue
-            a = q[i, j]
-            b = q[i + 1, j]
-            w0 = (e0 + e1) + (e2 + e3)
-            w1 = -(e1 + 2.0 * e2 + 3.0 * e3)
-            w2 = e2 + 3.0 * e3
-            odd = (abs((o0 + o1) + (o2 + o3)) + abs(o1 + 2.0 * o2 + 3.0 * o3)
-                   + (abs(o2 + 3.0 * o3) + abs(o3)))
-            up = w0 + odd + (max(w1, 0.0) + max(w2, 0.0) + max(-e3, 0.0))
-            down = w0 - odd + (min(w1, 0.0) + min(w2, 0.0) + min(-e3, 0.0))
-            excess = max(up - max(a, b), min(a, b) - down) + slack * (size + abs(a) + abs(b))
-            worst = _worse(worst, excess * inv_span[j])
-        out[i] = worst
-        top = _worse(top, worst)
-    fin[0] = size_max * g * g * g
-    return top
+@inline
+def _ends_form(c, i, j, w, big_m):  # pragma: no cover - compiled
+    """``(sum |c|, upper, lower)`` of segment i, joint j: bounds of its position from its
+    parts in powers of ``w = 1 - z`` (E(1 + x), O(1 + x) by Taylor shifts, x = -w)."""
+    size = 0.0
+    for kk in range(2 * big_m):
+        w[kk] = c[i, kk, j]
+        size += abs(w[kk])
+    for step in range(big_m - 1):
+        for kk in range(big_m - 2, step - 1, -1):
+            w[kk] += w[kk + 1]
+            w[big_m + kk] += w[big_m + kk + 1]
+    odd = 0.0
+    for kk in range(big_m):
+        odd += abs(w[big_m + kk])
+    up = w[0] + odd
+    down = w[0] - odd
+    for kk in range(1, big_m):
+        e = -w[kk] if kk % 2 else w[kk]
+        up += max(e, 0.0)
+        down += min(e, 0.0)
+    return size, up, down
+
+
+@inline
+def _ends_form_m4(c, i, j):  # pragma: no cover - compiled
+    """`_ends_form` for ``M = 4``: ``E(1 - w)`` has the coefficients
+    ``sum E, -(E1 + 2 E2 + 3 E3), E2 + 3 E3, -E3`` (same for O)."""
+    e0, e1, e2, e3 = c[i, 0, j], c[i, 1, j], c[i, 2, j], c[i, 3, j]
+    o0, o1, o2, o3 = c[i, 4, j], c[i, 5, j], c[i, 6, j], c[i, 7, j]
+    size = (abs(e0) + abs(e1)) + (abs(e2) + abs(e3)) + ((abs(o0) + abs(o1)) + (abs(o2) + abs(o3)))
+    w0 = (e0 + e1) + (e2 + e3)
+    w1 = -(e1 + 2.0 * e2 + 3.0 * e3)
+    w2 = e2 + 3.0 * e3
+    odd = (abs((o0 + o1) + (o2 + o3)) + abs(o1 + 2.0 * o2 + 3.0 * o3)
+           + (abs(o2 + 3.0 * o3) + abs(o3)))
+    up = w0 + odd + (max(w1, 0.0) + max(w2, 0.0) + max(-e3, 0.0))
+    down = w0 - odd + (min(w1, 0.0) + min(w2, 0.0) + min(-e3, 0.0))
+    return size, up, down
 
 
 @inline
