@@ -82,8 +82,12 @@ def test_property_interpolates_continuous_and_agrees(n, n_joints, seed, lo, widt
     traj = cubic_spline(t, q, v0, vn)
     qs = np.abs(q).max()
     # Horner in the power basis loses ~eps * sum_k |c_k| h^k at the segment's far end; with
-    # intervals spread over six orders of magnitude that reaches a few 1e-12 of |q|.
-    np.testing.assert_allclose(traj.evaluate(t), q, rtol=0, atol=1e-11 * qs)
+    # intervals spread over six orders of magnitude that reaches a few 1e-12 of |q|, and
+    # more next to a much longer interval (seed 190: 2.1e-11 of |q|, the model 1.4e-10)
+    c = traj.blocks[0].coefficients
+    horner = np.finfo(float).eps * (np.abs(c) * np.diff(t)[:, None, None] ** np.arange(4)[:, None])
+    np.testing.assert_allclose(traj.evaluate(t), q, rtol=0,
+                               atol=max(1e-11 * qs, 2 * float(horner.sum(axis=1).max())))
     vs = _scale(traj, 1)
     np.testing.assert_allclose(traj.evaluate(t[0], 1), v0, rtol=0, atol=1e-12 * vs)
     np.testing.assert_allclose(traj.evaluate(t[-1], 1), vn, rtol=0, atol=1e-12 * vs)
