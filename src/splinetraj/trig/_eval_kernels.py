@@ -121,14 +121,7 @@ def overshoot_ratio(stack, s, par, back, t, q, k, where):  # pragma: no cover - 
     worst = 0.0
     where[0] = 0
     where[1] = 0
-    for j in range(nj):
-        lo = q[0, j]
-        hi = q[0, j]
-        for i in range(1, q.shape[0]):
-            lo = min(lo, q[i, j])
-            hi = max(hi, q[i, j])
-        val[0, 0, j] = hi - lo  # the span, until the samples overwrite it
-    spans = val[0, 0].copy()
+    spans = _knot_spans(q)
     for i in range(t.shape[0] - 1):
         for a in range(1, k + 1):
             x = (t[i + 1] - t[i]) * (a / (k + 1))
@@ -257,17 +250,26 @@ def _inverse_spans(q):  # pragma: no cover - compiled
     """``(1 + 1e-12) / span`` of each joint's knots (`overshoot_ratio`'s span, computed
     the same way); 0 for a joint whose knots are all equal (skipped by both), inf for
     spans under 1e-290."""
+    inv_span = _knot_spans(q)
+    for j in range(inv_span.shape[0]):
+        span = inv_span[j]
+        inv_span[j] = 0.0 if span == 0.0 else (1.0 + 1e-12) / span if span > 1e-290 else np.inf
+    return inv_span
+
+
+@inline
+def _knot_spans(q):  # pragma: no cover - compiled
+    """``max - min`` of each joint's knots `q` (n_knots, n_joints)."""
     nj = q.shape[1]
-    inv_span = np.empty(nj)
+    spans = np.empty(nj)
     for j in range(nj):
         lo = q[0, j]
         hi = q[0, j]
         for i in range(1, q.shape[0]):
             lo = min(lo, q[i, j])
             hi = max(hi, q[i, j])
-        span = hi - lo
-        inv_span[j] = 0.0 if span == 0.0 else (1.0 + 1e-12) / span if span > 1e-290 else np.inf
-    return inv_span
+        spans[j] = hi - lo
+    return spans
 
 
 @inline
