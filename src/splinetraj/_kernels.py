@@ -306,26 +306,32 @@ def rows_scale(c, rows, lengths):  # pragma: no cover - compiled
 
 @inline
 def max_abs_rows(c, rows):  # pragma: no cover - compiled
-    """``max |c[rows]|`` (NaN if one is NaN), in two independent chains per row (the
-    maxima do not wait for each other)."""
+    """``max |c[rows]|`` (NaN if one is NaN), in four independent chains (the maxima do
+    not wait for each other: ~4x the throughput of one chain)."""
     width = c.shape[1] * c.shape[2]
     flat = c.reshape(c.shape[0], width)
-    top0 = 0.0
-    top1 = 0.0
+    top0 = top1 = top2 = top3 = 0.0
     bad = False
     for k in range(rows.shape[0]):
         row = flat[rows[k]]
-        for d in range(0, width - 1, 2):
-            a = abs(row[d])
-            b = abs(row[d + 1])
-            top0 = max(top0, a)
-            top1 = max(top1, b)
-            bad |= (a != a) | (b != b)
-        if width % 2:
-            a = abs(row[width - 1])
-            top0 = max(top0, a)
-            bad |= a != a
-    return np.nan if bad else max(top0, top1)
+        d = 0
+        while d + 3 < width:
+            a0 = abs(row[d])
+            a1 = abs(row[d + 1])
+            a2 = abs(row[d + 2])
+            a3 = abs(row[d + 3])
+            top0 = max(top0, a0)
+            top1 = max(top1, a1)
+            top2 = max(top2, a2)
+            top3 = max(top3, a3)
+            bad |= (a0 != a0) | (a1 != a1) | (a2 != a2) | (a3 != a3)
+            d += 4
+        while d < width:
+            a0 = abs(row[d])
+            top0 = max(top0, a0)
+            bad |= a0 != a0
+            d += 1
+    return np.nan if bad else max(max(top0, top1), max(top2, top3))
 
 
 @helper
