@@ -320,17 +320,29 @@ def _assemble(ft: FixedTimes, jp: _Joint, limits: dict[int, tuple[FloatArray, Fl
 
 def _solve_qp(h: FloatArray, g: FloatArray, a: FloatArray, lo: FloatArray, hi: FloatArray
               ) -> FloatArray | None:
-    """``argmin x^T h x + 2 g^T x`` subject to ``lo <= a x <= hi`` (DAQP); None if infeasible."""
-    import daqp
+    """``argmin x^T h x + 2 g^T x`` subject to ``lo <= a x <= hi`` (DAQP); None if infeasible.
 
+    If DAQP declares the rows as given infeasible, it is asked again with every row
+    scaled to unit norm (the same constraints): next to a knot on a bound a row's
+    coefficients can be 1e-5 of its neighbours' while its margin is 1e-9, which DAQP's
+    absolute primal tolerance reads as infeasible. Only then: on the rows as given
+    DAQP reaches the other plans' optima (scaling every row changed which timings
+    ``scale_to_limits(method='per_interval')`` accepts, 2.997 -> 3.330 s on
+    docs/cli.md's example)."""
     if a.shape[0] == 0:
         return np.asarray(np.linalg.solve(h, -g), dtype=np.float64)
-    # rows of unit norm: next to a knot on a bound a row's coefficients can be 1e-5
-    # of its neighbours' while its margin is 1e-9, which DAQP's absolute primal
-    # tolerance then reads as infeasible (the same constraints, better scaled)
-    norm = np.linalg.norm(a, axis=1)
-    norm[norm == 0.0] = 1.0
-    a, lo, hi = a / norm[:, None], lo / norm, hi / norm
+    x = _daqp(h, g, a, lo, hi)
+    if x is None:
+        norm = np.linalg.norm(a, axis=1)
+        norm[norm == 0.0] = 1.0
+        x = _daqp(h, g, a / norm[:, None], lo / norm, hi / norm)
+    return x
+
+
+def _daqp(h: FloatArray, g: FloatArray, a: FloatArray, lo: FloatArray, hi: FloatArray
+          ) -> FloatArray | None:
+    import daqp
+
     lo = np.where(np.isfinite(lo), lo, -1e30)
     hi = np.where(np.isfinite(hi), hi, 1e30)
     x, _, flag, _ = daqp.solve(
