@@ -140,6 +140,10 @@ def test_min_jerk_derivatives_limits_take_unit_and_names() -> None:
     np.testing.assert_allclose(swapped[:, :, ::-1], kd, rtol=1e-9, atol=1e-9)
     with pytest.raises(UnitError):
         min_jerk_derivatives(T, q, limits=lim, unit="m")
+    with pytest.raises(InputError, match="unit"):
+        min_jerk_derivatives(T, q, limits=lim, unit="degrees")
+    with pytest.raises(InputError, match="joint_names"):
+        min_jerk_derivatives(T, q, limits=lim, joint_names=["a"])
     with pytest.raises(LimitsError, match=r"no limits for joint\(s\) 'c'"):
         min_jerk_derivatives(T, q, limits=lim, joint_names=["a", "c"])
 

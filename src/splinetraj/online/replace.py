@@ -26,7 +26,7 @@ from numpy.typing import ArrayLike
 
 from ..limits.spec import Limits
 from ..trajectory import Trajectory
-from .replanner import REPLACE_METHODS, Replanner, thread_replanner
+from .replanner import REPLACE_METHODS, Replanner, release, resume, thread_replanner
 
 __all__ = ["replace_via_point", "REPLACE_METHODS", "RECENT_TRAJECTORIES"]
 
@@ -169,10 +169,9 @@ def replace_via_point(
         planner = _recent_planner(trajectory, key, limits)
         try:
             new = planner.replace(index, position, now=now, derivatives=derivatives)
-            last = planner._last
         finally:  # kept without its trajectory and result: they may be collected
-            planner._traj = planner._last = None  # type: ignore[assignment]
-        _remember(new, key, limits, planner, last)
+            record = release(planner)
+        _remember(new, key, limits, planner, record)
         return new
     planner = thread_replanner(trajectory, order, equalize, method, limits)
     return planner.replace(index, position, now=now, derivatives=derivatives)
@@ -189,11 +188,8 @@ def _recent_planner(trajectory: Trajectory, key: tuple[int, bool, str, int],
     full = (id(trajectory), *key)
     got = recent.pop(full, None)
     if got is not None and got[0]() is trajectory and got[1] is limits:
-        ref, planner, last = got[0], got[2], got[3]
-        if last is None:
-            planner._traj = trajectory
-        else:
-            planner = planner._child(trajectory, (trajectory, *last))
+        ref = got[0]
+        planner = resume(got[2], trajectory, got[3])
     else:  # new, or an entry of a trajectory since collected (its id reused)
         order, equalize, method, _ = key
         planner = thread_replanner(trajectory, order, equalize, method, limits)
@@ -203,12 +199,12 @@ def _recent_planner(trajectory: Trajectory, key: tuple[int, bool, str, int],
 
 
 def _remember(new: Trajectory, key: tuple[int, bool, str, int], limits: Limits | None,
-              planner: Replanner, last: tuple[Any, ...] | None) -> None:
-    """Keep `planner` (whose replacement `last` made `new`) for calls on `new`."""
+              planner: Replanner, record: tuple[Any, ...] | None) -> None:
+    """Keep `planner` (released; whose replacement `record` made `new`) for calls on
+    `new`."""
     recent = _RECENT.planners
     full = (id(new), *key)
-    recent[full] = (weakref.ref(new, partial(_forget, recent, full)), limits, planner,
-                    last[1:] if last is not None else None)
+    recent[full] = (weakref.ref(new, partial(_forget, recent, full)), limits, planner, record)
     while len(recent) > RECENT_TRAJECTORIES:
         recent.popitem(last=False)
 

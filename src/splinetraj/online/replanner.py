@@ -553,6 +553,26 @@ def thread_replanner(
     return planner
 
 
+def release(planner: Replanner) -> tuple[Any, ...] | None:
+    """Detach `planner` from its trajectory and its last result, so that a kept
+    replanner keeps neither alive; return that replacement's record without its result
+    (what :func:`resume` needs to carry the look-ups on to it), or None."""
+    last = planner._last
+    planner._traj = planner._last = None  # type: ignore[assignment]
+    return None if last is None else last[1:]
+
+
+def resume(planner: Replanner, trajectory: Trajectory, record: tuple[Any, ...] | None
+           ) -> Replanner:
+    """A released `planner` for `trajectory`: re-attached (``record`` None: it was
+    made for `trajectory`), or moved on to `trajectory`, the result of the replacement
+    `record` describes (its look-ups carried, as by `with_trajectory`)."""
+    if record is None:
+        planner._traj = trajectory
+        return planner
+    return planner._child(trajectory, (trajectory, *record))
+
+
 _WINDOWS: dict[tuple[str, int, int, int], TrigWindow | HermiteWindow] = {}
 
 #: Per thread: the buffers of replanners made for one call (`replace_via_point`).

@@ -105,9 +105,10 @@ class _UnitBasis:
     def __init__(self, m: int, r_max: int):
         blk = _unit_block(m)
         self.m = m
-        self.stack = np.array(blk._stack(r_max)[0])  # (R+1, 2m+1, 2m): E_0..E_m, O_0..O_{m-1}
+        stack, par = blk.derivative_form(r_max)
+        self.stack = np.array(stack[0])  # (R+1, 2m+1, 2m): E_0..E_m, O_0..O_{m-1}
         self.theta = math.pi / m
-        self.half, self.inv_c, self.inv_sh = (float(blk._par[k, 0]) for k in range(3))
+        self.half, self.inv_c, self.inv_sh = (float(par[k, 0]) for k in range(3))
 
     def zs(self, u: FloatArray) -> tuple[FloatArray, FloatArray]:
         """``z`` and ``S`` at unit times `u`."""

@@ -305,6 +305,15 @@ class TrigonometricBlock(SegmentBlock):
         return self._c
 
     # ------------------------------------------------------------ derivatives
+    def derivative_form(self, max_derivative: int) -> tuple[FloatArray, FloatArray]:
+        """The block's own evaluation form, read-only: the (E, O) coefficients of
+        real-time derivatives ``0..R`` (``R >= max_derivative``), (n, R+1, 2M+1, nj),
+        and the per-segment constants ``half, inv_c, inv_sh``, (3, n), with which
+        derivative ``r`` at local time ``x`` is ``E_r(z) + S O_r(z)``, ``w = (s x -
+        half) / 2``, ``z = sin(w)**2 inv_c``, ``S = 2 inv_sh sin(w) cos(w)`` (front
+        segments; module docstring)."""
+        return self._stack(max_derivative), self._par[:3]
+
     def _stack(self, max_derivative: int) -> FloatArray:
         """(n, R+1, 2M+1, nj): ``[E_0..E_M, O_0..O_{M-1}]`` of real-time derivatives 0..R.
 

@@ -39,9 +39,9 @@ Then, if the *anchor* (every free derivative zero: at rest at each knot, monoton
 segments inside the range) passes the exact check for that joint, the joint's last QP
 point is moved towards the anchor by the smallest fraction ``lambda`` of a geometric
 ladder (``_BLEND``) that passes it: the constraint set is convex, so the blend is
-within the limits, and its cost exceeds the QP's by ``O(lambda)`` (typically
-``lambda`` = 1e-8). The report's ``'blended'`` lists ``(joint, lambda)``; a joint
-whose anchor fails too is refused as above.
+within the limits, and its cost exceeds the QP's by ``O(lambda)`` (1e-8 on the
+example of ``tests/trig/test_limited.py``). The report's ``'blended'`` lists
+``(joint, lambda)``; a joint whose anchor fails too is refused as above.
 """
 
 from __future__ import annotations
@@ -325,10 +325,9 @@ def _solve_qp(h: FloatArray, g: FloatArray, a: FloatArray, lo: FloatArray, hi: F
     If DAQP declares the rows as given infeasible, it is asked again with every row
     scaled to unit norm (the same constraints): next to a knot on a bound a row's
     coefficients can be 1e-5 of its neighbours' while its margin is 1e-9, which DAQP's
-    absolute primal tolerance reads as infeasible. Only then: on the rows as given
-    DAQP reaches the other plans' optima (scaling every row changed which timings
-    ``scale_to_limits(method='per_interval')`` accepts, 2.997 -> 3.330 s on
-    docs/cli.md's example)."""
+    absolute primal tolerance reads as infeasible. Only then: scaling every row from
+    the start changes the other plans too (e.g. which timings
+    ``scale_to_limits(method='per_interval')`` accepts)."""
     if a.shape[0] == 0:
         return np.asarray(np.linalg.solve(h, -g), dtype=np.float64)
     x = _daqp(h, g, a, lo, hi)
@@ -369,9 +368,10 @@ def solve_within_limits(ft: FixedTimes, lim: Limits, start: FloatArray | None = 
 
     `start` (optional, same shape): knot data whose violations seed the working sets
     (e.g. the closed-form optimum). Returns ``(kd, block, report)``: the built
-    segments (``check_limits`` of their trajectory passes) and the rounds and
-    constraint counts (with `keep_rows`, also each joint's final working set as
-    ``(derivative, segment, local time)`` keys, for the optimality tests).
+    segments (``check_limits`` of their trajectory passes) and the rounds, the
+    constraint counts and the joints settled by a blend, ``'blended'``: ``(joint,
+    lambda)`` pairs (module docstring; with `keep_rows`, also each joint's final working
+    set as ``(derivative, segment, local time)`` keys, for the optimality tests).
 
     Raises
     ------
@@ -440,28 +440,30 @@ def solve_within_limits(ft: FixedTimes, lim: Limits, start: FloatArray | None = 
         kd, block, report = _checked(ft, lim, joints, units)
         checks += 1
         if report.ok:
-            out = {
-                "solver": SOLVER, "check_rounds": checks, "qp_solves": qp_solves,
-                "constraints": [len(jp.rows) for jp in joints],
-                "blended": [(jp.j, jp.blend) for jp in joints if jp.blend is not None],
-            }
-            if keep_rows:
-                out["working_sets"] = [list(jp.rows) for jp in joints]
-            return kd, block, out
+            return kd, block, _plan_report(joints, checks, qp_solves, keep_rows)
         _add_extremes(ft, joints, report)
     failing = [jp for jp in joints if _joint_ratio(report, jp.j) > 1.0]
     if all(settle(jp) for jp in failing):  # the rounds ran out within rounding
         kd, block, report = _checked(ft, lim, joints, units)
         if report.ok:
-            return kd, block, {
-                "solver": SOLVER, "check_rounds": checks + 1, "qp_solves": qp_solves,
-                "constraints": [len(jp.rows) for jp in joints],
-                "blended": [(jp.j, jp.blend) for jp in joints if jp.blend is not None],
-            }
+            return kd, block, _plan_report(joints, checks + 1, qp_solves, keep_rows)
     raise InfeasibleLimitsError(  # pragma: no cover - not reached in the tests
         f"the limits could not be met exactly after {_MAX_ROUNDS} rounds of the exact check "
         f"(largest ratio {report.max_ratio():.12g})"
     )
+
+
+def _plan_report(joints: list[_Joint], checks: int, qp_solves: int, keep_rows: bool
+                 ) -> dict[str, Any]:
+    """What `solve_within_limits` reports (its docstring)."""
+    out: dict[str, Any] = {
+        "solver": SOLVER, "check_rounds": checks, "qp_solves": qp_solves,
+        "constraints": [len(jp.rows) for jp in joints],
+        "blended": [(jp.j, jp.blend) for jp in joints if jp.blend is not None],
+    }
+    if keep_rows:
+        out["working_sets"] = [list(jp.rows) for jp in joints]
+    return out
 
 
 def _knot_data(ft: FixedTimes, joints: list[_Joint], units: FloatArray) -> FloatArray:
