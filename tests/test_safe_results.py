@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from splinetraj import (
@@ -30,6 +30,7 @@ from splinetraj import (
     scale_to_limits,
     trig_spline,
 )
+from splinetraj._frozen import MAX_INFO_DEPTH, FrozenDict, FrozenList, frozen
 from splinetraj.exceptions import IllConditionedError, InputError
 
 T = [0.0, 1.0, 2.5, 3.0, 4.0]
@@ -69,6 +70,69 @@ def test_info_options_are_frozen_lists() -> None:
     with pytest.raises(ValueError):
         info["knot_velocities"][0, 0] = 1.0
     assert json.loads(json.dumps(dict(info["options"]))) == dict(info["options"])
+
+
+def _reference_frozen(value: Any, depth: int = 0) -> Any:
+    """What `frozen` promises, written plainly: the same data with every list a
+    FrozenList and every dict a FrozenDict; a container nested deeper than
+    MAX_INFO_DEPTH refused."""
+    if isinstance(value, (dict, list)):
+        if depth > MAX_INFO_DEPTH:
+            raise InputError("too deep")
+        if isinstance(value, dict):
+            return FrozenDict({k: _reference_frozen(v, depth + 1) for k, v in value.items()})
+        return FrozenList([_reference_frozen(v, depth + 1) for v in value])
+    return value
+
+
+_LEAVES = st.one_of(st.none(), st.booleans(), st.integers(), st.floats(allow_nan=False),
+                    st.text(max_size=3))
+_TREES = st.recursive(_LEAVES, lambda kids: st.one_of(
+    st.lists(kids, max_size=3), st.dictionaries(st.text(max_size=2), kids, max_size=3)
+), max_leaves=12)
+
+
+def _wrap(value: Any, levels: int, key: str | None) -> Any:
+    for _ in range(levels):
+        value = [value] if key is None else {key: value}
+    return value
+
+
+def _kinds(value: Any) -> Any:
+    if isinstance(value, dict):
+        return (type(value), {k: _kinds(v) for k, v in value.items()})
+    if isinstance(value, list):
+        return (type(value), [_kinds(v) for v in value])
+    return type(value)
+
+
+@settings(max_examples=300, deadline=None)
+@given(tree=_TREES, levels=st.integers(0, MAX_INFO_DEPTH + 2),
+       key=st.one_of(st.none(), st.just("k")))
+@example(tree=[[1.0]], levels=MAX_INFO_DEPTH - 1, key="k")  # a table's rows at the limit
+@example(tree=[[1.0]], levels=MAX_INFO_DEPTH, key="k")  # ... and one level beyond it
+@example(tree=[[1.0]], levels=MAX_INFO_DEPTH, key=None)
+@example(tree=[1.0], levels=MAX_INFO_DEPTH + 1, key="k")
+def test_frozen_matches_its_reference(tree: Any, levels: int, key: str | None) -> None:
+    """`frozen`'s fast paths (leaves, lists of leaves and tables of them inline) give what
+    the plain recursive rule gives, types included, and refuse exactly what it refuses,
+    near the depth limit too."""
+    value = _wrap(tree, levels, key)
+    try:
+        want = _reference_frozen(value)
+    except InputError:
+        with pytest.raises(InputError, match="nested deeper than"):
+            frozen(value)
+        return
+    got = frozen(value)
+    assert got == want
+    assert _kinds(got) == _kinds(want)
+
+
+def test_frozen_names_the_path_of_a_too_deep_value() -> None:
+    deep = _wrap([[1.0]], MAX_INFO_DEPTH, None)
+    with pytest.raises(InputError, match=r"`info\['options'\]\[0\]\[0\]"):
+        frozen({"options": deep})
 
 
 @settings(max_examples=100, deadline=None)

@@ -68,25 +68,27 @@ def frozen(value: Any, name: str = "info", depth: int = 0, _path: Any = None) ->
         while _path is not None:
             _path, key = _path
             keys.append(key)
-        where = name + "".join(f"[{k}]" for k in reversed(keys))
+        where = name + "".join(f"[{k!r}]" for k in reversed(keys))
         raise InputError(f"`{where}` is nested deeper than {MAX_INFO_DEPTH} levels")
     if isinstance(value, np.ndarray):
         if value.flags.writeable:
             value = value.copy()
             value.setflags(write=False)
         return value
+
     d = depth + 1
     if cls is dict or (cls is not list and cls is not tuple and isinstance(value, Mapping)):
         out = {}
-        for k, v in value.items():  # leaves, lists of leaves and read-only arrays inline
+        for k, v in value.items():  # leaves, frozen values, tables, read-only arrays inline
             vc = v.__class__
-            if vc in _ATOMS or (vc is np.ndarray and not v.flags.writeable and
-                                d <= MAX_INFO_DEPTH):
+            if vc in _ATOMS or vc is FrozenList or vc is FrozenDict or (
+                vc is np.ndarray and not v.flags.writeable and d <= MAX_INFO_DEPTH
+            ):
                 out[k] = v
-            elif vc is list and d <= MAX_INFO_DEPTH and _ATOMS.issuperset(map(type, v)):
-                out[k] = FrozenList(v)
+            elif vc is list and d <= MAX_INFO_DEPTH and (table := _table(v, d)) is not None:
+                out[k] = table
             else:
-                out[k] = frozen(v, name, d, (_path, repr(k)))
+                out[k] = frozen(v, name, d, (_path, k))
         return FrozenDict(out)
     if isinstance(value, (list, tuple)):
         if _ATOMS.issuperset(map(type, value)):  # leaves only (one C loop)
@@ -99,3 +101,15 @@ def frozen(value: Any, name: str = "info", depth: int = 0, _path: Any = None) ->
     if isinstance(value, (set, frozenset)):
         return frozenset(value)
     return value
+
+
+def _table(rows: list[Any], depth: int) -> FrozenList | None:
+    """`rows` (a list at `depth`) frozen if it holds only leaves, or only lists of
+    leaves one level deeper (a table, e.g. per-joint end derivatives); else None."""
+    if _ATOMS.issuperset(map(type, rows)):
+        return FrozenList(rows)
+    if depth < MAX_INFO_DEPTH and all(
+        r.__class__ is list and _ATOMS.issuperset(map(type, r)) for r in rows
+    ):
+        return FrozenList([FrozenList(r) for r in rows])
+    return None

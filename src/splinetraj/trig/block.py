@@ -543,12 +543,15 @@ def default_scale(t: FloatArray, m: int) -> float:
 def range_safe_scale(t: FloatArray, m: int) -> float | None:
     """``pi / h_max`` if eq (7) gives some segment of order `m` at knot times `t` a
     ``theta > pi`` (then it is smaller), else None (eq (7) stands)."""
-    h_max = float(np.max(np.diff(t)))
+    h_max = float((t[1:] - t[:-1]).max())
     return math.pi / h_max if default_scale(t, m) * h_max > math.pi else None
 
 
 def check_theta(theta: FloatArray, m: int, s: float) -> None:
     """Raise for segments that do not exist or cannot be computed accurately."""
+    limit = _THETA_MAX[m]  # < 2 pi
+    if theta.shape[0] and theta.min() > 0.0 and theta.max() <= limit:
+        return  # every segment fine (a NaN makes both comparisons false)
     bad = ~(theta < TWO_PI) | ~(theta > 0)
     if bad.any():
         i = int(np.argmax(bad))
@@ -557,7 +560,6 @@ def check_theta(theta: FloatArray, m: int, s: float) -> None:
             f"(time_scale={s!r} rad/s, interval {float(theta[i]) / s!r} s); choose a smaller "
             "`time_scale`"
         )
-    limit = _THETA_MAX[m]
     bad = theta > limit
     if bad.any():
         i = int(np.argmax(bad))

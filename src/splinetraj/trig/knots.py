@@ -49,6 +49,7 @@ from .block import (
     build_block,
     check_theta,
     default_scale,
+    theta_limits,
 )
 
 __all__ = ["min_jerk_derivatives", "OBJECTIVES", "OPTIMIZE_WITH", "exact_cost"]
@@ -240,12 +241,12 @@ def solve_knot_derivatives(
     times (same order, time scale and intervals), whose objective it then is;
     otherwise :func:`spline_block` computes that objective.
     """
-    h = np.diff(t)
+    h = t[1:] - t[:-1]  # np.diff's arithmetic, without its dispatch
     s = default_scale(t, m) if s_given is None else s_given
     h_opt: FloatArray | float = float(t[-1] - t[0]) / h.size if mode == "equal" else h
     kd, cost = _optimal_derivatives(h_opt, s, m, p, mask, values, q)
     s_build = default_scale(t, mb) if s_given is None else s_given
-    exact = mb == m and s_build == s and bool(np.all(h_opt == h))
+    exact = mb == m and s_build == s and bool((h_opt == h).all())
     return kd, cost, exact
 
 
@@ -256,7 +257,7 @@ def spline_block(
     objective: the optimiser's `cost` when `exact` (:func:`solve_knot_derivatives`),
     else :func:`exact_cost`."""
     kd_b = kd[:, :m]
-    block = build_block(np.diff(t), kd_b, m, s)
+    block = build_block(t[1:] - t[:-1], kd_b, m, s)
     return block, (cost if exact else exact_cost(block, kd_b, m, p))
 
 
@@ -377,7 +378,8 @@ def _optimal_derivatives(
         h = float(h[0])
     if isinstance(h, float) and mask is None and n >= 2:
         theta0 = s * h
-        check_theta(np.array([theta0]), m, s)
+        if not 0.0 < theta0 <= theta_limits(m)[1]:
+            check_theta(np.array([theta0]), m, s)  # raises
         eff0 = TWO_PI - theta0 if theta0 > math.pi else theta0  # `_effective`
         tau0 = eff0 / (2.0 * s)
         qhat0 = np.asarray(_unit_gram(m, p, theta0))
