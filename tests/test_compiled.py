@@ -13,6 +13,8 @@ import sys
 
 import numpy as np
 import pytest
+from hypothesis import example, given, settings
+from hypothesis import strategies as st
 
 from splinetraj import _compiled
 from splinetraj.exceptions import CompiledKernelsWarning
@@ -111,3 +113,23 @@ def test_jit_cache_is_keyed_by_every_kernel_source(tmp_path) -> None:
     assert cached and all(p.relative_to(tmp_path / "splinetraj").parts[0] == f"kernels-{key}"
                           for p in cached)
     assert any("locate_one" in p.name for p in cached)
+
+
+_TIME_VALUES = st.one_of(
+    st.floats(-10.0, 10.0), st.sampled_from([np.nan, np.inf, -np.inf, 1.7e308, -1.7e308, 0.0]),
+)
+
+
+@settings(max_examples=400, deadline=None)
+@given(t=st.lists(_TIME_VALUES, min_size=0, max_size=8))
+@example(t=[-1.7e308, 1.7e308])  # finite, increasing, and the step overflows to inf
+@example(t=[0.0, np.inf])
+@example(t=[0.0, 0.0, np.nan])  # not increasing first, non-finite later: 1
+def test_first_bad_time_matches_numpy(t: list[float]) -> None:
+    """The compiled gate of `as_times`: 1 if any time is non-finite, else 2 if some step
+    is not positive, else 0, exactly as numpy says (its one-pass shortcut included)."""
+    from splinetraj import _kernels
+
+    arr = np.array(t, dtype=np.float64)
+    want = 1 if not np.all(np.isfinite(arr)) else 2 if np.any(np.diff(arr) <= 0) else 0
+    assert _kernels.first_bad_time(arr) == want

@@ -269,7 +269,17 @@ def cubic_hermite(t, q, v, out):  # pragma: no cover - compiled
 @kernel("i8(f8[::1])")
 def first_bad_time(t):  # pragma: no cover - compiled
     """0 if `t` is finite and strictly increasing; else 1 (non-finite) or 2
-    (not increasing). The validation gate then builds the message."""
+    (not increasing). The validation gate then builds the message.
+
+    First one pass over the steps: each finite and positive (and ``t[0]`` finite) means
+    0; only otherwise the two passes that tell 1 from 2 (a step can overflow to inf
+    between finite times: then they return 0)."""
+    ok = t.shape[0] == 0 or t[0] - t[0] == 0.0
+    for k in range(1, t.shape[0]):
+        step = t[k] - t[k - 1]
+        ok = ok and step > 0.0 and step < np.inf
+    if ok:
+        return 0
     for k in range(t.shape[0]):
         if not (t[k] - t[k] == 0.0):
             return 1

@@ -246,7 +246,7 @@ def solve_knot_derivatives(
     h_opt: FloatArray | float = float(t[-1] - t[0]) / h.size if mode == "equal" else h
     kd, cost = _optimal_derivatives(h_opt, s, m, p, mask, values, q)
     s_build = default_scale(t, mb) if s_given is None else s_given
-    exact = mb == m and s_build == s and bool((h_opt == h).all())
+    exact = mb == m and s_build == s and bool(np.equal(h_opt, h).all())
     return kd, cost, exact
 
 

@@ -353,6 +353,7 @@ def trig_spline(
     mode = as_choice(optimize_with, "optimize_with", OPTIMIZE_WITH)
     s_given = as_time_scale(time_scale)
     options: dict[str, Any] = {"order": m, "optimize_with": mode, "time_scale": s_given}
+    block: TrigonometricBlock | None = None
     if s_given is None and lim is not None and lim.max_position is not None:
         # every segment theta <= pi, where zero knot derivatives make it monotone: the
         # joint range is then always feasible (docs/limits.md); eq (7) unless it exceeds
@@ -378,10 +379,8 @@ def trig_spline(
         )
         if mo < m:
             raise InputError(f"`optimize_order` must be >= `order`={m}; got {optimize_order!r}")
-        ends = []
-        for name, val in (("start_derivatives", start_derivatives),
-                          ("end_derivatives", end_derivatives)):
-            ends.append(_as_end_derivatives(val, name, m, mo, nj))
+        ends = [_as_end_derivatives(start_derivatives, "start_derivatives", m, mo, nj),
+                _as_end_derivatives(end_derivatives, "end_derivatives", m, mo, nj)]
         end_values = np.zeros((2, mo, nj))  # ends pinned, interior free
         end_values[0, 1:], end_values[1, 1:] = ends
         p = OBJECTIVES[objective]
@@ -389,6 +388,8 @@ def trig_spline(
             kd_opt, cost, exact = solve_knot_derivatives(
                 t, q, mo, p, mode, None, end_values, s_given, m
             )
+            if lim is None:  # built under the same guard (entering one costs ~2 us)
+                block, cost = spline_block(t, kd_opt, m, p, s, cost, exact)
         if lim is not None:
             from .limited import plan_trig
 
@@ -430,8 +431,9 @@ def trig_spline(
         cost, exact = np.empty(0), False
         options.update(derivatives=given.tolist(), objective=objective, optimize_order=None,
                        start_derivatives=None, end_derivatives=None)
-    with overflow_guard():
-        block, cost = spline_block(t, kd, m, OBJECTIVES[objective], s, cost, exact)
+    if block is None:
+        with overflow_guard():
+            block, cost = spline_block(t, kd, m, OBJECTIVES[objective], s, cost, exact)
     finite = False
     if derivatives is None and lim is None:
         def replan(other: str) -> TrigonometricBlock:
