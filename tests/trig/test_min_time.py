@@ -1,6 +1,6 @@
 """min_time_spline at the edges: via points exactly on a joint bound, very uneven initial
-intervals, and the search's own pieces (the numpy basis against the block, the warm
-start against a cold one)."""
+intervals, and the search's own pieces (its compiled rows and extremes against the
+block, the warm start against a cold one)."""
 
 from __future__ import annotations
 
@@ -8,10 +8,14 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from splinetraj import Limits, check_limits, min_time_spline
 from splinetraj.trig._row_lp import RowGenerationLP
-from splinetraj.trig._slp import Search, _unit_block, _UnitBasis, rest_to_rest
+from splinetraj.trig._search_kernels import search_extremes, search_rows
+from splinetraj.trig._slp import Search, _UnitBasis, rest_to_rest
+from splinetraj.trig.limited import per_segment_block
 
 LIM = Limits(max_velocity=[1.0, 1.5], max_acceleration=[2.0, 3.0], max_jerk=[20.0, 30.0],
              min_position=[-1.0, -2.0], max_position=[1.0, 2.0])
@@ -81,20 +85,103 @@ def test_initial_times_of_a_plan_plan_as_well():
     assert again.duration <= 1.02 * first.duration
 
 
-@pytest.mark.parametrize("m", [3, 4, 5, 6])
-def test_the_numpy_basis_is_the_blocks(m):
-    ub = _UnitBasis(m, m + 2)
-    u = np.linspace(0.0, 1.0, 37)
-    blk = _unit_block(m)
-    for r in range(m + 3):
-        (ref,) = blk.evaluate(np.zeros(u.size, dtype=np.intp), u, (r,))
-        got = ub.at(u, r)
-        np.testing.assert_allclose(got, ref, rtol=0, atol=1e-13 * np.abs(ref).max())
-        y = np.random.default_rng(r).normal(size=(u.size, 2 * m))
-        z, sv = ub.zs(u)
-        np.testing.assert_allclose(ub.value(ub.project(y, r), z, sv),
-                                   np.einsum("pc,pc->p", ref, y),
-                                   rtol=0, atol=1e-12 * np.abs(ref).max() * 2 * m)
+def _segments(m, seed):
+    """Random knot data (S+1, m, J) and segment lengths (S,) of the search's family."""
+    rng = np.random.default_rng(seed)
+    n_seg, nj = 3, 2
+    return rng.normal(size=(n_seg + 1, m, nj)), rng.uniform(0.2, 3.0, n_seg)
+
+
+def _block_values(m, d, h, seg, u, r):
+    """Derivative `r` at unit times `u` of segments `seg`, by the block itself."""
+    theta = np.full(h.size, math.pi / m)
+    (vals,) = per_segment_block(theta, theta / h, d, m).evaluate(seg, u * h[seg], (r,))
+    return vals
+
+
+@settings(max_examples=40, deadline=None)
+@given(m=st.integers(3, 6), r=st.integers(0, 3), seed=st.integers(0, 2**32 - 1))
+def test_the_compiled_rows_are_the_blocks_linearisation(m, r, seed):
+    """`search_rows` at points: the value is the block's, its coefficient on every knot
+    datum is the exact change of the block's value (the spline is linear in its data)
+    and its interval entry is the derivative in dh/h (central differences)."""
+    d, h = _segments(m, seed)
+    n_seg, nj = h.size, d.shape[2]
+    ub = _UnitBasis(m, 5)
+    rng = np.random.default_rng(seed + 1)
+    n_pt = 7
+    s_i = rng.integers(0, n_seg, n_pt)
+    j_i = rng.integers(0, nj, n_pt)
+    u = rng.uniform(0.0, 1.0, n_pt)
+    p = h[:, None] ** np.arange(m)[None, :]
+    y = np.ascontiguousarray(np.concatenate([d[:-1] * p[:, :, None], d[1:] * p[:, :, None]],
+                                            axis=1))
+    c_of = np.concatenate([np.arange(m), np.arange(m)])
+    col = np.tile(np.arange(2 * m), (n_pt, 1))
+    sig = rng.uniform(0.5, 2.0, (n_pt, 2 * m))
+    out = (np.empty((n_pt, 2 * m + 3)), np.empty((2 * n_pt, 2 * m + 2), dtype=np.intp),
+           np.empty((2 * n_pt, 2 * m + 2)), np.empty(2 * n_pt), np.empty(2 * n_pt, dtype=np.intp))
+    n = search_rows(ub.stack, ub.par, r, y, h, s_i, u, j_i, col, sig, c_of.astype(float), c_of,
+                    np.zeros((2, n_pt)), np.ones((2, n_pt), dtype=bool), np.ones(n_pt), 1e300,
+                    1e300, True, -1, 0, n_pt, *out)
+    _, cols, vals, rhs, keys = out
+    assert n == 2 * n_pt  # nothing left out: the trust region reaches every limit
+    ref = _block_values(m, d, h, s_i, u, r)[np.arange(n_pt), j_i]
+    scale = np.abs(ref).max() + 1.0
+    np.testing.assert_allclose(-rhs[:n_pt], ref, rtol=0, atol=1e-11 * scale)
+    np.testing.assert_allclose(rhs[n_pt:], ref, rtol=0, atol=1e-11 * scale)
+    np.testing.assert_array_equal(cols[:n_pt, 0], s_i)
+    np.testing.assert_array_equal(keys, np.arange(2 * n_pt))
+    for c in range(2 * m):
+        bumped = d.copy()
+        knot = s_i + c // m
+        for p_ in range(n_pt):
+            bumped = d.copy()
+            bumped[knot[p_], c_of[c], j_i[p_]] += 1.0
+            got = _block_values(m, bumped, h, s_i[p_:p_ + 1], u[p_:p_ + 1], r)[0, j_i[p_]]
+            np.testing.assert_allclose(vals[p_, 1 + c] / sig[p_, c], got - ref[p_],
+                                       rtol=1e-9, atol=1e-10 * scale)
+    eps = 1e-6
+    for p_ in range(n_pt):
+        hp, hm = h.copy(), h.copy()
+        hp[s_i[p_]] *= 1.0 + eps
+        hm[s_i[p_]] *= 1.0 - eps
+        fd = (_block_values(m, d, hp, s_i[p_:p_ + 1], u[p_:p_ + 1], r)[0, j_i[p_]]
+              - _block_values(m, d, hm, s_i[p_:p_ + 1], u[p_:p_ + 1], r)[0, j_i[p_]]) / (2 * eps)
+        np.testing.assert_allclose(vals[p_, 0], fd, rtol=1e-5, atol=1e-6 * scale)
+
+
+@settings(max_examples=40, deadline=None)
+@given(m=st.integers(3, 6), seed=st.integers(0, 2**32 - 1))
+def test_the_compiled_extremes_are_values_and_beat_the_samples(m, seed):
+    """`search_extremes`: each extreme is the block's value where it says, at least the
+    best of the samples and at most the dense extreme (4001 points, to its resolution)."""
+    d, h = _segments(m, seed)
+    n_seg, nj = h.size, d.shape[2]
+    ub = _UnitBasis(m, 5)
+    u_s = np.linspace(0.0, 1.0, 13)
+    z_s, sv_s = ub.zs(u_s)
+    p = h[:, None] ** np.arange(m)[None, :]
+    y = np.ascontiguousarray(np.concatenate([d[:-1] * p[:, :, None], d[1:] * p[:, :, None]],
+                                            axis=1))
+    orders = np.arange(4, dtype=np.intp)
+    u_out = np.empty((4, 2, n_seg, nj))
+    v_out = np.empty_like(u_out)
+    search_extremes(ub.stack, u_s, z_s, sv_s, y, h, orders, 3, ub.par, u_out, v_out)
+    uu = np.linspace(0.0, 1.0, 4001)
+    seg = np.repeat(np.arange(n_seg), uu.size)
+    for r in range(4):
+        dense = _block_values(m, d, h, seg, np.tile(uu, n_seg), r).reshape(n_seg, uu.size, nj)
+        samples = _block_values(m, d, h, np.repeat(np.arange(n_seg), u_s.size),
+                                np.tile(u_s, n_seg), r).reshape(n_seg, u_s.size, nj)
+        scale = np.abs(dense).max()
+        for g, sign in ((0, 1.0), (1, -1.0)):
+            at = np.stack([_block_values(m, d, h, np.arange(n_seg), u_out[r, g, :, j], r)[:, j]
+                           for j in range(nj)], axis=1)
+            np.testing.assert_allclose(at, v_out[r, g], rtol=0, atol=1e-12 * scale)
+            best = (sign * samples).max(axis=1)
+            assert np.all(sign * v_out[r, g] >= best - 1e-12 * scale)
+            assert np.all(sign * v_out[r, g] <= (sign * dense).max(axis=1) + 1e-6 * scale)
 
 
 def test_extremes_are_the_sampled_ones():
@@ -102,7 +189,6 @@ def test_extremes_are_the_sampled_ones():
     lim_v = np.array([1.0, 1.5]), np.array([2.0, 3.0]), np.array([20.0, 30.0])
     s = Search(q, LIM, 4, 1, rest_to_rest(np.diff(q, axis=0), *lim_v).max(axis=1))
     s.start()
-    from splinetraj.trig.limited import per_segment_block
     theta = np.full(s.n_seg, math.pi / 4)
     blk = per_segment_block(theta, theta / s.h, s.d, 4)
     uu = np.linspace(0.0, 1.0, 2001)

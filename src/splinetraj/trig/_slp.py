@@ -46,6 +46,7 @@ from numpy.typing import NDArray
 
 from ..limits.spec import QUANTITIES, Limits
 from ._row_lp import RowGenerationLP, _Rows, _Warm
+from ._search_kernels import search_extremes, search_rows
 from .limited import per_segment_block
 
 __all__ = ["Search", "MARGIN", "rest_to_rest"]
@@ -98,9 +99,10 @@ def _unit_block(m: int) -> Any:
 
 
 class _UnitBasis:
-    """``U^(r)(u)`` of :func:`_unit_block` in numpy, for many points at once: the block's
-    own form ``E_r(z) + S O_r(z)`` (see :mod:`splinetraj.trig.block`) from its
-    derivative stack, so the values are the block's to rounding."""
+    """``U^(r)(u)`` of :func:`_unit_block` in the block's own form ``E_r(z) + S O_r(z)``
+    (see :mod:`splinetraj.trig.block`): its derivative stack and parameters, as the
+    compiled kernels of :mod:`splinetraj.trig._search_kernels` take them, so their
+    values are the block's to rounding."""
 
     def __init__(self, m: int, r_max: int):
         blk = _unit_block(m)
@@ -109,41 +111,13 @@ class _UnitBasis:
         self.stack = np.array(stack[0])  # (R+1, 2m+1, 2m): E_0..E_m, O_0..O_{m-1}
         self.theta = math.pi / m
         self.half, self.inv_c, self.inv_sh = (float(par[k, 0]) for k in range(3))
+        self.par = np.array([self.theta, self.half, self.inv_c, self.inv_sh])
 
     def zs(self, u: FloatArray) -> tuple[FloatArray, FloatArray]:
         """``z`` and ``S`` at unit times `u`."""
         w = 0.5 * (self.theta * u - self.half)
         sh = np.sin(w)
         return sh * sh * self.inv_c, (2.0 * self.inv_sh) * sh * np.cos(w)
-
-    def at(self, u: FloatArray, r: int) -> FloatArray:
-        """(P, 2m): derivative `r` of the basis at unit times `u`."""
-        z, sv = self.zs(u)
-        m = self.m
-        design = np.empty((u.size, 2 * m + 1))  # [1, z, .., z^m, S, S z, .., S z^(m-1)]
-        design[:, 0] = 1.0
-        design[:, m + 1] = sv
-        for k in range(1, m + 1):
-            design[:, k] = design[:, k - 1] * z
-            if k < m:
-                design[:, m + 1 + k] = design[:, m + k] * z
-        return design @ self.stack[r]
-
-    def project(self, yp: FloatArray, r: int) -> FloatArray:
-        """Polynomial coefficients (P, 2m+1) of derivative `r` of the segments with
-        Hermite data `yp` (P, 2m) in the form ``E(z) + S O(z)``, for :meth:`value`."""
-        return yp @ self.stack[r].T
-
-    def value(self, coef: FloatArray, z: FloatArray, sv: FloatArray) -> FloatArray:
-        """Values (P,) of :meth:`project`'s coefficients at (z, S) (Horner's rule)."""
-        m = self.m
-        e = coef[:, m]
-        o = coef[:, 2 * m]
-        for k in range(m - 1, -1, -1):
-            e = e * z + coef[:, k]
-            if k < m - 1:
-                o = o * z + coef[:, m + 1 + k]
-        return e + sv * o
 
 
 def rest_to_rest(dq: FloatArray, v: FloatArray, a: FloatArray, j: FloatArray) -> FloatArray:
@@ -217,20 +191,18 @@ class Search:
         self._c_of = np.concatenate([np.arange(m), np.arange(m)])  # derivative of data column
         self._end_of = np.repeat([0, 1], m)  # knot (0: left, 1: right) of data column
         self.ub = _UnitBasis(m, 5)
-        self.basis = {r: self.ub.at(self.u, r) for r in range(4)}
-        self._sample_both = {r: np.concatenate([b, b * (self.rho - r)[None, :]])
-                             for r, b in self.basis.items()}
-        # every sample of every segment and joint, and the basis there (rows reuse it)
+        self._z_s, self._sv_s = self.ub.zs(self.u)
+        self._orders_arr = np.asarray(self.orders, dtype=np.intp)
+        # every sample of every segment and joint
         s_i, k_i, j_i = (a.ravel() for a in np.indices((n_seg, self.u.size, nj)))
         self._samples = (s_i, self.u[k_i], j_i)
-        self._sample_basis = {r: b[k_i] for r, b in self.basis.items()}
         self.lp_solves = 0
         self._ext_cache: dict[tuple[bytes, bytes], Any] = {}
-        self._sample_static: dict[int, tuple[FloatArray, NDArray[np.intp]]] = {}
         self._warm: dict[bool, _Warm] = {}
         s_e, j_e = (a.ravel() for a in np.indices((n_seg, nj)))
         self._ext_points = (np.concatenate([s_e, s_e]), np.concatenate([j_e, j_e]))
         self._ext_static = self._static_terms(*self._ext_points)
+        self._sample_static = self._static_terms(s_i, j_i)
         self._bounds_cache: dict[tuple[int, int], Any] = {}
         # per order: the tightened bounds (2, J) (upper, lower; 0 where absent), where
         # they exist, and 1 / the scale of the rows
@@ -259,12 +231,6 @@ class Search:
         p = h[:, None] ** np.arange(self.m)[None, :]
         return np.concatenate([d[:-1] * p[:, :, None], d[1:] * p[:, :, None]], axis=1)
 
-    def values(self, h: FloatArray, d: FloatArray, r: int, basis: FloatArray | None = None
-               ) -> FloatArray:
-        """Derivative `r` at the samples, (S, K, J)."""
-        b = self.basis[r] if basis is None else basis
-        return np.einsum("kc,scj->skj", b, self._y(h, d)) * (h**-r)[:, None, None]
-
     def extremes(self, h: FloatArray, d: FloatArray
                  ) -> dict[int, tuple[FloatArray, FloatArray, FloatArray, FloatArray]]:
         """Per limited order r: each segment's largest and smallest value per joint and
@@ -276,49 +242,18 @@ class Search:
         got = self._ext_cache.get(key)
         if got is not None:
             return got
-        y = self._y(h, d)
-        n_seg, nj = self.n_seg, self.nj
-        orders = self.orders
-        n_o = len(orders)
-        # points: (order, sign, segment, joint) flattened
-        o_i, g_i, s_i, j_i = (a.ravel() for a in np.indices((n_o, 2, n_seg, nj)))
-        sign = np.where(g_i == 0, 1.0, -1.0)
-        vals = np.stack([self.values(h, d, r) for r in orders])  # (O, S, K, J)
-        signed = vals[o_i, s_i, :, j_i] * sign[:, None]  # (P, K)
-        k = np.argmax(signed, axis=1)
-        best = signed[np.arange(k.size), k]
-        u = self.u[k].copy()
-        yp = y[s_i, :, j_i]  # (P, 2m)
-        n_pt = 2 * n_seg * nj  # points per order (the order is the first index)
-        groups = [(slice(a * n_pt, (a + 1) * n_pt), r) for a, r in enumerate(orders)]
-        c0, c1, c2 = (np.concatenate([self.ub.project(yp[sl], r + e) for sl, r in groups])
-                      for e in range(3))
-        descend = np.zeros(u.size, dtype=bool)
-        step = np.zeros_like(u)
-        for _ in range(_NEWTON):
-            z, sv = self.ub.zs(u)
-            f1 = self.ub.value(c1, z, sv)
-            f2 = self.ub.value(c2, z, sv)
-            np.less(sign * f2, 0.0, out=descend)
-            step[:] = 0.0
-            np.divide(f1, f2, out=step, where=descend)
-            u = np.clip(u - step, 0.0, 1.0)
-        z, sv = self.ub.zs(u)
-        val = self.ub.value(c0, z, sv) * self._h_pow(h, s_i)
-        better = sign * val > best
-        u_out = np.where(better, u, self.u[k]).reshape(n_o, 2, n_seg, nj)
-        v_out = np.where(better, val, sign * best).reshape(n_o, 2, n_seg, nj)
+        n_o = len(self.orders)
+        u_out = np.empty((n_o, 2, self.n_seg, self.nj))
+        v_out = np.empty_like(u_out)
+        search_extremes(self.ub.stack, self.u, self._z_s, self._sv_s, self._y(h, d),
+                        np.ascontiguousarray(h, dtype=np.float64), self._orders_arr,
+                        _NEWTON, self.ub.par, u_out, v_out)
         out = {r: (u_out[a, 0], v_out[a, 0], u_out[a, 1], v_out[a, 1])
-               for a, r in enumerate(orders)}
+               for a, r in enumerate(self.orders)}
         if len(self._ext_cache) >= _CACHED_POINTS:
             self._ext_cache.pop(next(iter(self._ext_cache)))
         self._ext_cache[key] = out
         return out
-
-    def _h_pow(self, h: FloatArray, s_i: NDArray[np.intp]) -> FloatArray:
-        """``h[s]**-r`` at the extremes' points (order, sign, segment, joint)."""
-        r = np.repeat(np.asarray(self.orders, dtype=float), 2 * self.n_seg * self.nj)
-        return h[s_i] ** -r
 
     def needed(self, h: FloatArray, d: FloatArray) -> float:
         """Uniform time factor that brings velocity..jerk to (1 - margin) of the limits
@@ -395,23 +330,6 @@ class Search:
                           np.concatenate([j1, j2]))
         return out
 
-    def _point_terms(self, h: FloatArray, y: FloatArray, r: int, s_i: NDArray[np.intp],
-                     u_flat: FloatArray, j_i: NDArray[np.intp]
-                     ) -> tuple[FloatArray, FloatArray, FloatArray, NDArray[np.intp]]:
-        """Derivative `r` at the points, its derivative in ``dh/h`` and its coefficients
-        on the scaled free data (column or -1), (P,), (P,), (P, 2m), (P, 2m)."""
-        basis_rows = self.ub.at(u_flat, r)
-        yp = y[s_i, :, j_i]
-        hr = h[s_i] ** -r
-        val = np.einsum("pc,pc->p", basis_rows, yp) * hr
-        gd = np.einsum("pc,pc->p", basis_rows * (self.rho - r)[None, :], yp) * hr
-        if s_i is self._ext_points[0]:
-            col, sig = self._ext_static
-        else:
-            col, sig = self._static_terms(s_i, j_i)
-        coef = basis_rows * (h[:, None] ** (self._c_of - r)[None, :])[s_i] * sig
-        return val, gd, coef, col
-
     def _static_terms(self, s_i: NDArray[np.intp], j_i: NDArray[np.intp]
                       ) -> tuple[NDArray[np.intp], FloatArray]:
         """Columns of the two knots' data at points of segments `s_i`, joints `j_i` (-1
@@ -420,24 +338,6 @@ class Search:
         col = np.where(fcol >= 0, self.n_seg + j_i[:, None] * self.nf + fcol, -1)
         sig = np.where(fcol >= 0, self.sigma[self._c_of[None, :], j_i[:, None]], 0.0)
         return col, sig
-
-    def _sample_terms(self, h: FloatArray, y: FloatArray, r: int
-                      ) -> tuple[FloatArray, FloatArray, FloatArray, NDArray[np.intp]]:
-        """`_point_terms` at every sample (the fixed parts computed once)."""
-        got = self._sample_static.get(r)
-        if got is None:
-            s_i, _, j_i = self._samples
-            _, _, coef, col = self._point_terms(np.ones(self.n_seg), y, r, s_i,
-                                                self._samples[1], j_i)
-            got = self._sample_static[r] = (coef.reshape(self.n_seg, -1, 2 * self.m), col)
-        coef1, col = got
-        both = self._sample_both[r]  # (2K, 2m): the basis, and times (c - r)
-        k = both.shape[0] // 2
-        vg = np.matmul(both, y) * (h**-r)[:, None, None]  # (S, 2K, J)
-        val = vg[:, :k].reshape(-1)
-        gd = vg[:, k:].reshape(-1)
-        coef = (coef1 * (h[:, None] ** (self._c_of - r))[:, None, :]).reshape(-1, 2 * self.m)
-        return val, gd, coef, col
 
     def _bounds_at(self, r: int, j_i: NDArray[np.intp]
                    ) -> tuple[FloatArray, NDArray[np.bool_], FloatArray]:
@@ -464,42 +364,38 @@ class Search:
         for the warm start; otherwise -1."""
         m, n_seg, nj, nf = self.m, self.n_seg, self.nj, self.nf
         y = self._y(h, d)
+        h = np.ascontiguousarray(h, dtype=np.float64)
         cols_l, vals_l, rhs_l, keys_l = [], [], [], []
         big = self._samples[0].size
-        slack_col = n_seg + nj * nf
-        side = np.array([1.0, -1.0])
+        slack_col = n_seg + nj * nf if soft else -1
         for r, groups in pts.items():
             oi = self.orders.index(r)
             for gi, (s_i, u_flat, j_i) in enumerate(groups):
-                if u_flat is self._samples[1]:
-                    val, gd, coef, col = self._sample_terms(h, y, r)
+                if s_i is self._samples[0]:
+                    col, sig = self._sample_static
+                elif s_i is self._ext_points[0]:
+                    col, sig = self._ext_static
                 else:
-                    val, gd, coef, col = self._point_terms(h, y, r, s_i, u_flat, j_i)
+                    col, sig = self._static_terms(s_i, j_i)
                 tight, finite, inv_scl = self._bounds_at(r, j_i)
-                reach = (np.abs(gd) * (trust * with_h) + np.abs(coef).sum(axis=1) * data_box
-                         ) * inv_scl
-                # both sides at once (2, P): upper, lower
-                slack = side[:, None] * (tight - val[None, :]) * inv_scl[None, :]
-                # (rows no step can change, e.g. the position at a via point, are left
-                # out too: one on a bound would make the LP infeasible)
-                keep = finite & (slack <= reach[None, :]) & (reach > 1e-12)[None, :]
-                si, pi = np.nonzero(keep)
-                if pi.size == 0:
-                    continue
-                inv = side[si] * inv_scl[pi]
-                cols = np.empty((pi.size, 2 * m + 2), dtype=np.intp)
-                cols[:, 0] = s_i[pi] if with_h else -1
-                cols[:, 1:-1] = col[pi]
-                cols[:, -1] = slack_col if (soft and r > 0) else -1
-                vals = np.empty((pi.size, 2 * m + 2))
-                vals[:, 0] = gd[pi] * inv
-                vals[:, 1:-1] = coef[pi] * inv[:, None]
-                vals[:, -1] = -1.0
-                cols_l.append(cols)
-                vals_l.append(vals)
-                rhs_l.append(slack[si, pi])
-                keys_l.append(((oi * 2 + gi) * 2 + si) * big + pi if keyed
-                              else np.full(pi.size, -1))
+                n_pt = s_i.size
+                work = np.empty((n_pt, 2 * m + 3))
+                cols = np.empty((2 * n_pt, 2 * m + 2), dtype=np.intp)
+                vals = np.empty((2 * n_pt, 2 * m + 2))
+                rhs = np.empty(2 * n_pt)
+                keys = np.empty(2 * n_pt, dtype=np.intp)
+                n = search_rows(self.ub.stack, self.ub.par, r, y, h, s_i,
+                                np.ascontiguousarray(u_flat, dtype=np.float64), j_i, col, sig,
+                                self.rho, self._c_of, tight, finite, inv_scl,
+                                trust * with_h, data_box, with_h,
+                                slack_col if r > 0 else -1,
+                                (oi * 2 + gi) * 2 if keyed else -1, big,
+                                work, cols, vals, rhs, keys)
+                if n:
+                    cols_l.append(cols[:n])
+                    vals_l.append(vals[:n])
+                    rhs_l.append(rhs[:n])
+                    keys_l.append(keys[:n])
         if not rhs_l:
             return _Rows(np.zeros((0, 2 * m + 2), dtype=np.intp), np.zeros((0, 2 * m + 2)),
                          np.zeros(0), np.zeros(0, dtype=np.intp))
