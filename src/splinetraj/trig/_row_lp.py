@@ -8,7 +8,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["RowGenerationLP"]
+__all__ = ["RowGenerationLP", "new_solver"]
 
 FloatArray = NDArray[np.float64]
 
@@ -46,6 +46,19 @@ class _Warm(NamedTuple):
     active: NDArray[np.intp]
 
 
+def new_solver() -> Any:
+    """A HiGHS instance with the options of the search's LPs (quiet, no presolve,
+    `_HIGHS_OPTIONS`); :class:`RowGenerationLP` clears and reuses one it is given."""
+    import highspy
+
+    hs = highspy.Highs()
+    hs.setOptionValue("output_flag", False)
+    hs.setOptionValue("presolve", "off")
+    for key, value in _HIGHS_OPTIONS.items():
+        hs.setOptionValue(key, value)
+    return hs
+
+
 class RowGenerationLP:
     """``argmin c x`` subject to candidate rows ``a x <= b`` and ``lb <= x <= ub``
     (HiGHS dual simplex through ``highspy``, no presolve), by row generation: the
@@ -53,19 +66,21 @@ class RowGenerationLP:
     until none is, so the optimum is the full LP's. Candidates added later (the
     search's exchange rounds) re-solve from the last basis. With `warm` (the previous
     step's basis), the rows active there are given first and the solve starts from
-    that basis (HiGHS completes it where the rows differ: an "alien" basis)."""
+    that basis (HiGHS completes it where the rows differ: an "alien" basis). With
+    `solver` (from :func:`new_solver`), that HiGHS instance is cleared and reused."""
 
-    def __init__(self, c: FloatArray, lb: FloatArray, ub: FloatArray, warm: _Warm | None = None):
+    def __init__(self, c: FloatArray, lb: FloatArray, ub: FloatArray, warm: _Warm | None = None,
+                 solver: Any = None):
         import highspy
 
         self._hp = highspy
         self._inf = highspy.kHighsInf
         self._optimal = highspy.HighsModelStatus.kOptimal
-        self.hs = hs = highspy.Highs()
-        hs.setOptionValue("output_flag", False)
-        hs.setOptionValue("presolve", "off")
-        for key, value in _HIGHS_OPTIONS.items():
-            hs.setOptionValue(key, value)
+        if solver is None:
+            solver = new_solver()
+        else:
+            solver.clearModel()
+        self.hs = hs = solver
         hs.addCols(c.size, c, lb, ub, 0, np.zeros(1, dtype=np.int32),
                    np.zeros(0, dtype=np.int32), np.zeros(0))
         self.n = c.size
@@ -94,14 +109,20 @@ class RowGenerationLP:
         warm, self.warm = self.warm, None
         active = None
         if warm is not None:
-            active = (rows.keys >= 0) & np.isin(rows.keys, warm.active)
+            active = np.zeros(b.size, dtype=bool)
+            if warm.active.size:
+                seen = np.zeros(max(int(warm.active.max()), int(rows.keys.max())) + 1,
+                                dtype=bool)
+                seen[warm.active] = True
+                keyed = rows.keys >= 0
+                active[keyed] = seen[rows.keys[keyed]]
             first |= active
         self._add(rows.take(first))
         if active is not None and warm is not None:
             st = self._hp.HighsBasisStatus
             basis = self._hp.HighsBasis()
             basis.col_status = warm.col_status
-            basis.row_status = [st.kUpper if a else st.kBasic for a in active[first]]
+            basis.row_status = np.where(active[first], st.kUpper, st.kBasic).tolist()
             basis.alien = True
             self.hs.setBasis(basis)
             self.warm_used = True
@@ -113,7 +134,8 @@ class RowGenerationLP:
         basis = self.hs.getBasis()
         keys = np.concatenate(self.keys) if self.keys else np.zeros(0, dtype=np.intp)
         basic = self._hp.HighsBasisStatus.kBasic
-        nonbasic = np.array([s != basic for s in basis.row_status], dtype=bool)
+        status = basis.row_status
+        nonbasic = np.fromiter(map(int, status), dtype=np.int64, count=len(status)) != int(basic)
         return _Warm(list(basis.col_status), keys[nonbasic & (keys >= 0)])
 
     def solve(self) -> FloatArray | None:

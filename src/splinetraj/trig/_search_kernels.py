@@ -135,6 +135,12 @@ def search_rows(stack, par, r, y, h, s_i, u, j_i, col, sig, rho, c_of, tight, fi
     m = two_m // 2
     theta, half, inv_c, inv_sh = par[0], par[1], par[2], par[3]
     design = np.empty(two_m + 1)
+    n_seg = h.size
+    h_pow = np.empty((n_seg, two_m + 1))  # h**(c - r) for the data columns, h**-r last
+    for s in range(n_seg):
+        for c in range(two_m):
+            h_pow[s, c] = h[s] ** (c_of[c] - r)
+        h_pow[s, two_m] = h[s] ** -r
     for p in range(n_pt):
         w = 0.5 * (theta * u[p] - half)
         sh = math.sin(w)
@@ -148,7 +154,7 @@ def search_rows(stack, par, r, y, h, s_i, u, j_i, col, sig, rho, c_of, tight, fi
                 design[m + 1 + k] = design[m + k] * z
         s = s_i[p]
         j = j_i[p]
-        hr = h[s] ** -r
+        hr = h_pow[s, two_m]
         val = 0.0
         gd = 0.0
         reach_d = 0.0
@@ -159,7 +165,7 @@ def search_rows(stack, par, r, y, h, s_i, u, j_i, col, sig, rho, c_of, tight, fi
             yc = y[s, c, j]
             val += b * yc
             gd += b * (rho[c] - r) * yc
-            cf = b * h[s] ** (c_of[c] - r) * sig[p, c]
+            cf = b * h_pow[s, c] * sig[p, c]
             work[p, 3 + c] = cf
             reach_d += abs(cf)
         work[p, 0] = val * hr

@@ -45,7 +45,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..limits.spec import QUANTITIES, Limits
-from ._row_lp import RowGenerationLP, _Rows, _Warm
+from ._row_lp import RowGenerationLP, _Rows, _Warm, new_solver
 from ._search_kernels import search_extremes, search_rows
 from .limited import per_segment_block
 
@@ -199,6 +199,7 @@ class Search:
         self.lp_solves = 0
         self._ext_cache: dict[tuple[bytes, bytes], Any] = {}
         self._warm: dict[bool, _Warm] = {}
+        self._solver = new_solver()
         s_e, j_e = (a.ravel() for a in np.indices((n_seg, nj)))
         self._ext_points = (np.concatenate([s_e, s_e]), np.concatenate([j_e, j_e]))
         self._ext_static = self._static_terms(*self._ext_points)
@@ -448,7 +449,7 @@ class Search:
             ub[-1] = np.inf
         self._hold_on_bounds(d, lb, ub)
         out = None
-        lp = RowGenerationLP(c, lb, ub, self._warm.get(with_h))
+        lp = RowGenerationLP(c, lb, ub, self._warm.get(with_h), self._solver)
         keyed = True
         for round_ in range(_EXCHANGE):
             lp.add_candidates(self._rows(h, d, pts, trust, box, with_h, soft, keyed))
