@@ -67,6 +67,12 @@ _NEWTON = 3
 #: restoration LP and the line search recover most of it).
 _EXCHANGE = 1
 
+#: The same for the restoration at fixed intervals, where only the positions' new
+#: extremes are added (its rows are exact there, so a round or two meets them). With
+#: one round, on 6 of the benchmark sets, the restored point left the range by
+#: 1e-6..1e-3 of the span in 0 to 11 of a plan's 10-15 steps, each a step lost.
+_EXCHANGE_RESTORE = 3
+
 #: Relative margin of the limits in the search (the exact finish restores them).
 MARGIN = 2e-4
 
@@ -429,7 +435,8 @@ class Search:
         """One step of the search (`with_h`), or a restoration of the positions at fixed
         intervals (velocity..jerk elastic): the LP at the base points, re-solved with the
         new point's violated extremes added (linearised at the base point) until there
-        are none or `_EXCHANGE` rounds have passed. Returns the new (h, d) or None."""
+        are none or `_EXCHANGE` (`_EXCHANGE_RESTORE`) rounds have passed. Returns the new
+        (h, d) or None."""
         n_seg, nj, nf = self.n_seg, self.nj, self.nf
         soft = not with_h
         box = _DATA_BOX * trust
@@ -451,7 +458,8 @@ class Search:
         out = None
         lp = RowGenerationLP(c, lb, ub, self._warm.get(with_h), self._solver)
         keyed = True
-        for round_ in range(_EXCHANGE):
+        rounds = _EXCHANGE if with_h else _EXCHANGE_RESTORE
+        for round_ in range(rounds):
             lp.add_candidates(self._rows(h, d, pts, trust, box, with_h, soft, keyed))
             keyed = False
             self.lp_solves += 1
@@ -465,7 +473,7 @@ class Search:
             step = x[n_seg: n_seg + nj * nf].reshape(nj, nf)
             d_new[self.fk, self.fc, :] += (step * self.sigma[self.fc, :].T).T
             out = (h_new, d_new)
-            if round_ == _EXCHANGE - 1:
+            if round_ == rounds - 1:
                 break
             new = self.violated_points(h_new, d_new)
             if not with_h:
