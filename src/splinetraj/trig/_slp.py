@@ -114,7 +114,8 @@ class _UnitBasis:
         blk = _unit_block(m)
         self.m = m
         stack, par = blk.derivative_form(r_max)
-        self.stack = np.array(stack[0])  # (R+1, 2m+1, 2m): E_0..E_m, O_0..O_{m-1}
+        # (R+1, 2m+1, 2m): E_0..E_m, O_0..O_{m-1}; C order for the kernels
+        self.stack = np.ascontiguousarray(stack[0], dtype=np.float64)
         self.theta = math.pi / m
         self.half, self.inv_c, self.inv_sh = (float(par[k, 0]) for k in range(3))
         self.par = np.array([self.theta, self.half, self.inv_c, self.inv_sh])
@@ -354,7 +355,9 @@ class Search:
         got = self._bounds_cache.get(key)
         if got is None:
             tight, finite, inv_scl = self._tight[r]
-            got = (tight[:, j_i], finite[:, j_i], inv_scl[j_i])
+            # C order: the compiled rows take them as such
+            got = (np.ascontiguousarray(tight[:, j_i]), np.ascontiguousarray(finite[:, j_i]),
+                   np.ascontiguousarray(inv_scl[j_i]))
             if j_i is self._samples[2] or j_i is self._ext_points[1]:
                 self._bounds_cache[key] = got
         return got
