@@ -12,6 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from splinetraj import Limits, check_limits, min_time_spline
+from splinetraj.trig import _slp
 from splinetraj.trig._row_lp import RowGenerationLP
 from splinetraj.trig._search_kernels import search_extremes, search_rows
 from splinetraj.trig._slp import Search, _UnitBasis, rest_to_rest
@@ -236,3 +237,40 @@ def test_the_search_is_deterministic():
     b = min_time_spline(INSIDE, LIM)
     assert a.to_json() == b.to_json()
     np.testing.assert_array_equal(a.info["knot_derivatives"], b.info["knot_derivatives"])
+
+
+def _panda_sets(n_points, count):
+    """The first random sets of benchmarks/bench_limits.py (seed 2026 + n_points)."""
+    from splinetraj.robots import FRANKA_PANDA
+
+    lo, hi = np.asarray(FRANKA_PANDA.min_position), np.asarray(FRANKA_PANDA.max_position)
+    rng = np.random.default_rng(2026 + n_points)
+    inner = lo + 0.05 * (hi - lo), hi - 0.05 * (hi - lo)
+    return [rng.uniform(*inner, (n_points, 7)) for _ in range(count)]
+
+
+@pytest.mark.parametrize("rounds, fails", [(1, True), (_slp._EXCHANGE_RESTORE, False)])
+def test_restored_points_stay_in_the_range(monkeypatch, rounds, fails):
+    """The restoration at fixed intervals adds the positions' new extremes and re-solves:
+    each restored point then stays in the range (with one round, on this benchmark set,
+    some left it by 1e-6..1e-3 of the span and their steps were lost)."""
+    from splinetraj.robots import FRANKA_PANDA
+
+    monkeypatch.setattr(_slp, "_EXCHANGE_RESTORE", rounds)
+    lim = Limits(min_position=FRANKA_PANDA.min_position, max_position=FRANKA_PANDA.max_position,
+                 max_velocity=FRANKA_PANDA.max_velocity,
+                 max_acceleration=FRANKA_PANDA.max_acceleration, max_jerk=FRANKA_PANDA.max_jerk)
+    seen = []
+    original = Search._lp
+
+    def recording(self, h, d, trust, with_h):
+        out = original(self, h, d, trust, with_h)
+        if not with_h and out is not None:
+            seen.append(self.positions_ok(*out))
+        return out
+
+    monkeypatch.setattr(Search, "_lp", recording)
+    traj = min_time_spline(_panda_sets(5, 1)[0], lim)
+    assert check_limits(traj, lim).ok
+    assert len(seen) >= 5
+    assert (not all(seen)) is fails
