@@ -136,7 +136,7 @@ class RowGenerationLP:
         basic = self._hp.HighsBasisStatus.kBasic
         status = basis.row_status
         nonbasic = np.fromiter(map(int, status), dtype=np.int64, count=len(status)) != int(basic)
-        return _Warm(list(basis.col_status), keys[nonbasic & (keys >= 0)])
+        return _Warm(basis.col_status, keys[nonbasic & (keys >= 0)])
 
     def solve(self) -> FloatArray | None:
         """The optimum over every candidate, or None if infeasible."""

@@ -418,6 +418,8 @@ class Search:
         by the bounds of the step's variables."""
         n_seg, nf = self.n_seg, self.nf
         for sign, (ks, js) in ((1.0, self.on_bound[0]), (-1.0, self.on_bound[1])):
+            if ks.size == 0:
+                continue
             for c in (1, 2, 3)[: self.m - 1]:
                 f = self.fidx[ks, c]
                 ok = f >= 0

@@ -78,7 +78,7 @@ def min_time_spline(
     order: int = 4,
     extra_knots: int = 1,
     times: ArrayLike | None = None,
-    tolerance: float = 5e-3,
+    tolerance: float = 1e-2,
     max_iterations: int = 40,
     unit: str | None = None,
     joint_names: Sequence[str] | None = None,
@@ -107,8 +107,8 @@ def min_time_spline(
         ``times[0]``). Default: per interval the slowest joint's rest-to-rest time.
     tolerance : float
         Stop when a step shortens the motion by less than this fraction (twice in a
-        row). In (0, 0.1). Default 5e-3 (on the benchmark sets, docs/limits.md: 1e-3
-        gives motions about 1-2 % shorter in about 1.8x the planning time).
+        row). In (0, 0.1). Default 1e-2 (on the benchmark sets, docs/limits.md: 5e-3
+        gives motions up to 1 % shorter with about 30 % more LPs).
     max_iterations : int
         Largest number of LP steps of the search (>= 1).
     unit, joint_names : optional
