@@ -93,6 +93,13 @@ def _segments(m, seed):
     return rng.normal(size=(n_seg + 1, m, nj)), rng.uniform(0.2, 3.0, n_seg)
 
 
+def _scaled_data(d, h, m):
+    """The search's scaled Hermite data (S, 2m, J): both knots' ``d_c h**c``."""
+    p = h[:, None] ** np.arange(m)[None, :]
+    return np.ascontiguousarray(np.concatenate([d[:-1] * p[:, :, None], d[1:] * p[:, :, None]],
+                                               axis=1))
+
+
 def _block_values(m, d, h, seg, u, r):
     """Derivative `r` at unit times `u` of segments `seg`, by the block itself."""
     theta = np.full(h.size, math.pi / m)
@@ -114,9 +121,7 @@ def test_the_compiled_rows_are_the_blocks_linearisation(m, r, seed):
     s_i = rng.integers(0, n_seg, n_pt)
     j_i = rng.integers(0, nj, n_pt)
     u = rng.uniform(0.0, 1.0, n_pt)
-    p = h[:, None] ** np.arange(m)[None, :]
-    y = np.ascontiguousarray(np.concatenate([d[:-1] * p[:, :, None], d[1:] * p[:, :, None]],
-                                            axis=1))
+    y = _scaled_data(d, h, m)
     c_of = np.concatenate([np.arange(m), np.arange(m)])
     col = np.tile(np.arange(2 * m), (n_pt, 1))
     sig = rng.uniform(0.5, 2.0, (n_pt, 2 * m))
@@ -162,9 +167,7 @@ def test_the_compiled_extremes_are_values_and_beat_the_samples(m, seed):
     ub = _UnitBasis(m, 5)
     u_s = np.linspace(0.0, 1.0, 13)
     z_s, sv_s = ub.zs(u_s)
-    p = h[:, None] ** np.arange(m)[None, :]
-    y = np.ascontiguousarray(np.concatenate([d[:-1] * p[:, :, None], d[1:] * p[:, :, None]],
-                                            axis=1))
+    y = _scaled_data(d, h, m)
     orders = np.arange(4, dtype=np.intp)
     u_out = np.empty((4, 2, n_seg, nj))
     v_out = np.empty_like(u_out)

@@ -122,7 +122,8 @@ class RowGenerationLP:
             st = self._hp.HighsBasisStatus
             basis = self._hp.HighsBasis()
             basis.col_status = warm.col_status
-            basis.row_status = np.where(active[first], st.kUpper, st.kBasic).tolist()
+            status = (st.kBasic, st.kUpper)
+            basis.row_status = [status[a] for a in active[first].tolist()]
             basis.alien = True
             self.hs.setBasis(basis)
             self.warm_used = True
