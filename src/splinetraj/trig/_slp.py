@@ -18,11 +18,14 @@ against alternatives in docs/limits.md):
    duration" inside a trust region (HiGHS dual simplex through ``highspy``, rows by
    row generation, warm-started from the previous step's basis:
    :class:`~splinetraj.trig._row_lp.RowGenerationLP`); rows that cannot reach their
-   limit inside the trust region, or that no step can change, are left out;
+   limit inside the trust region, or that no step can change, are left out (the rows
+   and the extremes are compiled kernels: :mod:`splinetraj.trig._search_kernels`);
 3. the step is made feasible without the linearisation: positions by an LP in the
-   knot data at the new intervals (exact there), velocity, acceleration and jerk by
-   one uniform time scaling; it is kept if the total duration fell, else the fractions
-   ``_LINE`` of the LP's step are tried (no LP) before the trust region shrinks;
+   knot data at the new intervals (exact there; re-solved with the positions' new
+   extremes added, up to ``_EXCHANGE_RESTORE`` rounds), velocity, acceleration and
+   jerk by one uniform time scaling; it is kept if the total duration fell, else the
+   fractions ``_LINE`` of the LP's step are tried (no LP) before the trust region
+   shrinks;
 4. stop when two steps in a row gain less than `tolerance` of the duration, or the
    trust region has shrunk below ``_TRUST_MIN``, or after `max_iterations`.
 
@@ -31,8 +34,9 @@ its velocity (and jerk) stay 0 and its acceleration points inward, and the range
 search keeps positions in is widened there by the knot's own rounding.
 
 Measured (``python benchmarks/bench_limits.py --only-min-time``, its breakdown line;
-docs/limits.md): about 10 steps of two LPs each; the LPs take 40-50 % of the time, the
-assembly of their rows and the extremes about 20 % each.
+docs/limits.md): 8 steps and 18-20 LPs per plan; the LPs (HiGHS and the building and
+checking of their rows) take 55-67 % of the time, the assembly of the rows 12-15 %,
+the extremes 8-9 %, the start and the exact finish (one ``check_limits``) the rest.
 """
 
 from __future__ import annotations
