@@ -236,6 +236,8 @@ SAVED_CASES: list[tuple[str, str, tuple[Any, ...], Any, str]] = [
     ("trig-theta-negative", "trig", ("blocks", 0, "theta", 1), -0.3, r"blocks\[0\].*theta"),
     ("trig-time_scale-zero", "trig", ("blocks", 0, "time_scale", 0), 0.0, r"blocks\[0\].*time_scale"),
     ("trig-time_scale-huge", "trig", ("blocks", 0, "time_scale", 0), 1e300, r"non-finite"),
+    ("trig-theta-tiny", "trig", ("blocks", 0, "theta", 0), 2.8e-234,  # hypothesis found it
+     r"blocks\[0\].*segment lengths .*overflow double precision"),
     ("trig-nan", "trig", ("blocks", 0, "coefficients", 0, 0, 0), math.nan, r"non-finite value nan"),
     ("replanned-block-index", "replanned", ("segment_block", 1), 7, r"`segment_block\[1\]` must be in"),
 ]

@@ -56,7 +56,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._quadrature import gauss_legendre
-from .._validation import field_array
+from .._validation import field_array, overflow_guard
 from ..exceptions import IllConditionedError, InputError
 from ..segments import SegmentBlock, readonly, register_block
 from ._eval_kernels import (
@@ -218,7 +218,9 @@ class TrigonometricBlock(SegmentBlock):
             raise ValueError(f"orders must lie in 1..{big_m}")
         if n and not (np.all(th > 0) and np.all(th < TWO_PI) and np.all(s > 0)):
             raise ValueError("theta must lie in (0, 2 pi) and time_scale be > 0")
-        self._setup(th.copy(), s.copy(), o.copy(), c.copy())
+        with overflow_guard("the segment lengths (`theta`, `time_scale`)"):
+            # theta below ~1e-153: 1 / sin(theta/4)**2 divides by zero in `_nb_setup`
+            self._setup(th.copy(), s.copy(), o.copy(), c.copy())
 
     @classmethod
     def _trusted(
