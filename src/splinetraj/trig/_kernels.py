@@ -443,12 +443,14 @@ def _nb_derivative_sets(c, par, max_r, out):  # pragma: no cover - compiled
     ``D`` is applied as in `_nb_apply_d` (same operations), on two rows of one
     scratch array (no array references swapped in the loop).
     """
-    _derivative_sets_impl(c, par, max_r, out, np.empty((2, c.shape[1] + 1)))
+    _derivative_sets_impl(c, par, max_r, out, np.empty((2, c.shape[1] + 1, c.shape[2])))
 
 
 @inline
 def _derivative_sets_impl(c, par, max_r, out, v):  # pragma: no cover - compiled
-    """`_nb_derivative_sets` with its scratch `v` (2, 2M+1) given."""
+    """`_nb_derivative_sets` with its scratch `v` (2, 2M+1, nj) given: all joints at
+    once in the innermost loops (contiguous rows), the operations of `_nb_apply_d`
+    on each entry."""
     n = c.shape[0]
     big_m = c.shape[1] // 2
     nj = c.shape[2]
@@ -459,23 +461,29 @@ def _derivative_sets_impl(c, par, max_r, out, v):  # pragma: no cover - compiled
         c2 = 2.0 * par[6, i]
         ri = par[3, i]
         for j in range(nj):
-            v[0, big_m] = 0.0
-            for k in range(big_m):
-                v[0, k] = c[i, k, j]
-                v[0, big_m + 1 + k] = c[i, big_m + k, j]
-            f = 1.0
-            cur = 0
-            for r in range(max_r + 1):
-                for k in range(width):
-                    out[i, r, k, j] = v[cur, k] * f
-                if r < max_r:
-                    nxt = 1 - cur
-                    for k in range(big_m):  # odd part: A (k+1) E_{k+1}
-                        v[nxt, big_m + 1 + k] = (ai * (k + 1.0)) * v[cur, k + 1]
-                    prev = 0.0
-                    for k in range(big_m + 1):  # even part: B[(2k+1) O_k - 2c k O_{k-1}]
-                        qk = v[cur, big_m + 1 + k] if k < big_m else 0.0
-                        v[nxt, k] = bi * ((2.0 * k + 1.0) * qk - c2 * k * prev)
-                        prev = qk
-                    cur = nxt
-                    f *= ri
+            v[0, big_m, j] = 0.0
+        for k in range(big_m):
+            for j in range(nj):
+                v[0, k, j] = c[i, k, j]
+                v[0, big_m + 1 + k, j] = c[i, big_m + k, j]
+        f = 1.0
+        cur = 0
+        for r in range(max_r + 1):
+            for k in range(width):
+                for j in range(nj):
+                    out[i, r, k, j] = v[cur, k, j] * f
+            if r < max_r:
+                nxt = 1 - cur
+                for k in range(big_m):  # odd part: A (k+1) E_{k+1}
+                    g = ai * (k + 1.0)
+                    for j in range(nj):
+                        v[nxt, big_m + 1 + k, j] = g * v[cur, k + 1, j]
+                for k in range(big_m + 1):  # even part: B[(2k+1) O_k - 2c k O_{k-1}]
+                    g = 2.0 * k + 1.0
+                    h = c2 * k
+                    for j in range(nj):
+                        qk = v[cur, big_m + 1 + k, j] if k < big_m else 0.0
+                        prev = v[cur, big_m + k, j] if k > 0 else 0.0
+                        v[nxt, k, j] = bi * (g * qk - h * prev)
+                cur = nxt
+                f *= ri

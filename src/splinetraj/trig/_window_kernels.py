@@ -25,42 +25,29 @@ from ._kernels import (
 
 
 @inline
-def _series_at(series, theta, m, out, b1, b2):  # pragma: no cover - compiled
-    """``out[e]`` = the Chebyshev series ``series[:, e]`` in ``x = 2 (theta /
-    theta_w)**2 - 1`` (``theta_w = 2 pi / m``), all entries at once: Clenshaw's
-    recurrence on four entries at a time in registers (independent chains; `b1`,
-    `b2`: scratch, unused)."""
+def _series_at(series, theta, m, ne, out, w):  # pragma: no cover - compiled
+    """``out[e]`` = the Chebyshev series ``series[:, e]`` (`N_CHEBYSHEV` terms, `ne`
+    entries) in ``x = 2 (theta / theta_w)**2 - 1`` (``theta_w = 2 pi / m``), all
+    entries at once by Clenshaw's recurrence, entry by entry in the innermost loop
+    over contiguous rows: `out` holds the sums ``b_{k+1}`` until the last step, `w`
+    (scratch) the sums ``b_{k+2}``. The loop bounds are the constants `ne` and
+    `N_CHEBYSHEV`, not the views' shapes (which the compiler reloads after every
+    store, and then does not vectorise the loop: twice the time)."""
     tw = 2.0 * math.pi / m
     r = theta / tw
     x = 2.0 * r * r - 1.0
     x2 = 2.0 * x
-    ne = out.shape[0]
-    top = series.shape[0] - 1
-    e = 0
-    while e + 4 <= ne:
-        u0 = u1 = u2 = u3 = 0.0  # b_{k+1}
-        w0 = w1 = w2 = w3 = 0.0  # b_{k+2}
-        for k in range(top, 0, -1):
-            t0 = series[k, e] + x2 * u0 - w0
-            t1 = series[k, e + 1] + x2 * u1 - w1
-            t2 = series[k, e + 2] + x2 * u2 - w2
-            t3 = series[k, e + 3] + x2 * u3 - w3
-            w0, w1, w2, w3 = u0, u1, u2, u3
-            u0, u1, u2, u3 = t0, t1, t2, t3
-        out[e] = series[0, e] + x * u0 - w0
-        out[e + 1] = series[0, e + 1] + x * u1 - w1
-        out[e + 2] = series[0, e + 2] + x * u2 - w2
-        out[e + 3] = series[0, e + 3] + x * u3 - w3
-        e += 4
-    while e < ne:
-        u0 = 0.0
-        w0 = 0.0
-        for k in range(top, 0, -1):
-            t0 = series[k, e] + x2 * u0 - w0
-            w0 = u0
-            u0 = t0
-        out[e] = series[0, e] + x * u0 - w0
-        e += 1
+    top = N_CHEBYSHEV - 1
+    for e in range(ne):
+        out[e] = 0.0
+        w[e] = 0.0
+    for k in range(top, 0, -1):
+        for e in range(ne):
+            u = out[e]
+            out[e] = series[k, e] + x2 * u - w[e]
+            w[e] = u
+    for e in range(ne):
+        out[e] = series[0, e] + x * out[e] - w[e]
 
 
 @kernel("void(i8, f8, f8[:, :, ::1])")
@@ -152,14 +139,14 @@ def _workspace_layout(m, nj):  # pragma: no cover - compiled
     (m-1) 2m + 2 m**2`` (rows 1..m-1 of the jerk Gram matrix, the inverse even and
     odd Hermite matrices), then scratch: Hermite data (3, m, nj), the series' values
     and Clenshaw sums (4, ne), the pair solve's (m-1)(m-1+nj+1) + 2(2m-1), the end
-    data (2, m, nj), the derivative recursion (2, 2m+1); and the size."""
+    data (2, m, nj), the derivative recursion (2, 2m+1, nj); and the size."""
     ne = (m - 1) * 2 * m + 2 * m * m
     o_kd = N_CHEBYSHEV * ne
     o_val = o_kd + 3 * m * nj
     o_pair = o_val + 4 * ne
     o_end = o_pair + (m - 1) * (m - 1 + nj + 1) + 2 * (2 * m - 1)
     o_v = o_end + 2 * m * nj
-    return o_kd, o_val, o_pair, o_end, o_v, o_v + 2 * (2 * m + 1)
+    return o_kd, o_val, o_pair, o_end, o_v, o_v + 2 * (2 * m + 1) * nj
 
 
 @inline
@@ -207,7 +194,7 @@ def _window_impl(m, ws, data, q, out, mode, t0, t1, t2, r_max, pc, prow, px):  #
     series = ws[0:o_kd].reshape((N_CHEBYSHEV, ne))
     kd = ws[o_kd:o_val].reshape((3, m, nj))
     vals = ws[o_val : o_val + 2 * ne].reshape((2, ne))
-    b12 = ws[o_val + 2 * ne : o_pair].reshape((2, ne))
+    sums = ws[o_val + 2 * ne : o_pair].reshape((2, ne))
     o = o_pair
     pa = ws[o : o + nu * nu].reshape((nu, nu))
     o += nu * nu
@@ -219,7 +206,7 @@ def _window_impl(m, ws, data, q, out, mode, t0, t1, t2, r_max, pc, prow, px):  #
     p2 = ws[o + 2 * m - 1 : o + 4 * m - 2]
     de = ws[o_end : o_end + m * nj].reshape((m, nj))
     do = ws[o_end + m * nj : o_v].reshape((m, nj))
-    v = ws[o_v : o_v + 2 * (2 * m + 1)].reshape((2, 2 * m + 1))
+    v = ws[o_v : o_v + 2 * (2 * m + 1) * nj].reshape((2, 2 * m + 1, nj))
     o_s, o_b, o_c, o_p, o_st, o_kdo, _ = window_layout(m, nj, n, r_max)
     theta = out[0:n]
     scale = out[o_s : o_s + n]
@@ -247,7 +234,8 @@ def _window_impl(m, ws, data, q, out, mode, t0, t1, t2, r_max, pc, prow, px):  #
         par[4, i] = da
         par[5, i] = db
         par[6, i] = dc
-        _series_at(series, theta[i], m, vals[i], b12[0], b12[1])
+    for i in range(n):
+        _series_at(series, theta[i], m, ne, vals[i], sums[i])
     for r in range(m):
         for j in range(nj):
             kd[0, r, j] = data[r, j]
@@ -280,15 +268,16 @@ def _window_impl(m, ws, data, q, out, mode, t0, t1, t2, r_max, pc, prow, px):  #
                     de[r, j] = dr + dl
                     do[r, j] = dr - dl
             f *= hh
-        for r in range(m):
+        for r in range(m):  # sums from 0.0 in the order of k, all joints at once
             for j in range(nj):
-                acc_e = 0.0
-                acc_o = 0.0
-                for k in range(m):
-                    acc_e += ie[r, k] * de[k, j]
-                    acc_o += io[r, k] * do[k, j]
-                coef[i, r, j] = acc_e
-                coef[i, m + r, j] = acc_o
+                coef[i, r, j] = 0.0
+                coef[i, m + r, j] = 0.0
+            for k in range(m):
+                we = ie[r, k]
+                wo = io[r, k]
+                for j in range(nj):
+                    coef[i, r, j] += we * de[k, j]
+                    coef[i, m + r, j] += wo * do[k, j]
     if r_max >= 0:
         stack = out[o_st:o_kdo].reshape((n, r_max + 1, size + 1, nj))
         _derivative_sets_impl(coef, par, r_max, stack, v)
