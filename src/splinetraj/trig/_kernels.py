@@ -455,6 +455,9 @@ def _derivative_sets_impl(c, par, max_r, out, v):  # pragma: no cover - compiled
     big_m = c.shape[1] // 2
     nj = c.shape[2]
     width = 2 * big_m + 1
+    size = width * nj  # a derivative's table, one contiguous run
+    flat = out.reshape((n, out.shape[1], size))
+    v_flat = v.reshape((2, size))
     for i in range(n):
         ai = par[4, i]
         bi = par[5, i]
@@ -469,9 +472,8 @@ def _derivative_sets_impl(c, par, max_r, out, v):  # pragma: no cover - compiled
         f = 1.0
         cur = 0
         for r in range(max_r + 1):
-            for k in range(width):
-                for j in range(nj):
-                    out[i, r, k, j] = v[cur, k, j] * f
+            for e in range(size):
+                flat[i, r, e] = v_flat[cur, e] * f
             if r < max_r:
                 nxt = 1 - cur
                 for k in range(big_m):  # odd part: A (k+1) E_{k+1}
