@@ -118,14 +118,10 @@ class TrigWindow:
         increasing)."""
         self._layout = {n: window_layout(m, nj, n, r) for n in (1, 2)}
         self.size = {n: lay[-1] for n, lay in self._layout.items()}
-        self._views = {}
-        for n, (o_s, o_b, o_c, o_p, o_st, o_kd, end) in self._layout.items():
-            self._views[n] = (
-                slice(0, o_s), slice(o_s, o_b), slice(o_b, o_c),
-                slice(o_c, o_p), (n, 2 * m, nj), slice(o_p, o_st), (7, n),
-                slice(o_st, o_kd), (n, r + 1, 2 * m + 1, nj) if r >= 0 else None,
-                slice(o_kd, end), (m, nj), order_array(n, m), _front(n),
-            )
+        self._views = {  # offsets, then sizes as ints (reshape(a, b) beats reshape((a, b)))
+            n: (*lay, n, 2 * m, nj, r + 1, 2 * m + 1, m, order_array(n, m), _front(n))
+            for n, lay in self._layout.items()
+        }
         self._ws_size = int(window_workspace_size(m, nj))
         self.entry = compiled_entry(
             self.compute, self.workspace(), np.zeros((3 * m, nj)), np.zeros(nj),
@@ -161,14 +157,14 @@ class TrigWindow:
     ) -> tuple[TrigonometricBlock, FloatArray, FloatArray]:
         """The new block from a filled, read-only `out`; and the breakpoints and the
         knot's derivatives (views)."""
-        (sl_th, sl_s, sl_b, sl_c, sh_c, sl_p, sh_p, sl_st, sh_st, sl_kd, sh_kd, orders,
+        (o_s, o_b, o_c, o_p, o_st, o_kd, end, n, size, nj, r1, width, m, orders,
          front) = self._views[n]
         block = TrigonometricBlock._from_kernel(
-            out[sl_th], out[sl_s], orders, out[sl_c].reshape(sh_c),
-            out[sl_p].reshape(sh_p), front,
-            out[sl_st].reshape(sh_st) if sh_st is not None else None,
+            out[:o_s], out[o_s:o_b], orders, out[o_c:o_p].reshape(n, size, nj),
+            out[o_p:o_st].reshape(7, n), front,
+            out[o_st:o_kd].reshape(n, r1, width, nj) if r1 > 0 else None, m,
         )
-        return block, out[sl_b], out[sl_kd].reshape(sh_kd)
+        return block, out[o_b:o_c], out[o_kd:end].reshape(m, nj)
 
     def within(
         self, parts: tuple[Any, ...], lim: FloatArray, wide: FloatArray,

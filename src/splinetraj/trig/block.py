@@ -239,18 +239,19 @@ class TrigonometricBlock(SegmentBlock):
         par: FloatArray,
         back: NDArray[np.bool_],
         stack: FloatArray | None,
+        big_m: int,
     ) -> TrigonometricBlock:
         """`_trusted` with the evaluation constants (`_nb_setup`) and possibly the
         derivative stack (`_nb_derivative_sets`, up to derivative 3 at least; None:
         built on first use) already computed in one kernel call (the online window's).
         The arrays must be read-only and owned by the block (e.g. views of one
-        read-only buffer); they are not checked."""
+        read-only buffer); they are not checked. `big_m`: ``c.shape[1] // 2``."""
         obj = cls.__new__(cls)
         obj._theta = theta
         obj._s = time_scale
         obj._order = order
         obj._c = c
-        obj._big_m = c.shape[1] // 2
+        obj._big_m = big_m
         obj._par = par
         obj._back = back
         obj._stack_cache = stack
