@@ -47,6 +47,7 @@ _FACTOR_TOL = 1e-6
 LIMIT_RTOL = 0.5e-12
 
 _INF = float("inf")
+_F8 = np.dtype(np.float64)
 
 
 class Replanner:
@@ -181,6 +182,7 @@ class Replanner:
         self._r_max = window.r_max
         self._size = window.size
         self._shape = (self._nj,)
+        self._strides = (8,)  # a contiguous row of float64
         self._no_poly = no_polynomial(self._nj)
         if shared:
             pool = _THREAD.__dict__.setdefault("buffers", {})
@@ -354,10 +356,14 @@ class Replanner:
             start_via = False
             cells = g.splices
             cell = cells[1 + count] if cells is not None else None
-        q = self._q
         if position.__class__ is np.ndarray and position.shape == self._shape:  # type: ignore[union-attr]
-            q[:] = position
+            if position.dtype is _F8 and position.strides == self._strides:  # type: ignore[union-attr]
+                q = position  # the kernels only read it: no copy
+            else:
+                q = self._q
+                q[:] = position
         else:
+            q = self._q
             self._set_position(q, position)
         final = g.final
         mode = 2 if final else 0
