@@ -34,7 +34,7 @@ from ..trig._window_kernels import (
     window_limits,
     window_workspace_size,
 )
-from ..trig.block import TrigonometricBlock, _segment_grams, order_array
+from ..trig.block import TrigonometricBlock, WindowBlock, _segment_grams, order_array
 from ._calls import compiled_entry, no_polynomial
 
 __all__ = ["TrigWindow", "N_CHEBYSHEV", "gram_chebyshev", "inverse_chebyshev"]
@@ -119,7 +119,8 @@ class TrigWindow:
         self._layout = {n: window_layout(m, nj, n, r) for n in (1, 2)}
         self.size = {n: lay[-1] for n, lay in self._layout.items()}
         self._views = {  # offsets, then sizes as ints (reshape(a, b) beats reshape((a, b)))
-            n: (*lay, n, 2 * m, nj, r + 1, 2 * m + 1, m, order_array(n, m), _front(n))
+            n: (*lay, n, nj, r + 1, 2 * m + 1, m, order_array(n, m), _front(n),
+                (lay[0], lay[2], lay[3], n, 2 * m, nj))
             for n, lay in self._layout.items()
         }
         self._ws_size = int(window_workspace_size(m, nj))
@@ -157,11 +158,10 @@ class TrigWindow:
     ) -> tuple[TrigonometricBlock, FloatArray, FloatArray]:
         """The new block from a filled, read-only `out`; and the breakpoints and the
         knot's derivatives (views)."""
-        (o_s, o_b, o_c, o_p, o_st, o_kd, end, n, size, nj, r1, width, m, orders,
-         front) = self._views[n]
-        block = TrigonometricBlock._from_kernel(
-            out[:o_s], out[o_s:o_b], orders, out[o_c:o_p].reshape(n, size, nj),
-            out[o_p:o_st].reshape(7, n), front,
+        (o_s, o_b, o_c, o_p, o_st, o_kd, end, n, nj, r1, width, m, orders, front,
+         lay) = self._views[n]
+        block = WindowBlock._from_buffer(
+            out, lay, out[o_s:o_b], orders, out[o_p:o_st].reshape(7, n), front,
             out[o_st:o_kd].reshape(n, r1, width, nj) if r1 > 0 else None, m,
         )
         return block, out[o_b:o_c], out[o_kd:end].reshape(m, nj)

@@ -229,34 +229,6 @@ class TrigonometricBlock(SegmentBlock):
         obj._setup(theta, time_scale, order, c)
         return obj
 
-    @classmethod
-    def _from_kernel(
-        cls,
-        theta: FloatArray,
-        time_scale: FloatArray,
-        order: NDArray[np.intp],
-        c: FloatArray,
-        par: FloatArray,
-        back: NDArray[np.bool_],
-        stack: FloatArray | None,
-        big_m: int,
-    ) -> TrigonometricBlock:
-        """`_trusted` with the evaluation constants (`_nb_setup`) and possibly the
-        derivative stack (`_nb_derivative_sets`, up to derivative 3 at least; None:
-        built on first use) already computed in one kernel call (the online window's).
-        The arrays must be read-only and owned by the block (e.g. views of one
-        read-only buffer); they are not checked. `big_m`: ``c.shape[1] // 2``."""
-        obj = cls.__new__(cls)
-        obj._theta = theta
-        obj._s = time_scale
-        obj._order = order
-        obj._c = c
-        obj._big_m = big_m
-        obj._par = par
-        obj._back = back
-        obj._stack_cache = stack
-        return obj
-
     def _setup(
         self, th: FloatArray, s: FloatArray, o: NDArray[np.intp], c: FloatArray
     ) -> None:
@@ -364,7 +336,7 @@ class TrigonometricBlock(SegmentBlock):
         if stack is None or stack.shape[1] <= max_derivative:
             stack = self._stack(max_derivative)
         if out is None:
-            out = np.empty((max_derivative + 1, self._c.shape[2]))
+            out = np.empty((max_derivative + 1, stack.shape[3]))
         if _nb_state_at(breaks, stack, self._s, self._par, self._back, t, out):
             return out
         return out[:0]
@@ -460,7 +432,7 @@ class TrigonometricBlock(SegmentBlock):
         if stack is None or stack.shape[1] <= max_derivative:
             stack = self._stack(max_derivative)
         if out is None:
-            out = np.empty((max_derivative + 1, self._c.shape[2]))
+            out = np.empty((max_derivative + 1, stack.shape[3]))
         _nb_state(stack, self._s, self._par, self._back, seg, x, out)
         return out
 
@@ -534,6 +506,68 @@ class TrigonometricBlock(SegmentBlock):
             _nb_cost(stack, p, self._theta, self._s, glx, glw, out)
         return out if rows is None else out[np.asarray(rows, dtype=np.intp)]
 
+
+
+class WindowBlock(TrigonometricBlock):
+    """The online window's block (``online.trig_window``): every array a view of the
+    window kernel's read-only buffer. What evaluation reads (time scales, evaluation
+    constants, derivative tables) is viewed when the block is made; the segment
+    lengths and the (E, O) coefficients, which only structural operations read
+    (``take``, ``concatenate``, ``to_dict``, bounds, tables beyond those computed),
+    are viewed from the buffer when first asked for (no computation: a slice)."""
+
+    __slots__ = ("_buf", "_lay", "_theta_view", "_c_view")
+
+    @classmethod
+    def _from_buffer(
+        cls, out: FloatArray, layout: tuple[int, ...], time_scale: FloatArray,
+        order: NDArray[np.intp], par: FloatArray, back: NDArray[np.bool_],
+        stack: FloatArray | None, big_m: int,
+    ) -> WindowBlock:
+        """`layout`: ``(theta end, coefficients start, end, n, 2M, nj)`` in `out`."""
+        obj = cls.__new__(cls)
+        obj._buf = out
+        obj._lay = layout
+        obj._theta_view = None
+        obj._c_view = None
+        obj._s = time_scale
+        obj._order = order
+        obj._big_m = big_m
+        obj._par = par
+        obj._back = back
+        obj._stack_cache = stack
+        return obj
+
+    @property  # type: ignore[override]
+    def _theta(self) -> FloatArray:
+        got = self._theta_view
+        if got is None:
+            got = self._theta_view = self._buf[: self._lay[0]]
+        return got
+
+    @_theta.setter
+    def _theta(self, value: FloatArray) -> None:
+        self._theta_view = value
+
+    @property  # type: ignore[override]
+    def _c(self) -> FloatArray:
+        got = self._c_view
+        if got is None:
+            _, start, end, n, size, nj = self._lay
+            got = self._c_view = self._buf[start:end].reshape(n, size, nj)
+        return got
+
+    @_c.setter
+    def _c(self, value: FloatArray) -> None:
+        self._c_view = value
+
+    @property
+    def n_segments(self) -> int:
+        return self._lay[3]
+
+    @property
+    def n_joints(self) -> int:
+        return self._lay[5]
 
 def default_scale(t: FloatArray, m: int) -> float:
     """Eq (7) for validated knot times `t`: ``n pi / (m T_tot)`` rad/s."""
