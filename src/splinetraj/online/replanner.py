@@ -171,7 +171,7 @@ class Replanner:
         self._knots: dict[int, Knot] = {}
         self._lineage: Lineage | None = None
         self._last: tuple[Any, ...] | None = None
-        self._info_base = trajectory.info.get("base_method", trajectory.method)
+        self._info = self._info_template(trajectory)
 
     def _set_buffers(self, shared: bool = False) -> None:
         """This replanner's buffers: its own (a replanner serves one thread at a time),
@@ -256,8 +256,26 @@ class Replanner:
         new._knots = {}
         new._lineage = lineage_of(last, trajectory, self._knots, self._lineage)
         new._last = None
-        new._info_base = trajectory.info.get("base_method", trajectory.method)
+        new._info = new._info_template(trajectory)
         return new
+
+    def _info_template(self, trajectory: Trajectory) -> dict[str, Any]:
+        """A result's ``info``, its keys in order, with the entries that do not depend
+        on the request filled (`replace` copies it; a copy is cheaper than a literal)."""
+        return {
+            "producer": "replace_via_point",
+            "base_method": trajectory.info.get("base_method", trajectory.method),
+            "replaced_index": 0,
+            "replace_method": self._method,
+            "order": self._m,
+            "equalize": False,
+            "window": None,
+            "knot_time": None,
+            "original_knot_time": None,
+            "knot_derivatives": None,
+            "added_time": 0.0,
+            "window_stretch": 1.0,
+        }
 
     def _knot(self, k: int) -> Knot:
         """The look-up of via point `k` (carried from an older revision if it holds)."""
@@ -397,20 +415,15 @@ class Replanner:
         out.setflags(write=False)
         block, breaks, kd = self._block(out, n)
         times = [t_start, t_end] if final else [t_start, t_knot, t_end]  # = breaks, exactly
-        info: dict[str, Any] = {
-            "producer": "replace_via_point",
-            "base_method": self._info_base,
-            "replaced_index": k,
-            "replace_method": self._method,
-            "order": self._m,
-            "equalize": self._equalize and not final,
-            "window": (t_start, t_end),
-            "knot_time": t_end if final else t_knot,
-            "original_knot_time": g.t_knot,
-            "knot_derivatives": kd,
-            "added_time": shift,
-            "window_stretch": factor,
-        }
+        info = self._info.copy()  # the constant entries; then this replacement's
+        info["replaced_index"] = k
+        info["equalize"] = self._equalize and not final
+        info["window"] = (t_start, t_end)
+        info["knot_time"] = t_end if final else t_knot
+        info["original_knot_time"] = g.t_knot
+        info["knot_derivatives"] = kd
+        info["added_time"] = shift
+        info["window_stretch"] = factor
         new = self._traj._splice_window(
             block, breaks, times, start, start_via, g.c, shift, "replanned", info, cell
         )

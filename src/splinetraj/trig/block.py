@@ -517,6 +517,10 @@ class WindowBlock(TrigonometricBlock):
     are viewed from the buffer when first asked for (no computation: a slice)."""
 
     __slots__ = ("_buf", "_lay", "_theta_view", "_c_view")
+    _buf: FloatArray
+    _lay: tuple[int, ...]
+    _theta_view: FloatArray | None
+    _c_view: FloatArray | None
 
     @classmethod
     def _from_buffer(
