@@ -31,7 +31,7 @@ from splinetraj import (
 from splinetraj.exceptions import InfeasibleLimitsError, InputError, LimitsError, ReplanError
 from splinetraj.online.replanner import LIMIT_RTOL, MAX_WINDOW_STRETCH
 from splinetraj.online.trig_window import gram_chebyshev
-from splinetraj.trig.block import _segment_grams
+from splinetraj.trig.block import TrigonometricBlock, WindowBlock, _segment_grams
 
 METHODS = ("quintic", "trig")
 ORDERS = (3, 4)
@@ -143,6 +143,32 @@ def test_gram_series_reproduces_the_quadrature() -> None:
         scale = np.abs(exact).reshape(theta.size, -1).max(axis=1)
         err = np.abs(approx.reshape(exact.shape) - exact).reshape(theta.size, -1).max(axis=1)
         assert np.all(err <= 1e-13 * scale)
+
+
+@pytest.mark.parametrize("order", ORDERS)
+@pytest.mark.parametrize("final", [False, True])
+def test_window_block_is_the_trigonometric_block_of_its_arrays(order: int, final: bool) -> None:
+    """The trig window's block (its lengths and coefficients sliced from the kernel's
+    buffer when first asked for) behaves as a TrigonometricBlock made from the same
+    arrays: sizes, evaluation (also beyond the derivative tables the kernel made),
+    states, and the structural operations, bit for bit."""
+    traj = long_cubic(6, seed=3)
+    new = Replanner(traj, order=order, method="trig").replace(
+        -1 if final else 3, np.ones(7), now=float(traj.knot_times[-2] + 0.1 if final else 0.3))
+    (win,) = [b for b in new.blocks if isinstance(b, WindowBlock)]
+    ref = TrigonometricBlock(win.theta, win.time_scale, win.order, win.coefficients)
+    assert (win.n_segments, win.n_joints) == (ref.n_segments, ref.n_joints) == (
+        1 if final else 2, 7)
+    seg = np.repeat(np.arange(win.n_segments), 5)
+    x = np.tile(np.linspace(0.0, 0.2, 5), win.n_segments)
+    for a, b in zip(win.evaluate(seg, x, range(6)), ref.evaluate(seg, x, range(6)), strict=True):
+        assert np.array_equal(a, b)
+    assert np.array_equal(win.state(0, 0.1, 3), ref.state(0, 0.1, 3))
+    assert win.take([0]).to_dict() == ref.take([0]).to_dict()
+    assert win.scale_time(2.0).to_dict() == ref.scale_time(2.0).to_dict()
+    assert (TrigonometricBlock.concatenate([win, ref]).to_dict()
+            == TrigonometricBlock.concatenate([ref, ref]).to_dict())
+    assert not win.theta.flags.writeable and not win.coefficients.flags.writeable
 
 
 def test_equalize_moves_the_knot_and_says_so() -> None:
