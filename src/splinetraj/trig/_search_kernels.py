@@ -17,7 +17,7 @@ from .._compiled import inline, kernel
 
 
 @inline
-def _nb_form(stack, r, yp, m, coef):  # pragma: no cover
+def _nb_derivative_coefficients(stack, r, yp, m, coef):  # pragma: no cover
     """Coefficients ``coef`` (2m+1,) of derivative `r` of the Hermite data `yp` (2m,)."""
     for k in range(2 * m + 1):
         acc = 0.0
@@ -27,8 +27,8 @@ def _nb_form(stack, r, yp, m, coef):  # pragma: no cover
 
 
 @inline
-def _nb_value(coef, m, z, sv):  # pragma: no cover
-    """``E(z) + S O(z)`` of :func:`_nb_form`'s coefficients (Horner's rule)."""
+def _nb_form_value(coef, m, z, sv):  # pragma: no cover
+    """``E(z) + S O(z)`` of :func:`_nb_derivative_coefficients`'s coefficients (Horner's rule)."""
     e = coef[m]
     o = coef[2 * m]
     for k in range(m - 1, -1, -1):
@@ -67,15 +67,15 @@ def search_extremes(stack, u_s, z_s, sv_s, y, h, orders, n_newton, par, u_out, v
             for j in range(nj):
                 for c in range(two_m):
                     yp[c] = y[s, c, j]
-                _nb_form(stack, r, yp, m, c0)
-                _nb_form(stack, r + 1, yp, m, c1)
-                _nb_form(stack, r + 2, yp, m, c2)
+                _nb_derivative_coefficients(stack, r, yp, m, c0)
+                _nb_derivative_coefficients(stack, r + 1, yp, m, c1)
+                _nb_derivative_coefficients(stack, r + 2, yp, m, c2)
                 k_hi = 0
                 k_lo = 0
                 v_hi = -np.inf
                 v_lo = np.inf
                 for k in range(n_k):
-                    val = _nb_value(c0, m, z_s[k], sv_s[k])
+                    val = _nb_form_value(c0, m, z_s[k], sv_s[k])
                     if val > v_hi:
                         v_hi = val
                         k_hi = k
@@ -92,15 +92,15 @@ def search_extremes(stack, u_s, z_s, sv_s, y, h, orders, n_newton, par, u_out, v
                         sh = math.sin(w)
                         z = sh * sh * inv_c
                         sv = (2.0 * inv_sh) * sh * math.cos(w)
-                        f1 = _nb_value(c1, m, z, sv)
-                        f2 = _nb_value(c2, m, z, sv)
+                        f1 = _nb_form_value(c1, m, z, sv)
+                        f2 = _nb_form_value(c2, m, z, sv)
                         if sign * f2 < 0.0:
                             u = min(max(u - f1 / f2, 0.0), 1.0)
                     w = 0.5 * (theta * u - half)
                     sh = math.sin(w)
                     z = sh * sh * inv_c
                     sv = (2.0 * inv_sh) * sh * math.cos(w)
-                    val = _nb_value(c0, m, z, sv) * scale
+                    val = _nb_form_value(c0, m, z, sv) * scale
                     if sign * val > best:
                         u_out[a, g, s, j] = u
                         v_out[a, g, s, j] = val

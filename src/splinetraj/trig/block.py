@@ -509,7 +509,6 @@ class TrigonometricBlock(SegmentBlock):
         return out if rows is None else out[np.asarray(rows, dtype=np.intp)]
 
 
-
 class WindowBlock(TrigonometricBlock):
     """The online window's block (``online.trig_window``): every array a view of the
     window kernel's read-only buffer. What evaluation reads (time scales, evaluation
@@ -574,6 +573,7 @@ class WindowBlock(TrigonometricBlock):
     @property
     def n_joints(self) -> int:
         return self._lay[5]
+
 
 def default_scale(t: FloatArray, m: int) -> float:
     """Eq (7) for validated knot times `t`: ``n pi / (m T_tot)`` rad/s."""

@@ -388,7 +388,7 @@ def trig_spline(
             kd_opt, cost, exact = solve_knot_derivatives(
                 t, q, mo, p, mode, None, end_values, s_given, m
             )
-            if lim is None:  # built under the same guard (entering one costs ~2 us)
+            if lim is None:  # built under the same guard: one np.errstate entered, not two
                 block, cost = spline_block(t, kd_opt, m, p, s, cost, exact)
         if lim is not None:
             from .limited import plan_trig
