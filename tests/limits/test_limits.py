@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 from typing import Any
 
 import numpy as np
@@ -639,12 +640,42 @@ def problems(draw: Any) -> tuple[np.ndarray, np.ndarray, Limits, dict[str, Any]]
     return t, q, lim, options
 
 
+def test_per_interval_refuses_what_stretching_the_violating_interval_cannot_fix() -> None:
+    """Quintic ends, two intervals: only interval 1 violates, and no stretch of it
+    alone brings it within the limits (stretching interval 0 would), so per_interval
+    (which never stretches an interval that does not violate) must refuse. It used to
+    return a trajectory beyond the limits: its repair stretched interval 1 until the
+    extremes overflowed to NaN, which passed the check (found by hypothesis)."""
+    t = np.array([0.0, 0.92704217, 2.85420086])
+    q = np.array([[0.27814399], [0.67919599], [0.12974428]])
+    lim = Limits(max_velocity=[1.17733708], max_acceleration=[9.99787137],
+                 min_velocity=[-0.60070108])
+    traj = cubic_spline(t, q, start_acceleration=0.0, end_acceleration=0.0)
+    h = np.diff(t)
+    for s1 in (1.0, 1.1, 1.3, 1.5, 1.7, 2.0, 4.0, 10.0, 100.0):
+        stretched = cubic_spline(np.r_[0.0, np.cumsum(h * [1.0, s1])], q,
+                                 start_acceleration=0.0, end_acceleration=0.0)
+        assert not check_limits(stretched, lim).ok
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no overflow on the way either
+        with pytest.raises(InfeasibleLimitsError, match="try method='uniform'"):
+            scale_to_limits(traj, lim, method="per_interval")
+    assert check_limits(scale_to_limits(traj, lim, method="uniform"), lim).ok
+
+
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(problems(), st.sampled_from(["uniform", "per_interval"]))
 def test_scaled_trajectories_meet_every_limit_at_1khz(problem: Any, method: str) -> None:
     t, q, lim, options = problem
     traj = cubic_spline(t, q, **options)
-    out = scale_to_limits(traj, lim, method=method, shrink=method == "uniform")
+    try:
+        out = scale_to_limits(traj, lim, method=method, shrink=method == "uniform")
+    except InfeasibleLimitsError as exc:
+        # per_interval stretches only intervals that violate; re-planning can couple a
+        # violation to an interval that never does (test_per_interval_refuses_...)
+        assert method == "per_interval" and "try method='uniform'" in str(exc)
+        assert check_limits(scale_to_limits(traj, lim, method="uniform"), lim).ok
+        return
     assert check_limits(out, lim).ok
     ok, worst = sampled_ok(out, lim)
     assert ok, worst

@@ -129,4 +129,7 @@ def _needed_factors(traj: Trajectory, lim: Limits) -> FloatArray:
             continue
         usage = _usage(ext[r], lo, hi, inflate=True).max(axis=1)
         np.maximum(f, usage ** (1.0 / r), out=f)
+    # a segment whose extremes are not finite (e.g. a timing stretched until its powers
+    # overflow) cannot be made to pass by any factor: inf, so that `f > 1` holds there
+    f[np.isnan(f)] = np.inf
     return f

@@ -174,7 +174,7 @@ class _FixedPoint:
         the search itself starts where it always did."""
         p = self.problem
         k = float(_needed_factors(p.first, p.lim).max())
-        if not (k > 0.0 and k != 1.0):
+        if not (0.0 < k < math.inf and k != 1.0):
             return
         start = p.plan(p.h0 * k)
         if start is None:
@@ -550,6 +550,8 @@ def _polish(
         f = _interval_factors(traj, lim, h.size)
         if not np.any(f > 1.0):
             return h, traj, plans[0]
+        if not math.isfinite(float(f.max())):
+            return None
         if attempt < 2:
             # One factor for every free interval: exact if the producer is homogeneous.
             h = np.where(free, h * float(f.max()) * (1.0 + 1e-12 * attempt), h)
@@ -560,6 +562,11 @@ def _polish(
 
 #: Stretch rounds `_stretch_to_feasible` may take.
 _REPAIR_ROUNDS = 24
+
+#: `_stretch_to_feasible` gives up once its stretch exceeds the needed factor this many
+#: times (re-planning couples the intervals so that stretching the free ones does not
+#: help; the stretch grew until the segments' powers overflowed, once, before this).
+_REPAIR_MAX = 1e3
 
 
 def _stretch_to_feasible(
@@ -583,6 +590,8 @@ def _stretch_to_feasible(
     stretch = factor
     history: list[tuple[float, float]] = []  # (log stretch, log largest needed factor)
     for _ in range(_REPAIR_ROUNDS):
+        if not stretch <= _REPAIR_MAX * factor:
+            return None  # diverging: stretching the free intervals does not help
         f = None
         for pad in (1e-12, 1e-9, 1e-6, 1e-3):
             cand = np.where(free, h * (stretch * (1.0 + pad)), h)
@@ -595,6 +604,8 @@ def _stretch_to_feasible(
         if f is None:
             return None
         f_max = float(f.max())
+        if not math.isfinite(f_max):
+            return None
         if np.any((f > 1.0) & ~free):
             free |= f > 1.0
             history = []
