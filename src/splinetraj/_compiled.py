@@ -61,6 +61,7 @@ F = TypeVar("F", bound=Callable[..., Any])
 KERNEL_MODULES = (
     "_kernels", "_banded", "trig._kernels", "trig._gram_kernels", "trig._eval_kernels",
     "trig._knot_kernels", "trig._window_kernels", "trig._search_kernels",
+    "trig._extreme_kernels",
 )
 
 #: Name of the extension module built by ``setup.py``.

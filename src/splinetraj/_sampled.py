@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["SUBCELLS", "sampled_extremes", "subcell_bounds"]
+__all__ = ["SAMPLE_GRID", "SUBCELLS", "sampled_extremes", "subcell_bounds"]
 
 FloatArray = NDArray[np.float64]
 
@@ -26,6 +26,12 @@ _SAMPLES_PER_SEGMENT = 65
 #: Safeguarded Newton steps refining a bracketed stationary point (quadratic
 #: convergence; the value error is second order in the location error).
 _REFINE_STEPS = 8
+
+#: What a compiled copy of `sampled_extremes` needs to give the same bits (the
+#: trigonometric block's, ``splinetraj.trig._extreme_kernels``): the unit sample grid,
+#: the unit sub-cell grid and the Newton steps.
+SAMPLE_GRID = (np.linspace(0.0, 1.0, _SAMPLES_PER_SEGMENT), np.linspace(0.0, 1.0, SUBCELLS + 1),
+               _REFINE_STEPS)
 
 
 def sampled_extremes(

@@ -56,6 +56,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._quadrature import gauss_legendre
+from .._sampled import SAMPLE_GRID as _SAMPLE_GRID
 from .._validation import field_array, overflow_guard
 from ..exceptions import IllConditionedError, InputError
 from ..segments import SegmentBlock, readonly, register_block
@@ -70,6 +71,7 @@ from ._eval_kernels import (
     screen,
     screen_m4,
 )
+from ._extreme_kernels import trig_extremes, trig_extremes_m4
 from ._gram_kernels import _nb_cost, _nb_grams
 from ._kernels import _COEFFICIENTS_BY_ORDER, _nb_coefficients, _nb_derivative_sets, _nb_setup
 
@@ -382,6 +384,34 @@ class TrigonometricBlock(SegmentBlock):
                      np.ascontiguousarray(knots, dtype=np.float64), _growth(self._big_m),
                      out, fin)
         return float(top), out, bool(self.n_segments and fin[0] < 1e300)
+
+    def extremes(
+        self, rows: IntArray, lengths: FloatArray, derivatives: Sequence[int], *,
+        times: bool = True,
+    ) -> dict[int, tuple[FloatArray, ...]]:
+        """:func:`splinetraj._sampled.sampled_extremes` (samples, safeguarded Newton,
+        sub-cell bounds with :meth:`derivative_bound`), compiled: every segment, joint
+        and derivative in one pass, the same bits (`_extreme_kernels`)."""
+        orders = np.asarray(list(derivatives), dtype=np.intp)
+        rows = np.ascontiguousarray(rows, dtype=np.intp)
+        h = np.ascontiguousarray(lengths, dtype=np.float64)
+        if orders.size == 0:
+            return {}
+        big_m = self._big_m
+        back = self._back[rows]
+        if back.any():  # derivative_bound's powers, from numpy as there
+            zpow = np.where(back, self._par[1, rows], 1.0)[:, None] ** np.arange(big_m + 1)
+            smax = np.where(back, np.abs(self._par[2, rows]), 1.0)
+        else:
+            zpow, smax = np.ones((rows.size, big_m + 1)), np.ones(rows.size)
+        out = np.empty((orders.size, 5, rows.size, self.n_joints))
+        grid, lin, n_refine = _SAMPLE_GRID
+        d3 = ((h / (grid.size - 1)) / (lin.size - 1)) ** 3  # sampled_extremes' d**3
+        kernel = trig_extremes_m4 if big_m == 4 else trig_extremes
+        kernel(self._stack(int(orders.max()) + 3), self._s, self._par, self._back, rows, h,
+               orders, grid, lin, n_refine, np.ascontiguousarray(d3), np.ascontiguousarray(zpow),
+               smax, out)
+        return {int(r): tuple(out[a]) for a, r in enumerate(orders)}
 
     def derivative_bound(self, rows: IntArray, derivative: int) -> FloatArray:
         """Upper bound of ``|derivative|`` over each segment `rows`, (len(rows), nj).

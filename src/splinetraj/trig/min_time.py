@@ -51,6 +51,7 @@ from ..limits.replan import register_replanner
 from ..limits.spec import QUANTITIES, Limits, limits_fields
 from ..trajectory import Trajectory
 from ._slp import MARGIN, Search, rest_to_rest
+from .block import TrigonometricBlock
 from .limited import FixedTimes, per_segment_block, solve_within_limits
 
 __all__ = ["min_time_spline"]
@@ -234,9 +235,11 @@ def min_time_spline(
         stats.update(finish_stretch=g, duration=float(breaks[-1] - breaks[0]),
                      finish="search point")
         if report.ok:
+            # the checked segments themselves (the block is immutable; its derivative
+            # tables, computed by the check, come along)
             return _trajectory(breaks, search.via, d, m, scalar, options,
-                               {"min_time": stats, "limits_plan": {"check_rounds": 1}}
-                               ).labelled(unit=lim.unit, joint_names=names)
+                               {"min_time": stats, "limits_plan": {"check_rounds": 1}},
+                               block=traj.blocks[0]).labelled(unit=lim.unit, joint_names=names)
         if any(v.quantity == "position" for v in report.violations):
             break
         # velocity..jerk only: the exact uniform factor (derivative r scales as k**-r)
@@ -276,11 +279,14 @@ def _refuse_replanning(*args: Any, **options: Any) -> Trajectory:
 
 
 def _trajectory(breaks: FloatArray, via: NDArray[np.bool_], d: FloatArray, m: int,
-                scalar: bool, options: dict[str, Any], extra_info: dict[str, Any]
-                ) -> Trajectory:
-    h = np.diff(breaks)
-    theta = np.full(h.size, math.pi / m)
-    block = per_segment_block(theta, theta / h, d, m)
+                scalar: bool, options: dict[str, Any], extra_info: dict[str, Any],
+                block: TrigonometricBlock | None = None) -> Trajectory:
+    """The family's segments at `breaks` with knot data `d` (`block`: those segments,
+    already made)."""
+    if block is None:
+        h = np.diff(breaks)
+        theta = np.full(h.size, math.pi / m)
+        block = per_segment_block(theta, theta / h, d, m)
     info = {"producer": "min_time_spline", "options": options,
             "knot_derivatives": np.array(d), **extra_info}
     return Trajectory._trusted(np.array(breaks, dtype=np.float64), block, via=via.copy(),

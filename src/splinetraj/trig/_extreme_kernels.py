@@ -1,0 +1,242 @@
+"""Compiled extremes of trigonometric blocks (numba): what
+:func:`splinetraj._sampled.sampled_extremes` computes for a block without a closed form,
+in one pass over every segment, joint and derivative (``TrigonometricBlock.extremes``).
+
+The operations are those of the numpy code, in its order, on the same evaluation
+(`_nb_point` and `_nb_horner1`, which give every joint the same bits): equally spaced
+samples, safeguarded Newton refinement of every sign change of derivative ``r + 1``,
+the candidates in the numpy code's order (samples, then the refined points by cell) so
+that ties go the same way, and the sub-cell Taylor bounds of the "suspect" cells. The
+powers (``delta**3`` of the sub-cells, ``z_max**k`` of back segments) come from numpy,
+as in the numpy code. ``tests/trig/test_extremes_kernel.py`` compares both on random
+blocks (NaN and inf coefficients included).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .._compiled import inline, kernel
+from ._eval_kernels import _nb_horner1, _nb_point
+from ._kernels import _nb_zs
+
+
+@inline
+def _np_max(a, b):  # pragma: no cover - compiled
+    """``np.maximum``: NaN once either is NaN."""
+    return a if (a >= b or a != a) else b
+
+
+@inline
+def _np_min(a, b):  # pragma: no cover - compiled
+    """``np.minimum``: NaN once either is NaN."""
+    return a if (a <= b or a != a) else b
+
+
+@inline
+def _one_joint(stack, s, par, back, i, x, r0, n_d, big_m, out, j):  # pragma: no cover
+    """``out[d, 0, j]`` = derivative ``r0 + d`` (d < n_d) of segment i, joint j, at local
+    time x (`_nb_point`'s operations for one joint)."""
+    z, sv = _nb_zs(s[i] * x - par[0, i], back[i], par[1, i], par[2, i])
+    for d in range(n_d):
+        r = r0 + d
+        top = big_m - 1 if r == 0 else big_m
+        _nb_horner1(stack, i, r, top, big_m, z, sv, out, d, 0, j)
+
+
+@inline
+def _bound(stack, i, r, big_m, zpow, smax, q, j):  # pragma: no cover - compiled
+    """``TrigonometricBlock.derivative_bound`` of derivative r of segment i, joint j
+    (``zpow[q]``: ``z_max**k``, ``smax[q]``: ``S_max`` of the segment)."""
+    even = abs(stack[i, r, 0, j]) * zpow[q, 0]
+    for k in range(1, big_m + 1):
+        even += abs(stack[i, r, k, j]) * zpow[q, k]
+    odd = abs(stack[i, r, big_m + 1, j]) * zpow[q, 0]
+    for k in range(1, big_m):
+        odd += abs(stack[i, r, big_m + 1 + k, j]) * zpow[q, k]
+    return (even + smax[q] * odd) * (1.0 + 1e-12)
+
+
+_SIGNATURE = (
+    "void(f8[:, :, :, ::1], f8[::1], f8[:, ::1], b1[::1], i8[::1], f8[::1], i8[::1], "
+    "f8[::1], f8[::1], i8, f8[::1], f8[:, ::1], f8[::1], f8[:, :, :, ::1])"
+)
+
+
+@kernel(_SIGNATURE)
+def trig_extremes(stack, s, par, back, rows, h, orders, grid, lin, n_refine, d3, zpow,
+                  smax, out):  # pragma: no cover - compiled
+    """``out[a, :, q, j]`` = (max value, its local time, min value, its local time,
+    accuracy) of derivative ``orders[a]`` on segment ``rows[q]`` of length ``h[q]``,
+    joint j: :func:`splinetraj._sampled.sampled_extremes` (samples at ``h grid``,
+    `n_refine` Newton steps, sub-cells at ``lin``, ``d3[q]`` the cube of a sub-cell's
+    width)."""
+    _extremes_impl(stack, s, par, back, rows, h, orders, grid, lin, n_refine, d3, zpow,
+                   smax, out, (stack.shape[2] - 1) // 2)
+
+
+@kernel(_SIGNATURE)
+def trig_extremes_m4(stack, s, par, back, rows, h, orders, grid, lin, n_refine, d3, zpow,
+                     smax, out):  # pragma: no cover - compiled
+    """`trig_extremes` for ``M = 4`` (the Horner loops unrolled: the same operations)."""
+    _extremes_impl(stack, s, par, back, rows, h, orders, grid, lin, n_refine, d3, zpow,
+                   smax, out, 4)
+
+
+@inline
+def _extremes_impl(stack, s, par, back, rows, h, orders, grid, lin, n_refine, d3, zpow,
+                   smax, out, big_m):  # pragma: no cover - compiled
+    nj = stack.shape[3]
+    n_s = grid.shape[0]
+    n_sub = lin.shape[0] - 1
+    r_lo = orders[0]
+    r_hi = orders[0]
+    for a in range(orders.shape[0]):
+        r_lo = min(r_lo, orders[a])
+        r_hi = max(r_hi, orders[a])
+    n_d = r_hi + 3 - r_lo  # derivatives r_lo .. r_hi + 2 at the samples
+    derivs = np.arange(r_lo, r_hi + 3)
+    vals = np.empty((n_d, n_s, nj))
+    xs = np.empty(n_s)
+    pt = np.empty((3, 1, nj))
+    f_sub = np.empty((3, n_sub + 1))
+    x_sub = np.empty(n_sub + 1)
+    for q in range(rows.shape[0]):
+        i = rows[q]
+        hq = h[q]
+        for k in range(n_s):
+            xs[k] = hq * grid[k]
+            _nb_point(stack, s, par, back, i, xs[k], derivs, vals, k, big_m)
+        delta = hq / (n_s - 1)
+        width = hq / (n_s - 1)
+        d = width / n_sub
+        rem_unit = d3[q]
+        for a in range(orders.shape[0]):
+            r = orders[a]
+            o = r - r_lo
+            for j in range(nj):
+                m3 = _bound(stack, i, r + 3, big_m, zpow, smax, q, j)
+                # the best samples (non-finite ones never count), first one on ties
+                v_hi = -np.inf
+                v_lo = np.inf
+                x_hi = xs[0]
+                x_lo = xs[0]
+                for k in range(n_s):
+                    v = vals[o, k, j]
+                    if math.isfinite(v):
+                        if v > v_hi:
+                            v_hi = v
+                            x_hi = xs[k]
+                        if v < v_lo:
+                            v_lo = v
+                            x_lo = xs[k]
+                # every sign change of derivative r + 1, refined by safeguarded Newton
+                for c in range(n_s - 1):
+                    fa = vals[o + 1, c, j]
+                    if np.signbit(fa) == np.signbit(vals[o + 1, c + 1, j]):
+                        continue
+                    lo_x = xs[c]
+                    hi_x = xs[c + 1]
+                    mid = 0.5 * (lo_x + hi_x)
+                    best_x = mid
+                    best_d = np.inf
+                    for _ in range(n_refine):
+                        _one_joint(stack, s, par, back, i, mid, r + 1, 2, big_m, pt, j)
+                        d1 = pt[0, 0, j]
+                        d2 = pt[1, 0, j]
+                        if abs(d1) < best_d:
+                            best_x = mid
+                            best_d = abs(d1)
+                        if np.signbit(d1) == np.signbit(fa):
+                            lo_x = mid
+                            fa = d1
+                        else:
+                            hi_x = mid
+                        inside = False
+                        newton = 0.0
+                        if d2 != 0.0:
+                            newton = mid - d1 / d2
+                            inside = math.isfinite(newton) and newton >= lo_x and newton <= hi_x
+                        mid = newton if inside else 0.5 * (lo_x + hi_x)
+                    _one_joint(stack, s, par, back, i, best_x, r, 1, big_m, pt, j)
+                    vm = pt[0, 0, j]
+                    if math.isfinite(vm):
+                        if vm > v_hi:
+                            v_hi = vm
+                            x_hi = best_x
+                        if vm < v_lo:
+                            v_lo = vm
+                            x_lo = best_x
+                # suspect cells (no sign change, slope and curvature small at both ends):
+                # Taylor bounds on their sub-cells; their samples are attained values
+                lim1 = m3 * (delta * delta) / 2.0
+                lim2 = m3 * delta
+                reach_hi = -np.inf
+                reach_lo = np.inf
+                # a sub-cell sample replaces the extreme where it exceeds the extreme found
+                # before the sub-cells (the last such cell wins, as in the numpy code)
+                found_hi = v_hi
+                found_lo = v_lo
+                rem = m3 * rem_unit / 6.0
+                for c in range(n_s - 1):
+                    fa = vals[o + 1, c, j]
+                    fb = vals[o + 1, c + 1, j]
+                    if np.signbit(fa) != np.signbit(fb):
+                        continue
+                    if not (abs(fa) <= lim1 and abs(vals[o + 2, c, j]) <= lim2
+                            and abs(fb) <= lim1 and abs(vals[o + 2, c + 1, j]) <= lim2):
+                        continue
+                    for k in range(n_sub + 1):
+                        x_sub[k] = (c + lin[k]) * width
+                        _one_joint(stack, s, par, back, i, x_sub[k], r, 3, big_m, pt, j)
+                        f_sub[0, k] = pt[0, 0, j]
+                        f_sub[1, k] = pt[1, 0, j]
+                        f_sub[2, k] = pt[2, 0, j]
+                    up_max = -np.inf
+                    down_min = np.inf
+                    for k in range(n_sub):
+                        a0 = f_sub[0, k]
+                        a1 = f_sub[1, k]
+                        a2 = f_sub[2, k]
+                        end = a0 + a1 * d + 0.5 * a2 * d * d
+                        vertex = 0.0
+                        inside = False
+                        if a2 != 0.0:
+                            u = -a1 / a2
+                            vertex = a0 - 0.5 * a1 * a1 / a2
+                            inside = u > 0.0 and u < d
+                        up = _np_max(_np_max(a0, end),
+                                     vertex if (inside and a2 < 0.0) else -np.inf) + rem
+                        down = _np_min(_np_min(a0, end),
+                                       vertex if (inside and a2 > 0.0) else np.inf) - rem
+                        up_max = up if k == 0 else _np_max(up_max, up)
+                        down_min = down if k == 0 else _np_min(down_min, down)
+                    reach_hi = _np_max(reach_hi, up_max)
+                    reach_lo = _np_min(reach_lo, down_min)
+                    # the largest / smallest sub-cell sample (NaN once one is NaN)
+                    k_hi = 0
+                    k_lo = 0
+                    s_hi = f_sub[0, 0]
+                    s_lo = f_sub[0, 0]
+                    for k in range(1, n_sub + 1):
+                        v = f_sub[0, k]
+                        if s_hi == s_hi and (v > s_hi or v != v):
+                            s_hi = v
+                            k_hi = k
+                        if s_lo == s_lo and (v < s_lo or v != v):
+                            s_lo = v
+                            k_lo = k
+                    if s_hi - found_hi > 0:
+                        v_hi = s_hi
+                        x_hi = x_sub[k_hi]
+                    if -(s_lo - found_lo) > 0:
+                        v_lo = s_lo
+                        x_lo = x_sub[k_lo]
+                out[a, 0, q, j] = v_hi
+                out[a, 1, q, j] = x_hi
+                out[a, 2, q, j] = v_lo
+                out[a, 3, q, j] = x_lo
+                out[a, 4, q, j] = _np_max(_np_max(reach_hi - v_hi, 0.0),
+                                          _np_max(v_lo - reach_lo, 0.0))

@@ -1,0 +1,133 @@
+"""The compiled extremes of trigonometric blocks (`TrigonometricBlock.extremes`,
+`splinetraj.trig._extreme_kernels`) against the numpy computation they replace
+(`splinetraj._sampled.sampled_extremes`, the protocol's default): the same bits, and
+`check_limits` reports that do not change, NaN and inf included."""
+
+from __future__ import annotations
+
+import math
+from unittest.mock import patch
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from splinetraj import Limits, Trajectory, check_limits, min_time_spline, trig_spline
+from splinetraj.robots import FRANKA_PANDA
+from splinetraj.segments import SegmentBlock
+from splinetraj.trig.block import TrigonometricBlock
+
+
+def _same(a: np.ndarray, b: np.ndarray) -> bool:
+    """Equal bits (NaN payloads aside: NaN where NaN)."""
+    a, b = np.asarray(a), np.asarray(b)
+    nan_a, nan_b = np.isnan(a), np.isnan(b)
+    return bool(a.shape == b.shape and np.array_equal(nan_a, nan_b)
+                and a[~nan_a].tobytes() == b[~nan_b].tobytes())
+
+
+def _assert_same_extremes(block: TrigonometricBlock, rows: np.ndarray, h: np.ndarray,
+                          orders: tuple[int, ...]) -> None:
+    fast = block.extremes(rows, h, orders)
+    ref = SegmentBlock.extremes(block, rows, h, orders)  # the numpy search
+    assert list(fast) == list(ref)
+    for r in orders:
+        for name, got, want in zip(("max", "max_x", "min", "min_x", "accuracy"), fast[r],
+                                   ref[r], strict=True):
+            assert _same(got, want), (r, name, got, want)
+
+
+@st.composite
+def blocks(draw: st.DrawFn) -> tuple[TrigonometricBlock, np.ndarray, np.ndarray]:
+    seed = draw(st.integers(0, 2**32 - 1))
+    rng = np.random.default_rng(seed)
+    big_m = draw(st.integers(2, 6))
+    n = draw(st.integers(1, 5))
+    nj = draw(st.integers(1, 9))  # the evaluation groups joints by four
+    mode = draw(st.sampled_from(["dense", "sparse", "flat", "zero"]))
+    theta = rng.uniform(0.02, 1.9 * math.pi, n)  # front and back segments
+    s = 10.0 ** rng.uniform(-1.0, 1.0, n)
+    order = rng.integers(1, big_m + 1, n)
+    c = rng.standard_normal((n, 2 * big_m, nj)) * 10.0 ** rng.uniform(-3.0, 3.0)
+    for i in range(n):  # zero-padded above each segment's order
+        c[i, order[i]:big_m] = 0.0
+        c[i, big_m + order[i]:] = 0.0
+    if mode == "sparse":
+        c *= rng.random(c.shape) < 0.3
+    elif mode == "flat":  # near-constant derivatives: the sub-cell bounds' cells
+        c[:, 1:] *= 1e-9 * (rng.random(c[:, 1:].shape) < 0.5)
+    elif mode == "zero":
+        c[:, 1:] = 0.0
+    for _ in range(draw(st.integers(0, 2))):  # NaN and inf coefficients
+        c[rng.integers(n), rng.integers(2 * big_m), rng.integers(nj)] = draw(
+            st.sampled_from([math.nan, math.inf, -math.inf]))
+    block = TrigonometricBlock(theta, s, order, c)
+    rows = rng.integers(0, n, draw(st.integers(1, 6)))
+    h = theta[rows] / s[rows] * rng.uniform(0.2, 1.0, rows.size)  # segments cut short too
+    return block, rows, h
+
+
+@settings(max_examples=300, deadline=None)
+@given(blocks(), st.lists(st.integers(0, 3), min_size=1, max_size=4, unique=True))
+def test_compiled_extremes_give_the_numpy_bits(case, orders) -> None:
+    block, rows, h = case
+    _assert_same_extremes(block, rows, h, tuple(orders))
+
+
+def test_compiled_extremes_of_a_plan_at_the_limits() -> None:
+    """A min_time_spline result rides its limits (flat extremes: many sub-cells)."""
+    rng = np.random.default_rng(2031)
+    lo, hi = np.asarray(FRANKA_PANDA.min_position), np.asarray(FRANKA_PANDA.max_position)
+    q = rng.uniform(lo + 0.05 * (hi - lo), hi - 0.05 * (hi - lo), (5, 7))
+    traj = min_time_spline(q, FRANKA_PANDA)
+    (block,) = traj.blocks
+    _assert_same_extremes(block, np.arange(traj.n_segments), np.diff(traj.breakpoints),
+                          (0, 1, 2, 3))
+
+
+def _reference_check(traj: Trajectory, lim: Limits):
+    with patch.object(TrigonometricBlock, "extremes", SegmentBlock.extremes):
+        return check_limits(traj, lim)
+
+
+def _assert_same_report(traj: Trajectory, lim: Limits) -> bool:
+    fast, ref = check_limits(traj, lim), _reference_check(traj, lim)
+    assert fast.ok == ref.ok
+    assert [repr(v) for v in fast.violations] == [repr(v) for v in ref.violations]
+    assert list(fast.extremes) == list(ref.extremes) and list(fast.ratios) == list(ref.ratios)
+    for q, e in fast.extremes.items():
+        for field in ("max_value", "max_time", "min_value", "min_time", "accuracy"):
+            assert _same(getattr(e, field), getattr(ref.extremes[q], field)), (q, field)
+        assert _same(fast.ratios[q], ref.ratios[q])
+    assert fast.summary() == ref.summary()
+    return fast.ok
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(2, 7), st.integers(1, 8), st.sampled_from([3, 4, 5]),
+       st.floats(0.2, 5.0))
+def test_check_limits_reports_do_not_change(seed, n_knots, nj, order, speed) -> None:
+    rng = np.random.default_rng(seed)
+    t = np.concatenate([[0.0], np.cumsum(rng.uniform(0.3, 2.0, n_knots - 1))])
+    q = rng.uniform(-1.0, 1.0, (n_knots, nj))
+    traj = trig_spline(t / speed, q, order=order)
+    lim = Limits(max_velocity=rng.uniform(0.5, 3.0, nj), max_acceleration=4.0, max_jerk=30.0,
+                 min_position=-1.05, max_position=1.05)
+    _assert_same_report(traj, lim)
+
+
+@settings(max_examples=60, deadline=None)
+@given(blocks(), st.integers(0, 3))
+def test_non_finite_values_still_fail_the_check(case, where) -> None:
+    """A trajectory whose coefficients hold NaN or inf (made without the producers'
+    checks) fails wherever its extremes are not finite, with the report unchanged."""
+    block, _, _ = case
+    n = block.n_segments
+    c = np.array(block.coefficients)
+    c[where % n, 0, 0] = math.nan  # position of joint 0 on one segment: never finite
+    bad = TrigonometricBlock(block.theta, block.time_scale, block.order, c)
+    breaks = np.concatenate([[0.0], np.cumsum(block.theta / block.time_scale)])
+    traj = Trajectory._trusted(breaks, bad, method="trig", info=None, scalar_joint=False)
+    lim = Limits(max_velocity=1e300, max_acceleration=1e300, max_jerk=1e300,
+                 min_position=-1e300, max_position=1e300)
+    assert not _assert_same_report(traj, lim)
