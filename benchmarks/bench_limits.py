@@ -43,8 +43,15 @@ Planning within the limits (``--min-time``, or ``--only-min-time``), on the same
   timers, where ``min_time_spline``'s time goes (LP solves, the assembly of the rows,
   the extremes, the rest) and its steps and LPs per plan.
 
-Run: ``python benchmarks/bench_limits.py [--trials N] [--quick] [--min-time | --only-min-time]
-[--tolerance T]``.
+``--only-check``: the cost of ``check_limits`` itself (process time per call, median of
+repeated calls) on typical trajectories (``min_time_spline`` results of the first 5- and
+10-point sets, trigonometric splines of 10 and 20 segments and a cubic of 100 segments,
+each scaled to the limits, and that cubic unscaled, with its many violations), with the
+compiled extremes of trigonometric blocks and, in the same run, with the numpy search
+they replaced (``SegmentBlock.extremes``, the protocol's default; the same bits).
+
+Run: ``python benchmarks/bench_limits.py [--trials N] [--quick] [--min-time | --only-min-time
+| --only-check] [--tolerance T]``.
 """
 
 from __future__ import annotations
@@ -369,9 +376,11 @@ def search_breakdown(sets: list[np.ndarray], options: dict[str, Any]) -> None:
     """Where min_time_spline's time goes: a second pass over the same sets with timers
     around the LPs (building the HiGHS model, its solves, the row generation's checks,
     the warm-start basis), the assembly of the rows and the extremes of the search (the
-    rest: the start, the exact finish, bookkeeping); and the steps and LPs per plan."""
+    rest: the start, the exact finish but its check_limits, bookkeeping); and the steps and
+    LPs per plan."""
     from splinetraj import min_time_spline
     from splinetraj.trig import _row_lp, _slp
+    from splinetraj.trig import min_time as _min_time
 
     lp = _row_lp.RowGenerationLP
     parts: dict[tuple[Any, str], str] = {
@@ -379,6 +388,7 @@ def search_breakdown(sets: list[np.ndarray], options: dict[str, Any]) -> None:
         (lp, "warm_state"): "LPs",
         (_slp.Search, "_rows"): "row assembly",
         (_slp.Search, "extremes"): "extremes",
+        (_min_time, "check_limits"): "exact check",
     }
     spent = dict.fromkeys(parts.values(), 0.0)
 
@@ -413,6 +423,51 @@ def search_breakdown(sets: list[np.ndarray], options: dict[str, Any]) -> None:
           f"{1e3 * total / len(sets):.0f} ms per plan): {shares}, rest {rest:.0f} %")
 
 
+def check_cost(seed: int, repeats: int = 30) -> None:
+    """check_limits per call on typical trajectories: the compiled extremes of
+    trigonometric blocks against the numpy search they replaced, in one run."""
+    from unittest.mock import patch
+
+    from splinetraj import min_time_spline, trig_spline
+    from splinetraj.segments import SegmentBlock
+    from splinetraj.trig.block import TrigonometricBlock
+
+    rng = np.random.default_rng(seed)
+    lo, hi = QMIN + 0.05 * (QMAX - QMIN), QMAX - 0.05 * (QMAX - QMIN)
+    cases = {}
+    for n in (5, 10):
+        traj = min_time_spline(rng.uniform(lo, hi, (n, 7)), LIM_ALL)
+        cases[f"min_time_spline, {n} via points"] = traj
+    for n in (10, 20):
+        q = rng.uniform(lo, hi, (n + 1, 7))
+        cases[f"trig4, {n} segments, scaled"] = scale_to_limits(
+            trig_spline(np.arange(n + 1.0), q, order=4), LIM_VAJ, shrink=True)
+    q = rng.uniform(lo, hi, (101, 7))
+    cubic = cubic_spline(np.cumsum(np.r_[0.0, rng.uniform(0.5, 1.5, 100)]), q)
+    cases["cubic, 100 segments, scaled"] = scale_to_limits(cubic, LIM_VAJ, shrink=True)
+    cases["cubic, 100 segments, unscaled"] = cubic
+
+    def per_call(traj: Any) -> tuple[float, int]:
+        rep = check_limits(traj, LIM_ALL)
+        times = []
+        for _ in range(repeats):
+            t0 = time.process_time()
+            check_limits(traj, LIM_ALL)
+            times.append(time.process_time() - t0)
+        return 1e3 * float(np.median(times)), len(rep.violations)
+
+    print(f"\n## check_limits per call (process time, median of {repeats}; Panda limits "
+          "with the joint range)")
+    print(f"{'trajectory':<34}{'segments':>9}{'violations':>11}{'ms':>9}{'numpy ms':>10}")
+    for name, traj in cases.items():
+        fast, n_viol = per_call(traj)
+        with patch.object(TrigonometricBlock, "extremes", SegmentBlock.extremes):
+            slow, _ = per_call(traj)
+        print(f"{name:<34}{traj.n_segments:>9}{n_viol:>11}{fast:>9.2f}{slow:>10.2f}")
+    print("numpy ms: the same check with the numpy search of trigonometric extremes "
+          "(the protocol's default, replaced by the compiled kernel; cubics: the same code)")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--trials", type=int, default=20)
@@ -424,7 +479,12 @@ def main() -> None:
                     help="only the planning-within-limits comparison")
     ap.add_argument("--tolerance", type=float, default=None,
                     help="min_time_spline's tolerance (default: the library's)")
+    ap.add_argument("--only-check", action="store_true",
+                    help="only the cost of check_limits itself")
     args = ap.parse_args()
+    if args.only_check:
+        check_cost(args.seed)
+        return
     import toppra as ta
 
     ta.setup_logging("WARNING")

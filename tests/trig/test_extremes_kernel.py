@@ -131,3 +131,65 @@ def test_non_finite_values_still_fail_the_check(case, where) -> None:
     lim = Limits(max_velocity=1e300, max_acceleration=1e300, max_jerk=1e300,
                  min_position=-1e300, max_position=1e300)
     assert not _assert_same_report(traj, lim)
+    report = check_limits(traj, lim)
+    assert any(v.quantity == "position" and v.joint == 0 and v.ratio == math.inf
+               for v in report.violations)
+    assert [repr(v) for v in report.violations] == _violations_one_by_one(report)
+
+
+def _violations_one_by_one(report) -> list[str]:
+    """check_limits' violations as it listed them before they were gathered as arrays:
+    one (segment, joint) at a time, then sorted by (time, quantity, joint)."""
+    from splinetraj.limits.check import Violation
+    from splinetraj.limits.spec import QUANTITIES
+
+    lim, rtol, found = report.limits, report.rtol, []
+    for q, e in report.extremes.items():
+        r = QUANTITIES.index(q)
+        n_j = e.max_value.shape[1]
+        lo, hi = lim.lower(q, n_j), lim.upper(q, n_j)
+        bad_hi, bad_lo = ~np.isfinite(e.max_value), ~np.isfinite(e.min_value)
+        if r == 0:
+            slack = rtol * 0.5 * (hi - lo)
+            up = (e.max_value > hi + slack) | bad_hi
+            down = (e.min_value < lo - slack) | bad_lo
+        else:
+            up = (e.max_value > hi * (1.0 + rtol)) | bad_hi
+            down = (e.min_value < lo * (1.0 + rtol)) | bad_lo
+        for side_mask, val, tim, lim_arr in ((up, e.max_value, e.max_time, hi),
+                                             (down, e.min_value, e.min_time, lo)):
+            for s, j in zip(*np.nonzero(side_mask), strict=True):
+                if not np.isfinite(val[s, j]):
+                    ratio = np.inf
+                elif r == 0:
+                    ratio = abs(val[s, j] - 0.5 * (hi[j] + lo[j])) / (0.5 * (hi[j] - lo[j]))
+                else:
+                    ratio = val[s, j] / lim_arr[j]
+                found.append(Violation(q, int(j), int(s), float(tim[s, j]), float(val[s, j]),
+                                       float(lim_arr[j]), float(ratio),
+                                       lim.joint_names[int(j)] if lim.joint_names else None))
+    found.sort(key=lambda v: (v.time, QUANTITIES.index(v.quantity), v.joint))
+    return [repr(v) for v in found]
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(2, 30), st.integers(1, 7), st.booleans(),
+       st.booleans())
+def test_violations_as_listed_one_by_one(seed, n_knots, nj, named, quintic_ends) -> None:
+    """Many violations (limits far below the motion, asymmetric, per joint, names)."""
+    from splinetraj import cubic_spline
+
+    rng = np.random.default_rng(seed)
+    t = np.concatenate([[0.0], np.cumsum(rng.uniform(0.05, 1.0, n_knots - 1))])
+    q = rng.uniform(-2.0, 2.0, (n_knots, nj))
+    ends = {"start_acceleration": 0.0, "end_acceleration": 0.0} if quintic_ends else {}
+    names = [f"j{k}" for k in range(nj)] if named else None
+    traj = cubic_spline(t, q, joint_names=names, **ends)
+    lim = Limits(max_velocity=rng.uniform(0.5, 3.0, nj), min_velocity=-rng.uniform(0.5, 3.0, nj),
+                 max_acceleration=rng.uniform(1.0, 20.0, nj), max_jerk=50.0,
+                 min_position=rng.uniform(-2.0, -1.0, nj), max_position=rng.uniform(1.0, 2.0, nj))
+    report = check_limits(traj, lim)
+    assert [repr(v) for v in report.violations] == _violations_one_by_one(report)
+    for seg in (trig_spline(t, q, order=4), ):  # and a sampled family
+        rep = check_limits(seg, lim)
+        assert [repr(v) for v in rep.violations] == _violations_one_by_one(rep)

@@ -235,7 +235,9 @@ def check_limits(trajectory: Trajectory, limits: Limits, *, rtol: float = 1e-12)
     ext = _extremes(traj, orders)
     extremes: dict[str, Extremes] = {}
     ratios: dict[str, FloatArray] = {}
-    found: list[Violation] = []
+    # violations as arrays (quantity, joint, segment, time, value, limit, ratio), in the
+    # order found: per quantity the upper side, then the lower, each by (segment, joint)
+    parts: list[tuple[NDArray[Any], ...]] = []
     for r in orders:
         q = QUANTITIES[r]
         e = ext[r]
@@ -259,19 +261,29 @@ def check_limits(trajectory: Trajectory, limits: Limits, *, rtol: float = 1e-12)
             (up, e.max_value, e.max_time, hi),
             (down, e.min_value, e.min_time, lo),
         ):
-            for s, j in zip(*np.nonzero(side_mask), strict=True):
-                if not np.isfinite(val[s, j]):
-                    ratio = np.inf
-                elif r == 0:
-                    ratio = abs(val[s, j] - 0.5 * (hi[j] + lo[j])) / (0.5 * (hi[j] - lo[j]))
+            s, j = np.nonzero(side_mask)
+            if s.size == 0:
+                continue
+            v = val[s, j]
+            with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+                if r == 0:
+                    ratio = np.abs(v - 0.5 * (hi[j] + lo[j])) / (0.5 * (hi[j] - lo[j]))
                 else:
-                    ratio = val[s, j] / lim_arr[j]
-                found.append(
-                    Violation(q, int(j), int(s), float(tim[s, j]), float(val[s, j]),
-                              float(lim_arr[j]), float(ratio),
-                              lim.joint_names[int(j)] if lim.joint_names else None)
-                )
-    found.sort(key=lambda v: (v.time, QUANTITIES.index(v.quantity), v.joint))
+                    ratio = v / lim_arr[j]
+            ratio = np.where(np.isfinite(v), ratio, np.inf)
+            parts.append((np.full(s.size, r), j, s, tim[s, j], v, lim_arr[j], ratio))
+    found: list[Violation] = []
+    if parts:
+        r_v, j_v, s_v, t_v, v_v, l_v, ratio_v = (np.concatenate(c) for c in zip(*parts))
+        # in time order, then quantity, then joint (stable: ties keep the order found)
+        order = np.lexsort((j_v, r_v, t_v))
+        names = lim.joint_names
+        found = [
+            Violation(QUANTITIES[r], j, s, t, v, lm, ratio, names[j] if names else None)
+            for r, j, s, t, v, lm, ratio in zip(
+                *(a[order].tolist() for a in (r_v, j_v, s_v, t_v, v_v, l_v, ratio_v)),
+                strict=True)
+        ]
     return LimitsCheck(
         tuple(found), MappingProxyType(extremes), MappingProxyType(ratios), lim, rtol
     )
