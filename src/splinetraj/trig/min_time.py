@@ -227,7 +227,7 @@ def min_time_spline(
     stats = search.run(tol, iters)
     options = {"order": m, "extra_knots": extra, "limits": limits_fields(lim)}
     g = 1.0 + MARGIN
-    for _ in range(_FINISH_ROUNDS):
+    for check_round in range(1, _FINISH_ROUNDS + 1):
         h, d = search.scaled(search.h, search.d, g)
         breaks = t0 + np.concatenate([[0.0], np.cumsum(h)])
         traj = _trajectory(breaks, search.via, d, m, scalar, options, {})
@@ -238,7 +238,7 @@ def min_time_spline(
             # the checked segments themselves (the block is immutable; its derivative
             # tables, computed by the check, come along)
             return _trajectory(breaks, search.via, d, m, scalar, options,
-                               {"min_time": stats, "limits_plan": {"check_rounds": 1}},
+                               {"min_time": stats, "limits_plan": {"check_rounds": check_round}},
                                block=traj.blocks[0]).labelled(unit=lim.unit, joint_names=names)
         if any(v.quantity == "position" for v in report.violations):
             break
