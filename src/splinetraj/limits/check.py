@@ -274,7 +274,8 @@ def check_limits(trajectory: Trajectory, limits: Limits, *, rtol: float = 1e-12)
             parts.append((np.full(s.size, r), j, s, tim[s, j], v, lim_arr[j], ratio))
     found: list[Violation] = []
     if parts:
-        r_v, j_v, s_v, t_v, v_v, l_v, ratio_v = (np.concatenate(c) for c in zip(*parts))
+        r_v, j_v, s_v, t_v, v_v, l_v, ratio_v = (
+            np.concatenate(c) for c in zip(*parts, strict=True))
         # in time order, then quantity, then joint (stable: ties keep the order found)
         order = np.lexsort((j_v, r_v, t_v))
         names = lim.joint_names

@@ -49,9 +49,9 @@ from ..exceptions import InfeasibleLimitsError, InputError, LimitsError
 from ..limits.check import check_limits
 from ..limits.replan import register_replanner
 from ..limits.spec import QUANTITIES, Limits, limits_fields
+from ..segments import SegmentBlock
 from ..trajectory import Trajectory
 from ._slp import MARGIN, Search, rest_to_rest
-from .block import TrigonometricBlock
 from .limited import FixedTimes, per_segment_block, solve_within_limits
 
 __all__ = ["min_time_spline"]
@@ -280,7 +280,7 @@ def _refuse_replanning(*args: Any, **options: Any) -> Trajectory:
 
 def _trajectory(breaks: FloatArray, via: NDArray[np.bool_], d: FloatArray, m: int,
                 scalar: bool, options: dict[str, Any], extra_info: dict[str, Any],
-                block: TrigonometricBlock | None = None) -> Trajectory:
+                block: SegmentBlock | None = None) -> Trajectory:
     """The family's segments at `breaks` with knot data `d` (`block`: those segments,
     already made)."""
     if block is None:
