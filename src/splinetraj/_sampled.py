@@ -2,7 +2,9 @@
 samples, safeguarded Newton refinement of the bracketed stationary points, and sub-cell
 Taylor bounds of what an unbracketed one could add (issue 16: the whole-cell bound
 ``2 M3 delta**3`` was up to 1.9 % of the peak at flat extrema). The default of
-:meth:`splinetraj.segments.SegmentBlock.extremes`."""
+:meth:`splinetraj.segments.SegmentBlock.extremes`; the trigonometric block runs a compiled
+copy of `sampled_extremes` (:mod:`splinetraj.trig._extreme_kernels`, the same bits), so a
+change here must be made there too (``tests/trig/test_extremes_kernel.py`` compares them)."""
 
 from __future__ import annotations
 
