@@ -59,8 +59,8 @@ F = TypeVar("F", bound=Callable[..., Any])
 
 #: Modules (relative to the package) that define kernels, in build order.
 KERNEL_MODULES = (
-    "_kernels", "_banded", "trig._kernels", "trig._gram_kernels", "trig._eval_kernels",
-    "trig._knot_kernels", "trig._window_kernels", "trig._search_kernels",
+    "_kernels", "_banded", "_root_kernels", "trig._kernels", "trig._gram_kernels",
+    "trig._eval_kernels", "trig._knot_kernels", "trig._window_kernels", "trig._search_kernels",
     "trig._extreme_kernels",
 )
 

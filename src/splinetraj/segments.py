@@ -27,7 +27,7 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import NDArray
 
-from . import _kernels
+from . import _kernels, _root_kernels
 from ._quadrature import gauss_legendre
 from ._sampled import sampled_extremes
 from ._validation import field_array
@@ -376,8 +376,11 @@ class PolynomialBlock(SegmentBlock):
         """Exact: the ends and the real roots of the next derivative (closed form up to
         degree 2, companion-matrix eigenvalues above) in unit local time
         (:func:`_polynomial_extremes`); `accuracy` is 0."""
-        part = _polynomial_extremes(self._c[np.asarray(rows, dtype=np.intp)], lengths,
-                                    derivatives, times)
+        coeffs = self._c[np.asarray(rows, dtype=np.intp)]
+        part = (_cubic_extremes(coeffs, lengths, derivatives, times) if self.degree <= 3
+                else None)
+        if part is None:
+            part = _polynomial_extremes(coeffs, lengths, derivatives, times)
         return {r: (*v, np.zeros_like(v[0])) for r, v in part.items()}
 
     def cost(
@@ -543,6 +546,37 @@ def _horner(coef: FloatArray, s: FloatArray) -> FloatArray:
         acc *= s
         acc += coef[:, k, :, None]
     return acc
+
+
+def _cubic_extremes(
+    coeffs: FloatArray, lengths: FloatArray, orders: Sequence[int], times: bool
+) -> dict[int, tuple[FloatArray, ...]] | None:
+    """`_polynomial_extremes` of segments of degree <= 3 (closed-form roots), compiled
+    (`_root_kernels.cubic_extremes`: its operations, the same bits, with the powers of
+    the lengths from numpy as there; with ``times=False`` a zero extreme may differ in
+    sign, where numpy's ``max``/``min`` reductions return -0.0 for a tie of zeros); None
+    where it does not apply (a length whose power underflows: `_polynomial_extremes`
+    evaluates those in local time)."""
+    orders = list(orders)
+    h = np.ascontiguousarray(lengths, dtype=np.float64)
+    n_seg, d1, n_j = coeffs.shape
+    deg = d1 - 1
+    if not orders:
+        return {}
+    hr = np.ones((len(orders), n_seg))
+    factors = np.zeros((len(orders), 4))
+    for a, r in enumerate(orders):
+        if r <= deg:
+            hr[a] = h**r
+            factors[a, : deg - r + 1] = derivative_factors(deg, r)
+    if not np.all(hr > 0.0):
+        return None
+    hp = np.ascontiguousarray(h[:, None] ** np.arange(d1))
+    out = np.empty((len(orders), 4, n_seg, n_j))
+    _root_kernels.cubic_extremes(np.ascontiguousarray(coeffs, dtype=np.float64), h, hp, hr,
+                                 factors, np.asarray(orders, dtype=np.intp), _DEGREE_RTOL,
+                                 bool(times), out)
+    return {int(r): tuple(out[a]) for a, r in enumerate(orders)}
 
 
 def _polynomial_extremes(

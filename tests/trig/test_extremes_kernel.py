@@ -193,3 +193,43 @@ def test_violations_as_listed_one_by_one(seed, n_knots, nj, named, quintic_ends)
     for seg in (trig_spline(t, q, order=4), ):  # and a sampled family
         rep = check_limits(seg, lim)
         assert [repr(v) for v in rep.violations] == _violations_one_by_one(rep)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(0, 3), st.integers(1, 6), st.integers(1, 8),
+       st.sampled_from(["dense", "sparse", "tiny", "double", "zero"]),
+       st.lists(st.integers(0, 3), min_size=1, max_size=4, unique=True), st.booleans(),
+       st.integers(0, 2))
+def test_compiled_cubic_extremes_give_the_numpy_bits(seed, degree, n, nj, mode, orders, times,
+                                                     n_bad) -> None:
+    """Polynomial blocks of degree <= 3 (`_root_kernels.cubic_extremes`) against
+    `_polynomial_extremes`: coefficients that vanish (the effective degree), double roots,
+    lengths whose powers underflow (numpy's own path), NaN and inf."""
+    from splinetraj.segments import PolynomialBlock, _polynomial_extremes
+
+    rng = np.random.default_rng(seed)
+    c = rng.standard_normal((n, degree + 1, nj)) * 10.0 ** rng.uniform(-3.0, 3.0)
+    h = 10.0 ** rng.uniform(-2.0, 1.0, n)
+    if mode == "sparse":
+        c *= rng.random(c.shape) < 0.4
+    elif mode == "tiny":
+        h[rng.integers(n)] = 1e-120
+    elif mode == "double" and degree == 3:  # velocity (x - x0)**2: a double root
+        x0 = rng.uniform(0.0, 1.0, (n, nj)) * h[:, None]
+        c[:, 3], c[:, 2], c[:, 1] = 1.0 / 3.0, -x0, x0 * x0
+    elif mode == "zero":
+        c[:, 1:] *= 1e-15
+    for _ in range(n_bad):
+        c[rng.integers(n), rng.integers(degree + 1), rng.integers(nj)] = rng.choice(
+            [math.nan, math.inf, -math.inf])
+    block = PolynomialBlock._trusted(c)  # unchecked: NaN and inf reach the search
+    rows = rng.integers(0, n, rng.integers(1, 7))
+    fast = block.extremes(rows, h[rows], tuple(orders), times=times)
+    ref = _polynomial_extremes(c[rows], h[rows], tuple(orders), times)
+    assert list(fast) == list(ref)
+    for r in orders:
+        for k, (got, want) in enumerate(zip(fast[r][:4], ref[r], strict=True)):
+            if times:
+                assert _same(got, want), (r, k, got, want)
+            else:  # numpy's min/max reductions may return -0.0 for a tie of zeros
+                assert np.array_equal(got, want, equal_nan=True), (r, k, got, want)

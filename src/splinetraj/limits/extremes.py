@@ -68,6 +68,9 @@ def _extremes(
         if sel.size == 0:
             continue
         part = block.extremes(seg_index[sel], h[sel], orders, times=times)
+        if sel.size == n_seg:  # one block holds every segment: its arrays as they are
+            res = {r: list(part[r]) for r in orders}
+            break
         for r in orders:
             for dst, src in zip(res[r], part[r], strict=True):
                 dst[sel] = src
