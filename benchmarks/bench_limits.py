@@ -47,8 +47,9 @@ Planning within the limits (``--min-time``, or ``--only-min-time``), on the same
 repeated calls) on typical trajectories (``min_time_spline`` results of the first 5- and
 10-point sets, trigonometric splines of 10 and 20 segments and a cubic of 100 segments,
 each scaled to the limits, and that cubic unscaled, with its many violations), with the
-compiled extremes of trigonometric blocks and, in the same run, with the numpy search
-they replaced (``SegmentBlock.extremes``, the protocol's default; the same bits).
+compiled extremes and, in the same run, with the numpy code they replaced (the protocol's
+sampled search ``SegmentBlock.extremes`` for trigonometric blocks, ``_polynomial_extremes``
+for cubics; the same bits).
 
 Run: ``python benchmarks/bench_limits.py [--trials N] [--quick] [--min-time | --only-min-time
 | --only-check] [--tolerance T]``.
@@ -424,11 +425,11 @@ def search_breakdown(sets: list[np.ndarray], options: dict[str, Any]) -> None:
 
 
 def check_cost(seed: int, repeats: int = 30) -> None:
-    """check_limits per call on typical trajectories: the compiled extremes of
-    trigonometric blocks against the numpy search they replaced, in one run."""
+    """check_limits per call on typical trajectories: the compiled extremes against the
+    numpy code they replaced, in one run."""
     from unittest.mock import patch
 
-    from splinetraj import min_time_spline, trig_spline
+    from splinetraj import min_time_spline, segments, trig_spline
     from splinetraj.segments import SegmentBlock
     from splinetraj.trig.block import TrigonometricBlock
 
@@ -461,11 +462,12 @@ def check_cost(seed: int, repeats: int = 30) -> None:
     print(f"{'trajectory':<34}{'segments':>9}{'violations':>11}{'ms':>9}{'numpy ms':>10}")
     for name, traj in cases.items():
         fast, n_viol = per_call(traj)
-        with patch.object(TrigonometricBlock, "extremes", SegmentBlock.extremes):
+        with patch.object(TrigonometricBlock, "extremes", SegmentBlock.extremes), \
+                patch.object(segments, "_cubic_extremes", lambda *args: None):
             slow, _ = per_call(traj)
         print(f"{name:<34}{traj.n_segments:>9}{n_viol:>11}{fast:>9.2f}{slow:>10.2f}")
-    print("numpy ms: the same check with the numpy search of trigonometric extremes "
-          "(the protocol's default, replaced by the compiled kernel; cubics: the same code)")
+    print("numpy ms: the same check with the numpy extremes the compiled kernels replace "
+          "(trigonometric: the protocol's sampled search; cubic: _polynomial_extremes)")
 
 
 def main() -> None:
