@@ -216,6 +216,9 @@ def subcell_bounds(
                                       max_v, max_t),
                                      (vals.min(axis=1), times[np.arange(i_s.size), j_lo], -1.0,
                                       min_v, min_t)):
+        # Against the running extreme: two suspect cells of one segment and joint can
+        # both exceed the extreme found before the sub-cells, and the larger must win.
         for n in np.flatnonzero(sign * (val - best[i_s, i_j]) > 0):
-            best[i_s[n], i_j[n]] = val[n]
-            when[i_s[n], i_j[n]] = t[n]
+            if sign * val[n] > sign * best[i_s[n], i_j[n]]:
+                best[i_s[n], i_j[n]] = val[n]
+                when[i_s[n], i_j[n]] = t[n]

@@ -159,9 +159,12 @@ class SegmentBlock(ABC):
         every bracketed stationary point by safeguarded Newton steps and bounds what
         an unbracketed one could add with :meth:`derivative_bound`
         (:func:`splinetraj._sampled.sampled_extremes`); families with closed forms
-        override it.
+        override it. Non-finite coefficients give non-finite extremes, quietly (a
+        check fails on them; numpy's warnings would only repeat it).
         """
-        return sampled_extremes(self, np.asarray(rows, dtype=np.intp), lengths, derivatives)
+        with np.errstate(invalid="ignore", over="ignore"):
+            return sampled_extremes(self, np.asarray(rows, dtype=np.intp), lengths,
+                                    derivatives)
 
     def cost(
         self, derivative: int, rows: IntArray | None = None, lengths: FloatArray | None = None

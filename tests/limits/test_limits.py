@@ -342,6 +342,27 @@ def test_accuracy_covers_what_sampling_cannot_see() -> None:
     assert ext.accuracy[0, 0] > 0
 
 
+def test_subcell_samples_keep_the_largest_of_several_cells() -> None:
+    # Two suspect cells of one segment and joint whose sub-cell samples both exceed
+    # the extreme found before them: the first cell's (5) is the larger and must be
+    # kept (the search once compared each with the earlier extreme, and the last won).
+    from splinetraj._sampled import SUBCELLS, subcell_bounds
+
+    class Flat:
+        def evaluate(self, rows: Any, x: Any, orders: Any) -> list[np.ndarray]:
+            x = np.asarray(x, dtype=float)
+            f = np.where(np.isclose(x, 0.25), 5.0, np.where(np.isclose(x, 0.75), 4.0, 0.0))
+            return [f[:, None], np.zeros((x.size, 1)), np.zeros((x.size, 1))]
+
+    assert SUBCELLS % 2 == 0  # the cells' midpoints 0.25 and 0.75 are sub-cell samples
+    found = (np.array([[3.0]]), np.array([[0.0]]), np.array([[-1.0]]), np.array([[0.0]]))
+    reach_hi, reach_lo = np.full((1, 1), -np.inf), np.full((1, 1), np.inf)
+    subcell_bounds(Flat(), np.array([0]), np.array([1.0]), 1, np.ones((1, 2, 1), bool),
+                   np.zeros((1, 1)), 3, found, reach_hi, reach_lo)
+    assert found[0][0, 0] == 5.0 and found[1][0, 0] == pytest.approx(0.25)
+    assert found[2][0, 0] == -1.0 and reach_hi[0, 0] == 5.0
+
+
 def test_violations_report_joint_time_value_limit_and_ratio() -> None:
     traj = cubic_spline([0.0, 1.0, 2.0], [[0.0, 0.0], [1.0, 0.1], [0.0, 0.0]])
     lim = Limits(max_velocity=[1.0, 1.0], min_velocity=[-0.5, -1.0], max_acceleration=100.0)

@@ -225,7 +225,8 @@ def test_compiled_cubic_extremes_give_the_numpy_bits(seed, degree, n, nj, mode, 
     block = PolynomialBlock._trusted(c)  # unchecked: NaN and inf reach the search
     rows = rng.integers(0, n, rng.integers(1, 7))
     fast = block.extremes(rows, h[rows], tuple(orders), times=times)
-    ref = _polynomial_extremes(c[rows], h[rows], tuple(orders), times)
+    with np.errstate(invalid="ignore", over="ignore"):  # NaN/inf drawn on purpose
+        ref = _polynomial_extremes(c[rows], h[rows], tuple(orders), times)
     assert list(fast) == list(ref)
     for r in orders:
         for k, (got, want) in enumerate(zip(fast[r][:4], ref[r], strict=True)):

@@ -175,10 +175,7 @@ def _extremes_impl(stack, s, par, back, rows, h, orders, grid, lin, n_refine, d3
                 lim2 = m3 * delta
                 reach_hi = -np.inf
                 reach_lo = np.inf
-                # a sub-cell sample replaces the extreme where it exceeds the extreme found
-                # before the sub-cells (the last such cell wins, as in the numpy code)
-                found_hi = v_hi
-                found_lo = v_lo
+                # a sub-cell sample replaces the extreme where it exceeds the extreme so far
                 rem = m3 * rem_unit / 6.0
                 for c in range(n_s - 1):
                     fa = vals[o + 1, c, j]
@@ -228,10 +225,10 @@ def _extremes_impl(stack, s, par, back, rows, h, orders, grid, lin, n_refine, d3
                         if s_lo == s_lo and (v < s_lo or v != v):
                             s_lo = v
                             k_lo = k
-                    if s_hi - found_hi > 0:
+                    if s_hi > v_hi:
                         v_hi = s_hi
                         x_hi = x_sub[k_hi]
-                    if -(s_lo - found_lo) > 0:
+                    if s_lo < v_lo:
                         v_lo = s_lo
                         x_lo = x_sub[k_lo]
                 out[a, 0, q, j] = v_hi
