@@ -20,7 +20,9 @@ _HIGHS_OPTIONS = {"simplex_dual_edge_weight_strategy": 1, "simplex_scale_strateg
 #: Rows of the LP given to HiGHS first (the smallest slacks; at least one per
 #: variable): the others are added when the solution violates them (the optimum is the
 #: full LP's, at about half the time on the benchmark sets).
-_LP_FIRST_ROWS = 0.1
+import os as _os
+_LP_FIRST_ROWS = float(_os.environ.get('ST_FR', '0.1'))
+_FIRST_N = float(_os.environ.get('ST_FN', '1.0'))
 
 
 class _Rows(NamedTuple):
@@ -105,7 +107,7 @@ class RowGenerationLP:
             return
         self.all_rows.append(rows)
         first = np.zeros(b.size, dtype=bool)
-        first[np.argsort(b, kind="stable")[:max(self.n, int(_LP_FIRST_ROWS * b.size))]] = True
+        first[np.argsort(b, kind="stable")[:max(int(_FIRST_N * self.n), int(_LP_FIRST_ROWS * b.size))]] = True
         warm, self.warm = self.warm, None
         active = None
         if warm is not None:
