@@ -376,7 +376,6 @@ def search_breakdown(sets: list[np.ndarray], options: dict[str, Any]) -> None:
     lp = _row_lp.RowGenerationLP
     parts: dict[tuple[Any, str], str] = {
         (lp, "__init__"): "LPs", (lp, "add_candidates"): "LPs", (lp, "solve"): "LPs",
-        (lp, "warm_state"): "LPs",
         (_slp.Search, "_rows"): "row assembly",
         (_slp.Search, "extremes"): "extremes",
     }

@@ -1,6 +1,6 @@
 """min_time_spline at the edges: via points exactly on a joint bound, very uneven initial
 intervals, and the search's own pieces (its compiled rows and extremes against the
-block, the warm start against a cold one)."""
+block, the split data steps of its LPs)."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 
 from splinetraj import Limits, check_limits, min_time_spline
 from splinetraj.trig import _slp
-from splinetraj.trig._row_lp import RowGenerationLP
+from splinetraj.trig._row_lp import RowGenerationLP, _Rows
 from splinetraj.trig._search_kernels import search_extremes, search_rows
 from splinetraj.trig._slp import Search, _UnitBasis, rest_to_rest
 from splinetraj.trig.limited import per_segment_block
@@ -125,19 +125,18 @@ def test_the_compiled_rows_are_the_blocks_linearisation(m, r, seed):
     c_of = np.concatenate([np.arange(m), np.arange(m)])
     col = np.tile(np.arange(2 * m), (n_pt, 1))
     sig = rng.uniform(0.5, 2.0, (n_pt, 2 * m))
-    out = (np.empty((n_pt, 2 * m + 3)), np.empty((2 * n_pt, 2 * m + 2), dtype=np.intp),
-           np.empty((2 * n_pt, 2 * m + 2)), np.empty(2 * n_pt), np.empty(2 * n_pt, dtype=np.intp))
+    out = _row_buffers(m, n_pt)
     n = search_rows(ub.stack, ub.par, r, y, h, s_i, u, j_i, col, sig, c_of.astype(float), c_of,
-                    np.zeros((2, n_pt)), np.ones((2, n_pt), dtype=bool), np.ones(n_pt), 1e300,
-                    1e300, True, -1, 0, n_pt, *out)
-    _, cols, vals, rhs, keys = out
+                    np.zeros((2, n_pt)), np.ones((2, n_pt), dtype=bool), np.ones(n_pt),
+                    np.zeros(0), 1e300, 1e300, True, -1, *out)
+    _, cols, vals, rhs = out
     assert n == 2 * n_pt  # nothing left out: the trust region reaches every limit
     ref = _block_values(m, d, h, s_i, u, r)[np.arange(n_pt), j_i]
     scale = np.abs(ref).max() + 1.0
     np.testing.assert_allclose(-rhs[:n_pt], ref, rtol=0, atol=1e-11 * scale)
     np.testing.assert_allclose(rhs[n_pt:], ref, rtol=0, atol=1e-11 * scale)
     np.testing.assert_array_equal(cols[:n_pt, 0], s_i)
-    np.testing.assert_array_equal(keys, np.arange(2 * n_pt))
+    np.testing.assert_array_equal(cols[:n, 2 * m + 2:], -1)  # no neighbour terms
     for c in range(2 * m):
         bumped = d.copy()
         knot = s_i + c // m
@@ -155,6 +154,78 @@ def test_the_compiled_rows_are_the_blocks_linearisation(m, r, seed):
         fd = (_block_values(m, d, hp, s_i[p_:p_ + 1], u[p_:p_ + 1], r)[0, j_i[p_]]
               - _block_values(m, d, hm, s_i[p_:p_ + 1], u[p_:p_ + 1], r)[0, j_i[p_]]) / (2 * eps)
         np.testing.assert_allclose(vals[p_, 0], fd, rtol=1e-5, atol=1e-6 * scale)
+
+
+def _row_buffers(m, n_pt):
+    return (np.empty((n_pt, 2 * m + 5)), np.empty((2 * n_pt, 2 * m + 4), dtype=np.intp),
+            np.empty((2 * n_pt, 2 * m + 4)), np.empty(2 * n_pt))
+
+
+@settings(max_examples=40, deadline=None)
+@given(m=st.integers(3, 6), r=st.integers(0, 3), seed=st.integers(0, 2**32 - 1))
+def test_the_compiled_step_rows_linearise_the_scaled_step(m, r, seed):
+    """`search_rows` with `kscale` (the search's step): each row is the linearisation at
+    zero step of ``(1 + dh_s/h_s)**r (value - bound)`` (normalised) at the point after
+    the step map ``h (1 + dh/h)``, ``(d + sig x) k**-c`` at knots with kscale 1 (``k``:
+    geometric mean of their segments' ``1 + dh/h``), ``d + sig x`` at the others:
+    central differences in every interval and datum."""
+    d, h = _segments(m, seed)
+    n_seg, nj = h.size, d.shape[2]
+    ub = _UnitBasis(m, 5)
+    rng = np.random.default_rng(seed + 2)
+    n_pt = 6
+    s_i = rng.integers(0, n_seg, n_pt)
+    j_i = rng.integers(0, nj, n_pt)
+    u = rng.uniform(0.0, 1.0, n_pt)
+    kscale = np.zeros(n_seg + 1)
+    kscale[1:-1] = rng.integers(0, 2, n_seg - 1)
+    c_of = np.concatenate([np.arange(m), np.arange(m)])
+    col = np.tile(np.arange(2 * m), (n_pt, 1))
+    sig = rng.uniform(0.5, 2.0, (n_pt, 2 * m))
+    tight = np.stack([rng.uniform(0.5, 2.0, n_pt), -rng.uniform(0.5, 2.0, n_pt)])
+    inv_scl = rng.uniform(0.5, 2.0, n_pt)
+    out = _row_buffers(m, n_pt)
+    n = search_rows(ub.stack, ub.par, r, _scaled_data(d, h, m), h, s_i, u, j_i, col, sig,
+                    c_of.astype(float), c_of, tight, np.ones((2, n_pt), dtype=bool), inv_scl,
+                    kscale, 1e300, 1e300, True, -1, *out)
+    _, cols, vals, rhs = out
+    assert n == 2 * n_pt
+
+    def row_value(p_, side, dh, x):
+        k = 1.0 + dh
+        kk = np.ones(n_seg + 1)
+        kk[1:-1] = np.sqrt(k[:-1] * k[1:])
+        kk = np.where(kscale > 0, kk, 1.0)
+        dd = d.copy()
+        s = s_i[p_]
+        for c in range(2 * m):
+            dd[s + c // m, c_of[c], j_i[p_]] += sig[p_, c] * x[c]
+        dd = dd * (kk[:, None] ** -np.arange(m)[None, :])[:, :, None]
+        v = _block_values(m, dd, h * k, s_i[p_:p_ + 1], u[p_:p_ + 1], r)[0, j_i[p_]]
+        sgn = 1.0 if side == 0 else -1.0
+        return sgn * k[s] ** r * (v - tight[side, p_]) * inv_scl[p_]
+
+    eps = 1e-6
+    for row in range(n):
+        side, p_ = divmod(row, n_pt)
+        zero_h, zero_x = np.zeros(n_seg), np.zeros(2 * m)
+        f0 = row_value(p_, side, zero_h, zero_x)
+        scale = abs(f0) + 1.0
+        np.testing.assert_allclose(-rhs[row], f0, rtol=0, atol=1e-10 * scale)
+        grad_h = np.zeros(n_seg)
+        for w in (0, 2 * m + 2, 2 * m + 3):
+            if cols[row, w] >= 0:
+                grad_h[cols[row, w]] += vals[row, w]
+        for i in range(n_seg):
+            e = np.zeros(n_seg)
+            e[i] = eps
+            fd = (row_value(p_, side, e, zero_x) - row_value(p_, side, -e, zero_x)) / (2 * eps)
+            np.testing.assert_allclose(grad_h[i], fd, rtol=1e-5, atol=1e-6 * scale)
+        for c in range(2 * m):
+            e = np.zeros(2 * m)
+            e[c] = eps
+            fd = (row_value(p_, side, zero_h, e) - row_value(p_, side, zero_h, -e)) / (2 * eps)
+            np.testing.assert_allclose(vals[row, 1 + c], fd, rtol=1e-5, atol=1e-6 * scale)
 
 
 @settings(max_examples=40, deadline=None)
@@ -211,28 +282,49 @@ def test_extremes_are_the_sampled_ones():
         np.testing.assert_allclose(vmin, vals.min(axis=1), atol=5e-3 * scale)
 
 
-def test_the_warm_start_gives_the_cold_optimum(monkeypatch):
-    """Each LP of the search solved from the previous basis has the optimum of the same
-    LP solved cold (the objective value, to the solver's 1e-7 feasibility tolerance;
-    the vertex may differ where it is degenerate)."""
+def test_the_split_data_steps_stay_where_no_row_needs_them():
+    """The LP's data steps are ``p - n`` with a small cost: a datum that appears in no
+    row stays 0 (a boxed column without cost sat at a bound of its box), the optimum
+    is the plain LP's, and the returned x is the compact one."""
+    # min -x0 s.t. x0 + x1 <= 1, |x| <= 2 (x1, x2 the split data; x2 in no row)
+    c = np.array([-1.0, 0.0, 0.0])
+    lb, ub = np.full(3, -2.0), np.full(3, 2.0)
+    lp = RowGenerationLP(c, lb, ub, slice(1, 3), 1e-6)
+    lp.add_candidates(_Rows(np.array([[0, 1]]), np.array([[1.0, 1.0]]), np.array([1.0])))
+    x = lp.solve()
+    assert x is not None and x.shape == (3,)
+    np.testing.assert_allclose(x, [2.0, -1.0, 0.0], atol=1e-9)
+    # without the split cost x2 sits at a bound
+    free = RowGenerationLP(c, lb, ub, slice(3, 3), 0.0)
+    free.add_candidates(_Rows(np.array([[0, 1]]), np.array([[1.0, 1.0]]), np.array([1.0])))
+    y = free.solve()
+    assert y is not None and abs(y[2]) == pytest.approx(2.0)
+
+
+def test_the_step_points_need_little_stretch():
+    """On the first benchmark set, the step's own points (before the restoration)
+    need at most 8 % of uniform stretch (the data follow their segments' time scale;
+    with additive data steps and no split cost they needed 5-12 %, up to 40 % with
+    larger trust regions)."""
+    from splinetraj.robots import FRANKA_PANDA
+
+    lim = Limits(min_position=FRANKA_PANDA.min_position, max_position=FRANKA_PANDA.max_position,
+                 max_velocity=FRANKA_PANDA.max_velocity,
+                 max_acceleration=FRANKA_PANDA.max_acceleration, max_jerk=FRANKA_PANDA.max_jerk)
     seen = []
-    original = RowGenerationLP.solve
+    original = Search._restored
 
-    def solve_twice(self):
-        x = original(self)
-        if x is not None and self.warm_used:
-            cold = RowGenerationLP(self.c, self.lb, self.ub)
-            for rows in self.all_rows:
-                cold.add_candidates(rows._replace(keys=np.full(rows.keys.size, -1)))
-            y = original(cold)
-            seen.append((float(self.c @ x), float(self.c @ y)))
-        return x
+    def recording(self, h_new, d_new, trust):
+        seen.append(self.needed(h_new, d_new))
+        return original(self, h_new, d_new, trust)
 
-    monkeypatch.setattr(RowGenerationLP, "solve", solve_twice)
-    min_time_spline(INSIDE, LIM, max_iterations=6)
+    import unittest.mock as mock
+
+    with mock.patch.object(Search, "_restored", recording):
+        traj = min_time_spline(_panda_sets(5, 1)[0], lim)
+    assert check_limits(traj, lim).ok
     assert len(seen) >= 3
-    for warm, cold in seen:
-        assert warm == pytest.approx(cold, rel=1e-6, abs=1e-6)
+    assert max(seen) < 1.08
 
 
 def test_the_search_is_deterministic():

@@ -113,32 +113,34 @@ def search_extremes(stack, u_s, z_s, sv_s, y, h, orders, n_newton, par, u_out, v
 @kernel(
     "i8(f8[:, :, ::1], f8[::1], i8, f8[:, :, ::1], f8[::1], i8[::1], f8[::1], i8[::1], "
     "i8[:, ::1], f8[:, ::1], f8[::1], i8[::1], f8[:, ::1], b1[:, ::1], f8[::1], f8[::1], f8, "
-    "f8, b1, i8, i8, i8, f8[:, ::1], i8[:, ::1], f8[:, ::1], f8[::1], i8[::1])"
+    "f8, b1, i8, f8[:, ::1], i8[:, ::1], f8[:, ::1], f8[::1])"
 )
 def search_rows(stack, par, r, y, h, s_i, u, j_i, col, sig, rho, c_of, tight, finite,
-                inv_scl, kscale, trust_h, box, with_h, slack_col, key_base, big, work, cols,
-                vals, rhs, keys):  # pragma: no cover
+                inv_scl, kscale, trust_h, box, with_h, slack_col, work, cols, vals,
+                rhs):  # pragma: no cover
     """The search's linearised rows of derivative `r` at points ``(s_i, u, j_i)``
-    (segment, unit local time, joint), each normalised by its limit (``inv_scl``),
-    in the step variables ``dh/h`` of every segment and the scaled free data, where
-    the step maps the data of a knot with ``kscale`` 1 to ``d_c k**-c`` (``k``: the
-    geometric mean of its two segments' ``1 + dh/h``) plus the data step, and those of
-    a knot with ``kscale`` 0 to ``d_c`` plus the data step. Each limit is multiplied by
-    the factor ``(1 + dh/h)**r`` of its segment first (exact for a uniform scaling of
-    time: the linearised limit ``(1 + r dh/h)`` is then a lower bound of the true one).
-    A row reads ``sum g dh/h + sum coef x_data - slack <= (tight - v)``, with ``v`` the
-    value and ``coef`` its coefficients on the scaled free data (``col``: their columns
-    or -1, ``sig``: their scale), upper side (``tight[0]``, where ``finite[0]``) first,
-    then the lower one (signs flipped). With ``kscale`` 0 everywhere and the limit not
-    scaled (``rho`` the data's derivative orders and ``kscale`` all 0), the rows are
-    the plain linearisation in ``(dh/h, data)``; see :func:`search_rows` callers. A row
-    whose slack exceeds what the trust region can change (``trust_h`` on the
-    intervals, `box` on the data) is left out, and so is one no step can change.
-    Writes rows ``0..n-1`` of `cols` and `vals` (width 2m+4: the own interval column
-    if `with_h`, else -1; the 2m data; the slack column `slack_col`, -1: none; the
-    left and right neighbours' interval columns, -1: none), `rhs` and `keys`
-    (``(key_base + side) * big + point``; -1 if `key_base` < 0) and returns n.
-    `work` (P, 2m+5): scratch."""
+    (segment, unit local time, joint), each normalised by its limit (``inv_scl``).
+
+    Without `kscale` (size 0): the plain linearisation in ``(dh/h, data)``,
+    ``gd dh/h + sum coef x_data - slack <= (tight - v)``, with ``v`` the value, ``gd``
+    its derivative in ``dh/h`` (``rho``: the data's derivative orders) and ``coef``
+    its coefficients on the scaled free data (``col``: their columns or -1, ``sig``:
+    their scale). With `kscale` (per knot, 1 or 0): the step of the search, in which
+    the data of a knot with ``kscale`` 1 follow the time scale of its two segments
+    (``(d_c + step) k**-c``, ``k`` the geometric mean of their ``1 + dh/h``; those of
+    a knot with 0 get the step only), and each limit is multiplied by its segment's
+    ``(1 + dh/h)**r`` before the linearisation: a uniform scaling of time is then
+    exact in the data, and its linearised limit ``1 + r dh/h`` is a lower bound of the
+    true ``(1 + dh/h)**r`` (measured on the benchmark sets: the step's points need
+    2-6 % of uniform stretch instead of 5-12 %, the acceleration errors up to 14 %
+    instead of up to 96 %). A row then also has the ``dh/h`` of the neighbouring
+    segments. Upper side (``tight[0]``, where ``finite[0]``) first, then the lower one
+    (signs flipped). A row whose slack exceeds what the trust region can change
+    (``trust_h`` on each interval, `box` on the data) is left out, and so is one no
+    step can change. Writes rows ``0..n-1`` of `cols` and `vals` (width 2m+4: the own
+    interval column if `with_h`, else -1; the 2m data; the slack column `slack_col`,
+    -1: none; the left and right neighbours' interval columns, -1: none) and `rhs`,
+    and returns n. `work` (P, 2m+5): scratch."""
     n_pt = s_i.size
     two_m = y.shape[1]
     m = two_m // 2
@@ -224,6 +226,5 @@ def search_rows(stack, par, r, y, h, s_i, u, j_i, col, sig, rho, c_of, tight, fi
             cols[n, two_m + 3] = s + 1 if with_h and work[p, 4] != 0.0 else -1
             vals[n, two_m + 3] = work[p, 4] * inv
             rhs[n] = slack
-            keys[n] = (key_base + side) * big + p if key_base >= 0 else -1
             n += 1
     return n

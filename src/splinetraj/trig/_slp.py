@@ -49,7 +49,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..limits.spec import QUANTITIES, Limits
-from ._row_lp import RowGenerationLP, _Rows, _Warm, new_solver
+from ._row_lp import RowGenerationLP, _Rows, new_solver
 from ._search_kernels import search_extremes, search_rows
 from .limited import per_segment_block
 
@@ -80,39 +80,33 @@ _EXCHANGE_RESTORE = 3
 #: Relative margin of the limits in the search (the exact finish restores them).
 MARGIN = 2e-4
 
-#: Steps in a row that gain less than the tolerance before the search stops.
-_SMALL_STEPS = int(__import__('os').environ.get('ST_SMALL', '2'))
+#: Steps in a row that gain less than the tolerance before the search stops. Measured
+#: on the benchmark sets (scaled data steps, trust region 0.25): 1 instead of 2 leaves
+#: the durations within 0.5 % (median) in 6 steps instead of 7-8.
+_SMALL_STEPS = 1
 
 #: Trust region: initial and largest relative interval change; knot data may move by
-#: `_DATA_BOX` times the trust region, in units of the limit of their derivative; the
-#: factors it grows by after an accepted step and shrinks by after a rejected one.
-#: Measured on the benchmark sets: a largest change of 0.2 instead of 0.5 leaves about
-#: as many steps and half the LP rows (those that cannot reach their limit inside the
-#: trust region are left out), so each LP solves about 3x faster.
-import os as _os
-_TRUST0 = float(_os.environ.get("ST_T0", "0.2"))
-_TRUST_MAX = float(_os.environ.get("ST_TMAX", "0.2"))
-_TRUST_MIN = 0.01
+#: `_DATA_BOX` times the trust region, in units of the limit of their derivative (on
+#: top of following their segments' time scale); the factors it grows by after an
+#: accepted step and shrinks by after a rejected one. Measured on the benchmark sets
+#: with the scaled data steps: 0.25 needs 6 steps where 0.2 needs 7 at about the same
+#: LP size; 0.35-0.4 need 4-5 steps, but more rows reach their limit inside the trust
+#: region and each LP takes 2-3x as long.
+_TRUST0, _TRUST_MAX, _TRUST_MIN = 0.25, 0.25, 0.01
 _TRUST_UP, _TRUST_DOWN = 2.0, 0.3
-_DATA_BOX = float(_os.environ.get("ST_BOX", "1.0"))
+_DATA_BOX = 1.0
 
 #: Fractions of a rejected step tried before the trust region shrinks (each costs one
 #: evaluation of the extremes, no LP).
 _LINE = (0.5, 0.25)
 
-import os
-_SCALED = os.environ.get("ST_SC", "1") == "1"
-_RBOX = float(os.environ.get("ST_RBOX", "1.0"))
-_ADAPT = os.environ.get("ST_AD", "1") == "1"
-_H_MAX = float(os.environ.get("ST_HMAX", "0.5"))
-_MULT_MAX = float(os.environ.get("ST_MMAX", "4"))
-_MULT_MIN = float(os.environ.get("ST_MMIN", "0.5"))
-_GROW = float(os.environ.get("ST_GROW", "2"))
-_SHRINK = float(os.environ.get("ST_SHR", "0.5"))
-_PER_JOINT = os.environ.get("ST_PJ", "0") == "1"
-_WARM = os.environ.get("ST_WARM", "0") == "1"
-_SPLIT = os.environ.get("ST_SPLIT", "1") == "1"
-_SPLIT_COST = float(os.environ.get("ST_MU", "1e-3"))
+#: Cost of a data step (per unit of its scale ``sigma``, summed over the data) in the
+#: LPs, relative to the duration: it only breaks ties, so that a datum no row needs
+#: stays where it is. Without it (a zero-cost boxed column sits at a bound) every step
+#: moved 100-160 of the 175 data of a 5-point plan by the full trust region, and the
+#: step's point needed 5-12 % of uniform stretch; with it 30-70 move.
+_DATA_COST = 1e-3
+
 
 @lru_cache(maxsize=8)
 def _unit_block(m: int) -> Any:
@@ -226,7 +220,6 @@ class Search:
         self._samples = (s_i, self.u[k_i], j_i)
         self.lp_solves = 0
         self._ext_cache: dict[tuple[bytes, bytes], Any] = {}
-        self._warm: dict[bool, _Warm] = {}
         self._solver = new_solver()
         s_e, j_e = (a.ravel() for a in np.indices((n_seg, nj)))
         self._ext_points = (np.concatenate([s_e, s_e]), np.concatenate([j_e, j_e]))
@@ -262,6 +255,7 @@ class Search:
         for ks, _ in self.on_bound:
             self.kscale[ks] = 0.0
         self._no_kscale = np.zeros(0)
+        self._k_pow = -np.arange(m, dtype=float)
 
     # ------------------------------------------------------------ evaluation
     def _y(self, h: FloatArray, d: FloatArray) -> FloatArray:
@@ -393,23 +387,21 @@ class Search:
 
     def _rows(self, h: FloatArray, d: FloatArray,
               pts: dict[int, list[tuple[NDArray[np.intp], FloatArray, NDArray[np.intp]]]],
-              trust: float, data_box: float, with_h: bool, soft: bool, keyed: bool = False
-              ) -> _Rows:
+              trust: float, data_box: float, with_h: bool, soft: bool) -> _Rows:
         """Linearised rows (normalised by their limit) at the points `pts`, columns
-        ``[dh/h (S), data (J nf), slack (1)]``: each row has one interval column, the 2m
-        data of its segment's two knots and the slack (-1 where absent). A row that
-        cannot reach its limit inside the trust region is left out. With `keyed` (the
-        base points), each row has an identity across steps (order, group, side, point)
-        for the warm start; otherwise -1."""
+        ``[dh/h (S), data (J nf), slack (1)]``: each row has its segment's interval
+        column and those of its neighbours (with `with_h`: the step, whose data follow
+        their segments' time scale, :func:`~splinetraj.trig._search_kernels.search_rows`),
+        the 2m data of its segment's two knots and the slack (-1 where absent). A row
+        that cannot reach its limit inside the trust region is left out."""
         m, n_seg, nj, nf = self.m, self.n_seg, self.nj, self.nf
         y = self._y(h, d)
         h = np.ascontiguousarray(h, dtype=np.float64)
-        cols_l, vals_l, rhs_l, keys_l = [], [], [], []
-        big = self._samples[0].size
+        cols_l, vals_l, rhs_l = [], [], []
         slack_col = n_seg + nj * nf if soft else -1
+        kscale = self.kscale if with_h else self._no_kscale
         for r, groups in pts.items():
-            oi = self.orders.index(r)
-            for gi, (s_i, u_flat, j_i) in enumerate(groups):
+            for s_i, u_flat, j_i in groups:
                 if s_i is self._samples[0]:
                     col, sig = self._sample_static
                 elif s_i is self._ext_points[0]:
@@ -422,25 +414,19 @@ class Search:
                 cols = np.empty((2 * n_pt, 2 * m + 4), dtype=np.intp)
                 vals = np.empty((2 * n_pt, 2 * m + 4))
                 rhs = np.empty(2 * n_pt)
-                keys = np.empty(2 * n_pt, dtype=np.intp)
                 n = search_rows(self.ub.stack, self.ub.par, r, y, h, s_i,
                                 np.ascontiguousarray(u_flat, dtype=np.float64), j_i, col, sig,
-                                self.rho, self._c_of, tight, finite, inv_scl,
-                                self.kscale if (with_h and _SCALED) else self._no_kscale,
+                                self.rho, self._c_of, tight, finite, inv_scl, kscale,
                                 trust * with_h, data_box, with_h,
-                                slack_col if r > 0 else -1,
-                                (oi * 2 + gi) * 2 if keyed else -1, big,
-                                work, cols, vals, rhs, keys)
+                                slack_col if r > 0 else -1, work, cols, vals, rhs)
                 if n:
                     cols_l.append(cols[:n])
                     vals_l.append(vals[:n])
                     rhs_l.append(rhs[:n])
-                    keys_l.append(keys[:n])
         if not rhs_l:
             return _Rows(np.zeros((0, 2 * m + 4), dtype=np.intp), np.zeros((0, 2 * m + 4)),
-                         np.zeros(0), np.zeros(0, dtype=np.intp))
-        return _Rows(np.concatenate(cols_l), np.concatenate(vals_l), np.concatenate(rhs_l),
-                     np.concatenate(keys_l))
+                         np.zeros(0))
+        return _Rows(np.concatenate(cols_l), np.concatenate(vals_l), np.concatenate(rhs_l))
 
     def _hold_on_bounds(self, d: FloatArray, lb: FloatArray, ub: FloatArray) -> None:
         """At a via point on (within the margin of) a bound of the range, the motion may
@@ -470,90 +456,49 @@ class Search:
         """One step of the search (`with_h`), or a restoration of the positions at fixed
         intervals (velocity..jerk elastic): the LP at the base points, re-solved with the
         new point's violated extremes added (linearised at the base point) until there
-        are none or `_EXCHANGE` (`_EXCHANGE_RESTORE`) rounds have passed. Returns the new
-        (h, d) or None."""
+        are none or `_EXCHANGE` (`_EXCHANGE_RESTORE`) rounds have passed. In a step the
+        knot data follow their segments' time scale: ``(d_c + step) k**-c`` at the
+        interior knots (``k``: the geometric mean of the two segments' ``1 + dh/h``),
+        except at via points held on a bound of the range. Returns the new (h, d) or
+        None."""
         n_seg, nj, nf = self.n_seg, self.nj, self.nf
         soft = not with_h
-        box = _DATA_BOX * trust if with_h else _RBOX * trust
+        box = _DATA_BOX * trust
         pts = self.base_points(h, d)
-        n_var = n_seg + nj * nf + 1
+        n_d = nj * nf
+        n_var = n_seg + n_d + 1
         c = np.zeros(n_var)
         lb = np.full(n_var, -box)
         ub = np.full(n_var, box)
         lb[-1] = ub[-1] = 0.0
-        reach_h, reach_box = trust, box
         if with_h:
             c[:n_seg] = h / float(h.sum())
-            if _ADAPT:
-                if getattr(self, "_mult", None) is None:
-                    self._mult = np.ones(n_var - 1)
-                rad = self._mult * trust
-                rad[:n_seg] = np.minimum(rad[:n_seg], _H_MAX)
-                rad[n_seg:] *= _DATA_BOX
-                lb[:-1], ub[:-1] = -rad, rad
-                reach_h, reach_box = float(rad[:n_seg].max()), float(rad[n_seg:].max())
-                lb[:n_seg] = np.maximum(lb[:n_seg], self.h_min / h - 1.0)
-            else:
-                lb[:n_seg] = np.maximum(-trust, self.h_min / h - 1.0)
-                ub[:n_seg] = trust
+            lb[:n_seg] = np.maximum(-trust, self.h_min / h - 1.0)
+            ub[:n_seg] = trust
         else:
             lb[:n_seg] = ub[:n_seg] = 0.0
             c[-1] = 1.0
             ub[-1] = np.inf
         self._hold_on_bounds(d, lb, ub)
-        ub0 = ub.copy()
-        n_d = nj * nf
-        if _SPLIT:
-            # data step = p - n, p, n >= 0, each with a small cost: a datum no row needs
-            # stays (a zero-cost boxed column would sit at a bound: a random move)
-            dl, du = lb[n_seg:n_seg + n_d], ub[n_seg:n_seg + n_d]
-            pl, pu = np.maximum(dl, 0.0), np.maximum(du, 0.0)
-            nl, nu = np.maximum(-du, 0.0), np.maximum(-dl, 0.0)
-            lb = np.concatenate([lb[:n_seg], pl, lb[-1:], nl])
-            ub = np.concatenate([ub[:n_seg], pu, ub[-1:], nu])
-            mu = _SPLIT_COST * (1.0 if with_h else 1.0) / n_d
-            c = np.concatenate([c[:n_seg], np.full(n_d, mu), c[-1:], np.full(n_d, mu)])
         out = None
-        lp = RowGenerationLP(c, lb, ub, self._warm.get(with_h) if _WARM else None, self._solver)
-        keyed = True
+        lp = RowGenerationLP(c, lb, ub, slice(n_seg, n_seg + n_d), _DATA_COST / n_d,
+                             self._solver)
         rounds = _EXCHANGE if with_h else _EXCHANGE_RESTORE
         for round_ in range(rounds):
-            rows = self._rows(h, d, pts, reach_h, reach_box, with_h, soft, keyed)
-            if _SPLIT:
-                dc = rows.cols[:, 1:2 * self.m + 1]
-                neg = np.where(dc >= 0, dc + n_d + 1, -1)
-                rows = _Rows(np.concatenate([rows.cols, neg], axis=1),
-                             np.concatenate([rows.vals, -rows.vals[:, 1:2 * self.m + 1]], axis=1),
-                             rows.rhs, rows.keys)
-            lp.add_candidates(rows)
-            keyed = False
+            lp.add_candidates(self._rows(h, d, pts, trust, box, with_h, soft))
             self.lp_solves += 1
             x = lp.solve()
             if x is None:
-                self._warm.pop(with_h, None)
                 return out
-            if _WARM:
-                self._warm[with_h] = lp.warm_state()
             h_new = h * (1.0 + x[:n_seg])
             d_new = d.copy()
-
-            step = x[n_seg: n_seg + n_d]
-            if _SPLIT:
-                step = step - x[n_seg + n_d + 1:]
-            if with_h and _ADAPT:
-                xs = np.concatenate([x[:n_seg], step])
-                rad = ub0[:-1]
-                self._last_hit = np.where(xs >= rad * (1 - 1e-9), 1.0,
-                                          np.where(xs <= -rad * (1 - 1e-9), -1.0, 0.0))
-                self._last_sign = np.sign(np.where(np.abs(xs) > 1e-12 * (1 + rad), xs, 0.0))
-            step = step.reshape(nj, nf)
+            step = x[n_seg: n_seg + n_d].reshape(nj, nf)
             d_new[self.fk, self.fc, :] += (step * self.sigma[self.fc, :].T).T
-            if with_h and _SCALED:
-                # the data follow their segments' time scale: (d + step) k**-c
+            if with_h:
                 k = np.ones(n_seg + 1)
                 k[1:-1] = np.sqrt((1.0 + x[:n_seg - 1]) * (1.0 + x[1:n_seg]))
                 k = np.where(self.kscale > 0, k, 1.0)
-                d_new *= (k[:, None] ** -np.arange(self.m)[None, :])[:, :, None]
+                d_new *= (k[:, None] ** self._k_pow[None, :])[:, :, None]
             out = (h_new, d_new)
             if round_ == rounds - 1:
                 break
@@ -591,145 +536,15 @@ class Search:
 
     def _restored(self, h_new: FloatArray, d_new: FloatArray, trust: float
                   ) -> tuple[FloatArray, FloatArray] | None:
-        """The LP step made feasible: at the new intervals the joints decouple, and each
-        joint that needs it gets the best knot data there (an LP exact at these
-        intervals: positions hard, its largest excess of velocity..jerk minimised),
-        then the uniform scaling."""
-        if _PER_JOINT:
-            return self._feasible(h_new, self._restore_joints(h_new, d_new, trust))
+        """The LP step made feasible: the best knot data at the new intervals (exact there:
+        the constraints are linear in the data; positions hard, the largest excess of
+        velocity..jerk minimised) if they need less scaling, then the uniform scaling."""
         fixed = self._lp(h_new, d_new, trust, False)
         if fixed is not None and self.positions_ok(*fixed) and (
                 not self.positions_ok(h_new, d_new)
                 or self.needed(*fixed) <= self.needed(h_new, d_new)):
             h_new, d_new = fixed
         return self._feasible(h_new, d_new)
-
-    def _joint_state(self, h: FloatArray, d: FloatArray, j: int | None = None
-                     ) -> tuple[FloatArray, NDArray[np.bool_]]:
-        """Per joint (or of joint `j` alone): the uniform factor velocity..jerk need and
-        whether the positions stay in the range."""
-        if j is None:
-            ext = self.extremes(h, d)
-            sel = slice(None)
-        else:
-            ext = self._extremes_joint(h, d, j)
-            sel = slice(j, j + 1)
-        g = np.zeros(self.nj if j is None else 1)
-        ok = np.ones_like(g, dtype=bool)
-        for r, (_, v_max, _, v_min) in ext.items():
-            if r == 0:
-                lo_ok, hi_ok = self.range_ok
-                ok &= np.all(v_max <= hi_ok[:, sel], axis=0) & np.all(v_min >= lo_ok[:, sel], axis=0)
-                continue
-            lo, hi, _ = self.lims[r]
-            lo, hi = lo[sel], hi[sel]
-            with np.errstate(invalid="ignore", divide="ignore"):
-                ratio = np.maximum(np.where(np.isfinite(hi), v_max / hi, 0.0),
-                                   np.where(np.isfinite(lo), v_min / lo, 0.0)).max(axis=0)
-            g = np.maximum(g, (ratio / (1.0 - MARGIN)) ** (1.0 / r))
-        return g, ok
-
-    def _extremes_joint(self, h: FloatArray, d: FloatArray, j: int
-                        ) -> dict[int, tuple[FloatArray, FloatArray, FloatArray, FloatArray]]:
-        """:meth:`extremes` of joint `j` alone, (S, 1) each (not cached)."""
-        n_o = len(self.orders)
-        u_out = np.empty((n_o, 2, self.n_seg, 1))
-        v_out = np.empty_like(u_out)
-        search_extremes(self.ub.stack, self.u, self._z_s, self._sv_s,
-                        np.ascontiguousarray(self._y(h, d[:, :, j:j + 1])),
-                        np.ascontiguousarray(h, dtype=np.float64), self._orders_arr,
-                        _NEWTON, self.ub.par, u_out, v_out)
-        return {r: (u_out[a, 0], v_out[a, 0], u_out[a, 1], v_out[a, 1])
-                for a, r in enumerate(self.orders)}
-
-    def _restore_joints(self, h: FloatArray, d: FloatArray, trust: float) -> FloatArray:
-        """The knot data at fixed intervals `h`, joint by joint: the joints whose
-        positions leave the range, then the others from the largest factor down while
-        theirs exceeds the largest one reached so far (the others cannot change the
-        uniform scaling). Each joint's LP: the rows at the base points (samples and
-        current extremes), positions hard, velocity..jerk elastic with one slack
-        (minimised), data moves with a small cost; re-solved with the positions' new
-        extremes added, up to `_EXCHANGE_RESTORE` rounds. A joint's LP result is kept
-        if its positions are inside and it needs no more scaling than before."""
-        m, n_seg, nf = self.m, self.n_seg, self.nf
-        g, ok = self._joint_state(h, d)
-        box = _DATA_BOX * trust
-        lb = np.full(n_seg + self.nj * nf + 1, -box)
-        ub = -lb
-        self._hold_on_bounds(d, lb, ub)
-        rows = self._rows(h, d, self.base_points(h, d), trust, box, False, True, False)
-        dcols = rows.cols[:, 1:2 * m + 1]
-        row_joint = (dcols.max(axis=1) - n_seg) // nf
-        mu = _SPLIT_COST / (self.nj * nf)
-        c = np.concatenate([np.full(nf, mu), [1.0], np.full(nf, mu)])
-        out = d.copy()
-        reached = 0.0
-        todo = list(np.flatnonzero(~ok)) + [int(j) for j in np.argsort(-g) if ok[j]]
-        for j in todo:
-            if ok[j] and g[j] <= reached:
-                break
-            sel = row_joint == j
-            lo_j = lb[n_seg + j * nf: n_seg + (j + 1) * nf]
-            hi_j = ub[n_seg + j * nf: n_seg + (j + 1) * nf]
-            lbj = np.concatenate([np.maximum(lo_j, 0.0), [0.0], np.maximum(-hi_j, 0.0)])
-            ubj = np.concatenate([np.maximum(hi_j, 0.0), [np.inf], np.maximum(-lo_j, 0.0)])
-            base = n_seg + j * nf
-            lp = RowGenerationLP(c, lbj, ubj, None, self._solver)
-            pending = rows.take(sel)
-            dj = None
-            for round_ in range(_EXCHANGE_RESTORE):
-                lp.add_candidates(self._joint_rows(pending, base, nf))
-                self.lp_solves += 1
-                x = lp.solve()
-                if x is None:
-                    break
-                step = (x[:nf] - x[nf + 1:]) * self.sigma[self.fc, j]
-                dj = d.copy() if dj is None else dj
-                dj[self.fk, self.fc, j] = d[self.fk, self.fc, j] + step
-                if round_ == _EXCHANGE_RESTORE - 1:
-                    break
-                ext = self._extremes_joint(h, dj, j)
-                new = self._violated_joint(ext, j)
-                if new is None:
-                    break
-                pending = self._rows(h, d, {0: [new]}, trust, box, False, True, False)
-            if dj is not None:
-                gj, okj = self._joint_state(h, dj, j)
-                if okj[0] and (not ok[j] or gj[0] <= g[j]):
-                    out[:, :, j] = dj[:, :, j]
-                    reached = max(reached, float(gj[0]))
-                    continue
-            reached = max(reached, float(g[j]))
-        return out
-
-    def _violated_joint(self, ext: dict[int, Any], j: int
-                        ) -> tuple[NDArray[np.intp], FloatArray, NDArray[np.intp]] | None:
-        """The position extremes of joint `j` (from :meth:`_extremes_joint`) outside the
-        range the search keeps, as points, or None."""
-        if 0 not in ext:
-            return None
-        umax, vmax, umin, vmin = ext[0]
-        lo_ok, hi_ok = self.range_ok
-        s1 = np.flatnonzero(vmax[:, 0] > hi_ok[:, j])
-        s2 = np.flatnonzero(vmin[:, 0] < lo_ok[:, j])
-        if s1.size + s2.size == 0:
-            return None
-        s_i = np.concatenate([s1, s2])
-        return s_i, np.concatenate([umax[s1, 0], umin[s2, 0]]), np.full(s_i.size, j, dtype=np.intp)
-
-    @staticmethod
-    def _joint_rows(rows: _Rows, base: int, nf: int) -> _Rows:
-        """Rows of one joint's restoration LP, columns ``[p (nf), slack, n (nf)]`` (the
-        data step p - n) from the search's rows (data columns from `base`)."""
-        w = rows.cols.shape[1] - 2
-        dc = rows.cols[:, 1:w + 1]
-        loc = np.where(dc >= 0, dc - base, -1)
-        neg = np.where(dc >= 0, loc + nf + 1, -1)
-        slack = np.where(rows.cols[:, -1:] >= 0, nf, -1)
-        return _Rows(np.concatenate([loc, slack, neg], axis=1),
-                     np.concatenate([rows.vals[:, 1:w + 1], rows.vals[:, -1:],
-                                     -rows.vals[:, 1:w + 1]], axis=1),
-                     rows.rhs, rows.keys)
 
     def run(self, tolerance: float, max_iterations: int) -> dict[str, Any]:
         trust = _TRUST0
@@ -740,9 +555,7 @@ class Search:
             total = float(self.h.sum())
             step = self._lp(self.h, self.d, trust, True)
             new = None if step is None else self._restored(*step, trust)
-            new_from_lp = True
             if (new is None or float(new[0].sum()) >= total) and step is not None:
-                new_from_lp = False
                 for alpha in _LINE:
                     cand = self._feasible(self.h + alpha * (step[0] - self.h),
                                           self.d + alpha * (step[1] - self.d))
@@ -754,15 +567,6 @@ class Search:
                 self.h, self.d = new
                 accepted += 1
                 trust = min(_TRUST_MAX, _TRUST_UP * trust)
-                if _ADAPT and step is not None and new_from_lp:
-                    hit, sg = self._last_hit, self._last_sign
-                    prev = getattr(self, "_prev_sign", None)
-                    if prev is not None:
-                        grow = (hit != 0) & (hit == prev)
-                        rev = sg * prev < 0
-                        self._mult[grow] = np.minimum(self._mult[grow] * _GROW, _MULT_MAX)
-                        self._mult[rev] = np.maximum(self._mult[rev] * _SHRINK, _MULT_MIN)
-                    self._prev_sign = sg
                 small = small + 1 if gain < tolerance * total else 0
                 if small >= _SMALL_STEPS:
                     break
