@@ -88,8 +88,9 @@ class RowGenerationLP:
         col_ub = np.concatenate([col_ub, np.maximum(-s_lb, 0.0)])
         hs.addCols(n + n_s, cost, col_lb, col_ub, 0, np.zeros(1, dtype=np.int32),
                    np.zeros(0, dtype=np.int32), np.zeros(0))
-        self.pending: list[_Rows] = []
+        # candidate blocks and which of their rows HiGHS has
         self.all_rows: list[_Rows] = []
+        self._in_model: list[NDArray[np.bool_]] = []
 
     def _add(self, rows: _Rows) -> None:
         """Rows given to HiGHS: each column of ``x_s`` twice (``p``, and ``n`` negated)."""
@@ -111,13 +112,14 @@ class RowGenerationLP:
             return
         self.all_rows.append(rows)
         k = max(1, int(_FIRST_ROWS * (self.n + self.n_split)))
-        if k >= b.size:
+        first = np.ones(b.size, dtype=bool)
+        if k < b.size:
+            first[:] = False
+            first[np.argpartition(b, k - 1)[:k]] = True
+            self._add(rows.take(first))
+        else:
             self._add(rows)
-            return
-        first = np.zeros(b.size, dtype=bool)
-        first[np.argpartition(b, k - 1)[:k]] = True
-        self._add(rows.take(first))
-        self.pending.append(rows.take(~first))
+        self._in_model.append(first)
 
     def solve(self) -> FloatArray | None:
         """The optimum ``x`` over every candidate, or None if infeasible."""
@@ -129,17 +131,14 @@ class RowGenerationLP:
             col = np.asarray(self.hs.getSolution().col_value, dtype=np.float64)
             x = col[:n].copy()
             x[self.split] -= col[n:]
-            rest = []
             added = False
-            for rows in self.pending:
-                bad = rows.lhs(x) > rows.rhs + 1e-9 * np.maximum(1.0, np.abs(rows.rhs))
+            for rows, have in zip(self.all_rows, self._in_model, strict=True):
+                if have.all():
+                    continue
+                bad = ~have & (rows.lhs(x) > rows.rhs + 1e-9 * np.maximum(1.0, np.abs(rows.rhs)))
                 if bad.any():
                     added = True
                     self._add(rows.take(bad))
-                    if not bad.all():
-                        rest.append(rows.take(~bad))
-                else:
-                    rest.append(rows)
-            self.pending = rest
+                    have |= bad
             if not added:
                 return x
