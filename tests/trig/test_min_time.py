@@ -206,11 +206,12 @@ def test_the_compiled_step_rows_linearise_the_scaled_step(m, r, seed):
         return sgn * k[s] ** r * (v - tight[side, p_]) * inv_scl[p_]
 
     eps = 1e-6
+    # the rows' magnitude (their terms can cancel to a small value)
+    scale = 1.0 + np.abs(rhs[:n]).max() + np.abs(vals[:n]).max()
     for row in range(n):
         side, p_ = divmod(row, n_pt)
         zero_h, zero_x = np.zeros(n_seg), np.zeros(2 * m)
         f0 = row_value(p_, side, zero_h, zero_x)
-        scale = abs(f0) + 1.0
         np.testing.assert_allclose(-rhs[row], f0, rtol=0, atol=1e-10 * scale)
         grad_h = np.zeros(n_seg)
         for w in (0, 2 * m + 2, 2 * m + 3):
