@@ -20,7 +20,8 @@ _HIGHS_OPTIONS = {"simplex_dual_edge_weight_strategy": 1, "simplex_scale_strateg
 #: Rows of the LP given to HiGHS first: those of smallest slack, `_FIRST_ROWS` times the
 #: number of its variables; the others are added when the solution violates them (the
 #: optimum is the full LP's). Measured on LPs captured from the search (split steps):
-#: 0.35-0.5 times the variables solve about 10 % faster than 1 times.
+#: 0.35-0.5 times the variables solve 5-10 % faster than 1 times on 5-point plans, the
+#: same within 6 % on 10-point ones.
 _FIRST_ROWS = 0.4
 
 

@@ -14,29 +14,36 @@ against alternatives in docs/limits.md):
    then one uniform time scaling to the limits (exact: derivative ``r`` scales as
    ``k**-r``);
 2. linearise every limit at sample points (``_SAMPLES`` per segment) and at each
-   segment's current extremes in ``(dh/h, d)`` and solve the LP "shortest total
-   duration" inside a trust region (HiGHS dual simplex through ``highspy``, rows by
-   row generation, warm-started from the previous step's basis:
-   :class:`~splinetraj.trig._row_lp.RowGenerationLP`); rows that cannot reach their
-   limit inside the trust region, or that no step can change, are left out (the rows
-   and the extremes are compiled kernels: :mod:`splinetraj.trig._search_kernels`);
+   segment's current extremes in the step ``(dh/h, data step)`` and solve the LP
+   "shortest total duration" inside a trust region (HiGHS dual simplex through
+   ``highspy``, rows by row generation, cold:
+   :class:`~splinetraj.trig._row_lp.RowGenerationLP`); in the step the data of an
+   interior knot follow its segments' time scale (``(d_c + step) k**-c``) and each
+   limit is multiplied by ``(1 + dh/h)**r`` (a uniform scaling of time is exact in
+   the data, its linearised limit a lower bound), and each data step costs
+   ``_DATA_COST`` (split ``p - n``: a datum no row needs stays); rows that cannot
+   reach their limit inside the trust region, or that no step can change, are left
+   out (the rows and the extremes are compiled kernels:
+   :mod:`splinetraj.trig._search_kernels`);
 3. the step is made feasible without the linearisation: positions by an LP in the
    knot data at the new intervals (exact there; re-solved with the positions' new
    extremes added, up to ``_EXCHANGE_RESTORE`` rounds), velocity, acceleration and
    jerk by one uniform time scaling; it is kept if the total duration fell, else the
    fractions ``_LINE`` of the LP's step are tried (no LP) before the trust region
    shrinks;
-4. stop when two steps in a row gain less than `tolerance` of the duration, or the
-   trust region has shrunk below ``_TRUST_MIN``, or after `max_iterations`.
+4. stop when ``_SMALL_STEPS`` steps in a row gain less than `tolerance` of the
+   duration, or the trust region has shrunk below ``_TRUST_MIN``, or after
+   `max_iterations`.
 
 A via point on (within the margin of) a bound of the joint range can only be touched:
 its velocity (and jerk) stay 0 and its acceleration points inward, and the range the
 search keeps positions in is widened there by the knot's own rounding.
 
 Measured (``python benchmarks/bench_limits.py --only-min-time``, its breakdown line;
-docs/limits.md): 8 steps and 18-20 LPs per plan; the LPs (HiGHS and the building and
-checking of their rows) take 55-67 % of the time, the assembly of the rows 12-15 %,
-the extremes 8-9 %, the start and the exact finish (one ``check_limits``) the rest.
+docs/limits.md): 6 steps and 12 LPs per plan (8 and 18-20 before the scaled and split
+steps); the LPs (HiGHS and the building and checking of their rows) take 48-63 % of
+the time, the assembly of the rows 12-14 %, the extremes 5-7 %, the start and the
+exact finish (one ``check_limits``) the rest.
 """
 
 from __future__ import annotations
@@ -90,8 +97,8 @@ _SMALL_STEPS = 1
 #: top of following their segments' time scale); the factors it grows by after an
 #: accepted step and shrinks by after a rejected one. Measured on the benchmark sets
 #: with the scaled data steps: 0.25 needs 6 steps where 0.2 needs 7 at about the same
-#: LP size; 0.35-0.4 need 4-5 steps, but more rows reach their limit inside the trust
-#: region and each LP takes 2-3x as long.
+#: LP size; 0.4 needs 4-5 steps, but more rows reach their limit inside the trust
+#: region and each LP takes about 2x as long (slower overall).
 _TRUST0, _TRUST_MAX, _TRUST_MIN = 0.25, 0.25, 0.01
 _TRUST_UP, _TRUST_DOWN = 2.0, 0.3
 _DATA_BOX = 1.0
