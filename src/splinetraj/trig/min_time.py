@@ -107,9 +107,9 @@ def min_time_spline(
         Initial knot times (a starting timing for the search; the result starts at
         ``times[0]``). Default: per interval the slowest joint's rest-to-rest time.
     tolerance : float
-        Stop when a step shortens the motion by less than this fraction (twice in a
-        row). In (0, 0.1). Default 1e-2 (on the benchmark sets, docs/limits.md: 5e-3
-        gives motions up to 1 % shorter with about 30 % more LPs).
+        Stop when a step shortens the motion by less than this fraction. In (0, 0.1).
+        Default 1e-2 (on the benchmark sets, docs/limits.md: 5e-3 gives motions 0.4-0.9 %
+        shorter (median) with 2 LPs more per plan, 1.5e-2 0.5-0.7 % longer with 2 fewer).
     max_iterations : int
         Largest number of LP steps of the search (>= 1).
     unit, joint_names : optional
