@@ -328,6 +328,18 @@ def test_the_step_points_need_little_stretch():
     assert max(seen) < 1.08
 
 
+@pytest.mark.parametrize("order", [3, 4, 5])
+def test_one_interval_without_free_knots_has_no_free_data(order):
+    """Two via points and no free knot: one segment whose data are all pinned (rest at
+    both ends), so the LPs have no data step (its cost divided by their number raised
+    ZeroDivisionError); only the interval moves."""
+    q = np.array([[0.0, 0.0], [0.8, -1.5]])
+    traj = min_time_spline(q, LIM, order=order, extra_knots=0)
+    assert check_limits(traj, LIM).ok and outside(traj) == 0
+    assert traj.n_segments == 1
+    assert traj.duration <= traj.info["min_time"]["start_duration"] * (1.0 + 1e-3)
+
+
 def test_the_search_is_deterministic():
     a = min_time_spline(INSIDE, LIM)
     b = min_time_spline(INSIDE, LIM)

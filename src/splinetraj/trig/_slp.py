@@ -488,7 +488,7 @@ class Search:
             ub[-1] = np.inf
         self._hold_on_bounds(d, lb, ub)
         out = None
-        lp = RowGenerationLP(c, lb, ub, slice(n_seg, n_seg + n_d), _DATA_COST / n_d,
+        lp = RowGenerationLP(c, lb, ub, slice(n_seg, n_seg + n_d), _DATA_COST / max(n_d, 1),
                              self._solver)
         rounds = _EXCHANGE if with_h else _EXCHANGE_RESTORE
         for round_ in range(rounds):
