@@ -302,13 +302,15 @@ def test_the_split_data_steps_stay_where_no_row_needs_them():
     assert y is not None and abs(y[2]) == pytest.approx(2.0)
 
 
-def test_the_step_points_need_little_stretch():
-    """On the first benchmark set, the step's own points (before the restoration)
-    need at most 8 % of uniform stretch (the data follow their segments' time scale;
-    with additive data steps and no split cost they needed 5-12 %, up to 40 % with
-    larger trust regions)."""
+@pytest.mark.parametrize("scaled, most", [(False, 0.2), (True, 0.08)])
+def test_the_step_points_need_little_stretch(monkeypatch, scaled, most):
+    """On the first benchmark set, the step's own points (before the restoration) need
+    at most 20 % of uniform stretch with the split data steps, 8 % when the data also
+    follow their segments' time scale (`_SCALED_STEPS`); with additive data steps and no
+    data cost (before) the largest was 42 %."""
     from splinetraj.robots import FRANKA_PANDA
 
+    monkeypatch.setattr(_slp, "_SCALED_STEPS", scaled)
     lim = Limits(min_position=FRANKA_PANDA.min_position, max_position=FRANKA_PANDA.max_position,
                  max_velocity=FRANKA_PANDA.max_velocity,
                  max_acceleration=FRANKA_PANDA.max_acceleration, max_jerk=FRANKA_PANDA.max_jerk)
@@ -319,13 +321,11 @@ def test_the_step_points_need_little_stretch():
         seen.append(self.needed(h_new, d_new))
         return original(self, h_new, d_new, trust)
 
-    import unittest.mock as mock
-
-    with mock.patch.object(Search, "_restored", recording):
-        traj = min_time_spline(_panda_sets(5, 1)[0], lim)
+    monkeypatch.setattr(Search, "_restored", recording)
+    traj = min_time_spline(_panda_sets(5, 1)[0], lim)
     assert check_limits(traj, lim).ok
     assert len(seen) >= 3
-    assert max(seen) < 1.08
+    assert max(seen) < 1.0 + most
 
 
 @pytest.mark.parametrize("order", [3, 4, 5])
@@ -361,7 +361,8 @@ def _panda_sets(n_points, count):
 def test_restored_points_stay_in_the_range(monkeypatch, rounds, fails):
     """The restoration at fixed intervals adds the positions' new extremes and re-solves:
     each restored point then stays in the range (with one round, on this benchmark set,
-    some left it by 1e-6..1e-3 of the span and their steps were lost)."""
+    one left it and its step was lost; on the first set, before the split data steps,
+    some left it by 1e-6..1e-3 of the span)."""
     from splinetraj.robots import FRANKA_PANDA
 
     monkeypatch.setattr(_slp, "_EXCHANGE_RESTORE", rounds)
@@ -378,7 +379,7 @@ def test_restored_points_stay_in_the_range(monkeypatch, rounds, fails):
         return out
 
     monkeypatch.setattr(Search, "_lp", recording)
-    traj = min_time_spline(_panda_sets(5, 1)[0], lim)
+    traj = min_time_spline(_panda_sets(5, 6)[5], lim)
     assert check_limits(traj, lim).ok
     assert len(seen) >= 5
     assert (not all(seen)) is fails

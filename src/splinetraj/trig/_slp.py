@@ -17,11 +17,9 @@ against alternatives in docs/limits.md):
    segment's current extremes in the step ``(dh/h, data step)`` and solve the LP
    "shortest total duration" inside a trust region (HiGHS dual simplex through
    ``highspy``, rows by row generation, cold:
-   :class:`~splinetraj.trig._row_lp.RowGenerationLP`); in the step the data of an
-   interior knot follow its segments' time scale (``(d_c + step) k**-c``) and each
-   limit is multiplied by ``(1 + dh/h)**r`` (a uniform scaling of time is exact in
-   the data, its linearised limit a lower bound), and each data step costs
-   ``_DATA_COST`` (split ``p - n``: a datum no row needs stays); rows that cannot
+   :class:`~splinetraj.trig._row_lp.RowGenerationLP`); each data step costs
+   ``_DATA_COST`` (split ``p - n``: a datum no row needs stays; optionally,
+   ``_SCALED_STEPS``, the data follow their segments' time scale); rows that cannot
    reach their limit inside the trust region, or that no step can change, are left
    out (the rows and the extremes are compiled kernels:
    :mod:`splinetraj.trig._search_kernels`);
@@ -40,7 +38,7 @@ its velocity (and jerk) stay 0 and its acceleration points inward, and the range
 search keeps positions in is widened there by the knot's own rounding.
 
 Measured (``python benchmarks/bench_limits.py --only-min-time``, its breakdown line;
-docs/limits.md): 6 steps and 12 LPs per plan (8 and 18-20 before the scaled and split
+docs/limits.md): 6 steps and 12 LPs per plan (8 and 18-20 before the split data
 steps); the LPs (HiGHS and the building and checking of their rows) take 57-70 % of
 the time, the assembly of the rows 14-17 %, the extremes 6-8 %, the exact finish's
 ``check_limits`` 3-4 %, the start and bookkeeping the rest.
@@ -88,15 +86,15 @@ _EXCHANGE_RESTORE = 3
 MARGIN = 2e-4
 
 #: Steps in a row that gain less than the tolerance before the search stops. Measured
-#: on the benchmark sets (scaled data steps, trust region 0.25): 1 instead of 2 leaves
-#: the durations within 0.5 % (median) in 6 steps instead of 7-8.
+#: on the benchmark sets (split data steps, trust region 0.2): 1 instead of 2 gives
+#: durations 0.3-0.8 % longer (median) with 2 LPs fewer per plan.
 _SMALL_STEPS = 1
 
 #: Trust region: initial and largest relative interval change; knot data may move by
 #: `_DATA_BOX` times the trust region, in units of the limit of their derivative (on
 #: top of following their segments' time scale); the factors it grows by after an
 #: accepted step and shrinks by after a rejected one. Measured on the benchmark sets
-#: with the scaled data steps: 0.25 needs 6 steps where 0.2 needs 7 at about the same
+#: with the split data steps: 0.25 needs 6 steps where 0.2 needs 7 at about the same
 #: LP size; 0.4 needs 4-5 steps, but more rows reach their limit inside the trust
 #: region and each LP takes about 2x as long (slower overall).
 _TRUST0, _TRUST_MAX, _TRUST_MIN = 0.25, 0.25, 0.01
@@ -113,6 +111,18 @@ _LINE = (0.5, 0.25)
 #: moved 100-160 of the 175 data of a 5-point plan by the full trust region, and the
 #: step's point needed 5-12 % of uniform stretch; with it 30-70 move.
 _DATA_COST = 1e-3
+
+#: Steps in which the data of interior knots follow their segments' time scale,
+#: ``(d_c + step) k**-c`` (``k``: the geometric mean of the two segments' ``1 + dh/h``),
+#: with each limit multiplied by ``(1 + dh/h)**r`` before the linearisation (exact for a
+#: uniform scaling of time; rows: :func:`~splinetraj.trig._search_kernels.search_rows`
+#: with ``kscale``). Off: measured on the benchmark sets (docs/limits.md), the step's own
+#: points need 2.8 % / 3.8 % of uniform stretch (median, 5 / 10 via points) instead of
+#: 7.7 % / 10.6 % (19 % / 27 % before the data-step cost), and the 10-point durations
+#: are 1.4 % shorter (median), but the rows have three interval columns and the LPs take
+#: longer (82 against 66 ms per 10-point plan), and the 5-point durations are 0.8 %
+#: longer; on random orders 3-6 it is better or worse than without by up to 10-15 %.
+_SCALED_STEPS = False
 
 
 @lru_cache(maxsize=8)
@@ -406,7 +416,7 @@ class Search:
         h = np.ascontiguousarray(h, dtype=np.float64)
         cols_l, vals_l, rhs_l = [], [], []
         slack_col = n_seg + nj * nf if soft else -1
-        kscale = self.kscale if with_h else self._no_kscale
+        kscale = self.kscale if (with_h and _SCALED_STEPS) else self._no_kscale
         for r, groups in pts.items():
             for s_i, u_flat, j_i in groups:
                 if s_i is self._samples[0]:
@@ -463,11 +473,11 @@ class Search:
         """One step of the search (`with_h`), or a restoration of the positions at fixed
         intervals (velocity..jerk elastic): the LP at the base points, re-solved with the
         new point's violated extremes added (linearised at the base point) until there
-        are none or `_EXCHANGE` (`_EXCHANGE_RESTORE`) rounds have passed. In a step the
-        knot data follow their segments' time scale: ``(d_c + step) k**-c`` at the
-        interior knots (``k``: the geometric mean of the two segments' ``1 + dh/h``),
-        except at via points held on a bound of the range. Returns the new (h, d) or
-        None."""
+        are none or `_EXCHANGE` (`_EXCHANGE_RESTORE`) rounds have passed. With
+        `_SCALED_STEPS` the knot data follow their segments' time scale in a step:
+        ``(d_c + step) k**-c`` at the interior knots (``k``: the geometric mean of the two
+        segments' ``1 + dh/h``), except at via points held on a bound of the range.
+        Returns the new (h, d) or None."""
         n_seg, nj, nf = self.n_seg, self.nj, self.nf
         soft = not with_h
         box = _DATA_BOX * trust
@@ -501,7 +511,7 @@ class Search:
             d_new = d.copy()
             step = x[n_seg: n_seg + n_d].reshape(nj, nf)
             d_new[self.fk, self.fc, :] += (step * self.sigma[self.fc, :].T).T
-            if with_h:
+            if with_h and _SCALED_STEPS:
                 k = np.ones(n_seg + 1)
                 k[1:-1] = np.sqrt((1.0 + x[:n_seg - 1]) * (1.0 + x[1:n_seg]))
                 k = np.where(self.kscale > 0, k, 1.0)
