@@ -39,8 +39,8 @@ search keeps positions in is widened there by the knot's own rounding.
 
 Measured (``python benchmarks/bench_limits.py --only-min-time``, its breakdown line;
 docs/limits.md): 6 steps and 12 LPs per plan (8 and 18-20 before the split data
-steps); the LPs (HiGHS and the building and checking of their rows) take 57-70 % of
-the time, the assembly of the rows 14-17 %, the extremes 6-8 %, the exact finish's
+steps); the LPs (HiGHS and the building and checking of their rows) take 55-66 % of
+the time, the assembly of the rows 16-18 %, the extremes 7-8 %, the exact finish's
 ``check_limits`` 3-4 %, the start and bookkeeping the rest.
 """
 

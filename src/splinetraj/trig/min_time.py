@@ -108,8 +108,8 @@ def min_time_spline(
         ``times[0]``). Default: per interval the slowest joint's rest-to-rest time.
     tolerance : float
         Stop when a step shortens the motion by less than this fraction. In (0, 0.1).
-        Default 1e-2 (on the benchmark sets, docs/limits.md: 5e-3 gives motions 0.4-0.9 %
-        shorter (median) with 2 LPs more per plan, 1.5e-2 0.5-0.7 % longer with 2 fewer).
+        Default 1e-2 (on the benchmark sets, docs/limits.md: 5e-3 gives motions 0.1-0.5 %
+        shorter (median) with 2 LPs more per plan, 1.5e-2 0.3-1 % longer with 2 fewer).
     max_iterations : int
         Largest number of LP steps of the search (>= 1).
     unit, joint_names : optional
