@@ -375,8 +375,8 @@ def run_min_time(n_points: int, trials: int, seed: int, with_drake: bool,
 
 def search_breakdown(sets: list[np.ndarray], options: dict[str, Any]) -> None:
     """Where min_time_spline's time goes: a second pass over the same sets with timers
-    around the LPs (building the HiGHS model, its solves, the row generation's checks,
-    the warm-start basis), the assembly of the rows and the extremes of the search (the
+    around the LPs (building the HiGHS model, its solves, the row generation's checks),
+    the assembly of the rows and the extremes of the search (the
     rest: the start, the exact finish but its check_limits, bookkeeping); and the steps and
     LPs per plan."""
     from splinetraj import min_time_spline
@@ -386,7 +386,6 @@ def search_breakdown(sets: list[np.ndarray], options: dict[str, Any]) -> None:
     lp = _row_lp.RowGenerationLP
     parts: dict[tuple[Any, str], str] = {
         (lp, "__init__"): "LPs", (lp, "add_candidates"): "LPs", (lp, "solve"): "LPs",
-        (lp, "warm_state"): "LPs",
         (_slp.Search, "_rows"): "row assembly",
         (_slp.Search, "extremes"): "extremes",
         (_min_time, "check_limits"): "exact check",

@@ -14,29 +14,34 @@ against alternatives in docs/limits.md):
    then one uniform time scaling to the limits (exact: derivative ``r`` scales as
    ``k**-r``);
 2. linearise every limit at sample points (``_SAMPLES`` per segment) and at each
-   segment's current extremes in ``(dh/h, d)`` and solve the LP "shortest total
-   duration" inside a trust region (HiGHS dual simplex through ``highspy``, rows by
-   row generation, warm-started from the previous step's basis:
-   :class:`~splinetraj.trig._row_lp.RowGenerationLP`); rows that cannot reach their
-   limit inside the trust region, or that no step can change, are left out (the rows
-   and the extremes are compiled kernels: :mod:`splinetraj.trig._search_kernels`);
+   segment's current extremes in the step ``(dh/h, data step)`` and solve the LP
+   "shortest total duration" inside a trust region (HiGHS dual simplex through
+   ``highspy``, rows by row generation, cold:
+   :class:`~splinetraj.trig._row_lp.RowGenerationLP`); each data step costs
+   ``_DATA_COST`` (split ``p - n``: a datum no row needs stays; optionally,
+   ``_SCALED_STEPS``, the data follow their segments' time scale); rows that cannot
+   reach their limit inside the trust region, or that no step can change, are left
+   out (the rows and the extremes are compiled kernels:
+   :mod:`splinetraj.trig._search_kernels`);
 3. the step is made feasible without the linearisation: positions by an LP in the
    knot data at the new intervals (exact there; re-solved with the positions' new
    extremes added, up to ``_EXCHANGE_RESTORE`` rounds), velocity, acceleration and
    jerk by one uniform time scaling; it is kept if the total duration fell, else the
    fractions ``_LINE`` of the LP's step are tried (no LP) before the trust region
    shrinks;
-4. stop when two steps in a row gain less than `tolerance` of the duration, or the
-   trust region has shrunk below ``_TRUST_MIN``, or after `max_iterations`.
+4. stop when ``_SMALL_STEPS`` steps in a row gain less than `tolerance` of the
+   duration, or the trust region has shrunk below ``_TRUST_MIN``, or after
+   `max_iterations`.
 
 A via point on (within the margin of) a bound of the joint range can only be touched:
 its velocity (and jerk) stay 0 and its acceleration points inward, and the range the
 search keeps positions in is widened there by the knot's own rounding.
 
 Measured (``python benchmarks/bench_limits.py --only-min-time``, its breakdown line;
-docs/limits.md): 8 steps and 18-20 LPs per plan; the LPs (HiGHS and the building and
-checking of their rows) take 55-67 % of the time, the assembly of the rows 12-15 %,
-the extremes 8-9 %, the start and the exact finish (one ``check_limits``) the rest.
+docs/limits.md): 6 steps and 12 LPs per plan (8 and 18-20 before the split data
+steps); the LPs (HiGHS and the building and checking of their rows) take 55-66 % of
+the time, the assembly of the rows 16-18 %, the extremes 7-8 %, the exact finish's
+``check_limits`` 3-4 %, the start and bookkeeping the rest.
 """
 
 from __future__ import annotations
@@ -49,7 +54,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..limits.spec import QUANTITIES, Limits
-from ._row_lp import RowGenerationLP, _Rows, _Warm, new_solver
+from ._row_lp import RowGenerationLP, _Rows, new_solver
 from ._search_kernels import search_extremes, search_rows
 from .limited import per_segment_block
 
@@ -80,22 +85,45 @@ _EXCHANGE_RESTORE = 3
 #: Relative margin of the limits in the search (the exact finish restores them).
 MARGIN = 2e-4
 
-#: Steps in a row that gain less than the tolerance before the search stops.
-_SMALL_STEPS = 2
+#: Steps in a row that gain less than the tolerance before the search stops. Measured
+#: on the benchmark sets (split data steps, trust region 0.2): 1 instead of 2 gives
+#: durations 0.3-0.8 % longer (median) with 2 LPs fewer per plan.
+_SMALL_STEPS = 1
 
 #: Trust region: initial and largest relative interval change; knot data may move by
-#: `_DATA_BOX` times the trust region, in units of the limit of their derivative; the
-#: factors it grows by after an accepted step and shrinks by after a rejected one.
-#: Measured on the benchmark sets: a largest change of 0.2 instead of 0.5 leaves about
-#: as many steps and half the LP rows (those that cannot reach their limit inside the
-#: trust region are left out), so each LP solves about 3x faster.
-_TRUST0, _TRUST_MAX, _TRUST_MIN = 0.2, 0.2, 0.01
+#: `_DATA_BOX` times the trust region, in units of the limit of their derivative (on
+#: top of following their segments' time scale); the factors it grows by after an
+#: accepted step and shrinks by after a rejected one. Measured on the benchmark sets
+#: with the split data steps: 0.25 needs 6 steps where 0.2 needs 7 at about the same
+#: LP size; 0.4 needs 4-5 steps, but more rows reach their limit inside the trust
+#: region and each LP takes about 2x as long (slower overall).
+_TRUST0, _TRUST_MAX, _TRUST_MIN = 0.25, 0.25, 0.01
 _TRUST_UP, _TRUST_DOWN = 2.0, 0.3
 _DATA_BOX = 1.0
 
 #: Fractions of a rejected step tried before the trust region shrinks (each costs one
 #: evaluation of the extremes, no LP).
 _LINE = (0.5, 0.25)
+
+#: Cost of a data step (per unit of its scale ``sigma``, summed over the data) in the
+#: LPs, relative to the duration: it only breaks ties, so that a datum no row needs
+#: stays where it is. Without it (a zero-cost boxed column sits at a bound) every step
+#: moved 100-160 of the 175 data of a 5-point plan by the full trust region, and the
+#: step's point needed 5-12 % of uniform stretch; with it 30-70 move.
+_DATA_COST = 1e-3
+
+#: Steps in which the data of interior knots follow their segments' time scale,
+#: ``(d_c + step) k**-c`` (``k``: the geometric mean of the two segments' ``1 + dh/h``),
+#: with each limit multiplied by ``(1 + dh/h)**r`` before the linearisation (exact for a
+#: uniform scaling of time; rows: :func:`~splinetraj.trig._search_kernels.search_rows`
+#: with ``kscale``). Off: measured on the benchmark sets (docs/limits.md), the step's own
+#: points need 2.8 % / 3.8 % of uniform stretch (median, 5 / 10 via points) instead of
+#: 7.7 % / 10.6 % (19 % / 27 % before the data-step cost), and the 10-point durations
+#: are 1.4 % shorter (median), but the rows have three interval columns and the LPs take
+#: longer (82 against 66 ms per 10-point plan), and the 5-point durations are 0.8 %
+#: longer; on random orders 3-6 it is better or worse than without by up to 10-15 %.
+_SCALED_STEPS = False
+
 
 @lru_cache(maxsize=8)
 def _unit_block(m: int) -> Any:
@@ -209,7 +237,6 @@ class Search:
         self._samples = (s_i, self.u[k_i], j_i)
         self.lp_solves = 0
         self._ext_cache: dict[tuple[bytes, bytes], Any] = {}
-        self._warm: dict[bool, _Warm] = {}
         self._solver = new_solver()
         s_e, j_e = (a.ravel() for a in np.indices((n_seg, nj)))
         self._ext_points = (np.concatenate([s_e, s_e]), np.concatenate([j_e, j_e]))
@@ -237,6 +264,15 @@ class Search:
                 self.on_bound.append((knots, joints))
             else:
                 self.on_bound.append((np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp)))
+
+        # knots whose data follow the time scale of their segments in a step (interior
+        # knots not held at a bound of the range)
+        self.kscale = np.zeros(n_seg + 1)
+        self.kscale[1:-1] = 1.0
+        for ks, _ in self.on_bound:
+            self.kscale[ks] = 0.0
+        self._no_kscale = np.zeros(0)
+        self._k_pow = -np.arange(m, dtype=float)
 
     # ------------------------------------------------------------ evaluation
     def _y(self, h: FloatArray, d: FloatArray) -> FloatArray:
@@ -368,23 +404,21 @@ class Search:
 
     def _rows(self, h: FloatArray, d: FloatArray,
               pts: dict[int, list[tuple[NDArray[np.intp], FloatArray, NDArray[np.intp]]]],
-              trust: float, data_box: float, with_h: bool, soft: bool, keyed: bool = False
-              ) -> _Rows:
+              trust: float, data_box: float, with_h: bool, soft: bool) -> _Rows:
         """Linearised rows (normalised by their limit) at the points `pts`, columns
-        ``[dh/h (S), data (J nf), slack (1)]``: each row has one interval column, the 2m
-        data of its segment's two knots and the slack (-1 where absent). A row that
-        cannot reach its limit inside the trust region is left out. With `keyed` (the
-        base points), each row has an identity across steps (order, group, side, point)
-        for the warm start; otherwise -1."""
+        ``[dh/h (S), data (J nf), slack (1)]``: each row has its segment's interval
+        column and those of its neighbours (with `with_h`: the step, whose data follow
+        their segments' time scale, :func:`~splinetraj.trig._search_kernels.search_rows`),
+        the 2m data of its segment's two knots and the slack (-1 where absent). A row
+        that cannot reach its limit inside the trust region is left out."""
         m, n_seg, nj, nf = self.m, self.n_seg, self.nj, self.nf
         y = self._y(h, d)
         h = np.ascontiguousarray(h, dtype=np.float64)
-        cols_l, vals_l, rhs_l, keys_l = [], [], [], []
-        big = self._samples[0].size
+        cols_l, vals_l, rhs_l = [], [], []
         slack_col = n_seg + nj * nf if soft else -1
+        kscale = self.kscale if (with_h and _SCALED_STEPS) else self._no_kscale
         for r, groups in pts.items():
-            oi = self.orders.index(r)
-            for gi, (s_i, u_flat, j_i) in enumerate(groups):
+            for s_i, u_flat, j_i in groups:
                 if s_i is self._samples[0]:
                     col, sig = self._sample_static
                 elif s_i is self._ext_points[0]:
@@ -393,28 +427,23 @@ class Search:
                     col, sig = self._static_terms(s_i, j_i)
                 tight, finite, inv_scl = self._bounds_at(r, j_i)
                 n_pt = s_i.size
-                work = np.empty((n_pt, 2 * m + 3))
-                cols = np.empty((2 * n_pt, 2 * m + 2), dtype=np.intp)
-                vals = np.empty((2 * n_pt, 2 * m + 2))
+                work = np.empty((n_pt, 2 * m + 5))
+                cols = np.empty((2 * n_pt, 2 * m + 4), dtype=np.intp)
+                vals = np.empty((2 * n_pt, 2 * m + 4))
                 rhs = np.empty(2 * n_pt)
-                keys = np.empty(2 * n_pt, dtype=np.intp)
                 n = search_rows(self.ub.stack, self.ub.par, r, y, h, s_i,
                                 np.ascontiguousarray(u_flat, dtype=np.float64), j_i, col, sig,
-                                self.rho, self._c_of, tight, finite, inv_scl,
+                                self.rho, self._c_of, tight, finite, inv_scl, kscale,
                                 trust * with_h, data_box, with_h,
-                                slack_col if r > 0 else -1,
-                                (oi * 2 + gi) * 2 if keyed else -1, big,
-                                work, cols, vals, rhs, keys)
+                                slack_col if r > 0 else -1, work, cols, vals, rhs)
                 if n:
                     cols_l.append(cols[:n])
                     vals_l.append(vals[:n])
                     rhs_l.append(rhs[:n])
-                    keys_l.append(keys[:n])
         if not rhs_l:
-            return _Rows(np.zeros((0, 2 * m + 2), dtype=np.intp), np.zeros((0, 2 * m + 2)),
-                         np.zeros(0), np.zeros(0, dtype=np.intp))
-        return _Rows(np.concatenate(cols_l), np.concatenate(vals_l), np.concatenate(rhs_l),
-                     np.concatenate(keys_l))
+            return _Rows(np.zeros((0, 2 * m + 4), dtype=np.intp), np.zeros((0, 2 * m + 4)),
+                         np.zeros(0))
+        return _Rows(np.concatenate(cols_l), np.concatenate(vals_l), np.concatenate(rhs_l))
 
     def _hold_on_bounds(self, d: FloatArray, lb: FloatArray, ub: FloatArray) -> None:
         """At a via point on (within the margin of) a bound of the range, the motion may
@@ -444,13 +473,17 @@ class Search:
         """One step of the search (`with_h`), or a restoration of the positions at fixed
         intervals (velocity..jerk elastic): the LP at the base points, re-solved with the
         new point's violated extremes added (linearised at the base point) until there
-        are none or `_EXCHANGE` (`_EXCHANGE_RESTORE`) rounds have passed. Returns the new
-        (h, d) or None."""
+        are none or `_EXCHANGE` (`_EXCHANGE_RESTORE`) rounds have passed. With
+        `_SCALED_STEPS` the knot data follow their segments' time scale in a step:
+        ``(d_c + step) k**-c`` at the interior knots (``k``: the geometric mean of the two
+        segments' ``1 + dh/h``), except at via points held on a bound of the range.
+        Returns the new (h, d) or None."""
         n_seg, nj, nf = self.n_seg, self.nj, self.nf
         soft = not with_h
         box = _DATA_BOX * trust
         pts = self.base_points(h, d)
-        n_var = n_seg + nj * nf + 1
+        n_d = nj * nf
+        n_var = n_seg + n_d + 1
         c = np.zeros(n_var)
         lb = np.full(n_var, -box)
         ub = np.full(n_var, box)
@@ -465,22 +498,24 @@ class Search:
             ub[-1] = np.inf
         self._hold_on_bounds(d, lb, ub)
         out = None
-        lp = RowGenerationLP(c, lb, ub, self._warm.get(with_h), self._solver)
-        keyed = True
+        lp = RowGenerationLP(c, lb, ub, slice(n_seg, n_seg + n_d), _DATA_COST / max(n_d, 1),
+                             self._solver)
         rounds = _EXCHANGE if with_h else _EXCHANGE_RESTORE
         for round_ in range(rounds):
-            lp.add_candidates(self._rows(h, d, pts, trust, box, with_h, soft, keyed))
-            keyed = False
+            lp.add_candidates(self._rows(h, d, pts, trust, box, with_h, soft))
             self.lp_solves += 1
             x = lp.solve()
             if x is None:
-                self._warm.pop(with_h, None)
                 return out
-            self._warm[with_h] = lp.warm_state()
             h_new = h * (1.0 + x[:n_seg])
             d_new = d.copy()
-            step = x[n_seg: n_seg + nj * nf].reshape(nj, nf)
+            step = x[n_seg: n_seg + n_d].reshape(nj, nf)
             d_new[self.fk, self.fc, :] += (step * self.sigma[self.fc, :].T).T
+            if with_h and _SCALED_STEPS:
+                k = np.ones(n_seg + 1)
+                k[1:-1] = np.sqrt((1.0 + x[:n_seg - 1]) * (1.0 + x[1:n_seg]))
+                k = np.where(self.kscale > 0, k, 1.0)
+                d_new *= (k[:, None] ** self._k_pow[None, :])[:, :, None]
             out = (h_new, d_new)
             if round_ == rounds - 1:
                 break
