@@ -5,13 +5,13 @@ derivatives ``0..m-1`` at the window ends and at the new knot; the knot's free
 derivatives minimise the squared jerk, a 2x2 or 3x3 system whose entries are the
 exact Gram matrix of the unit Hermite basis times powers of the two intervals. One
 compiled call (``splinetraj._kernels.hermite_window``) fills one buffer; the block's
-coefficients are a read-only view of it.
+coefficients are a read-only view of it (made once per buffer: `_reuse`).
 """
 
 from __future__ import annotations
 
 from fractions import Fraction
-from functools import cache
+from functools import cache, partial
 from typing import Any
 
 import numpy as np
@@ -21,6 +21,7 @@ from .._hermite import hermite_inverse_exact, hermite_unit
 from .._kernels import HERMITE_WINDOW_BY_ORDER, hermite_workspace_size, polynomial_limits
 from ..segments import PolynomialBlock
 from ._calls import compiled_entry, no_polynomial
+from ._reuse import Pool
 
 __all__ = ["HermiteWindow"]
 
@@ -95,26 +96,28 @@ class HermiteWindow:
         ws[size : 2 * size] = gram.ravel()
         return ws
 
-    def parts(self, out: FloatArray, n: int) -> tuple[Any, ...]:
-        """Views of `out`: breaks, coefficients, knot data."""
+    def slot(self, n: int) -> tuple[Any, ...]:
+        """A new output buffer for `n` segments and its read-only views (`_reuse`):
+        ``(buffer, breaks, knot data, coefficients)``."""
         m, nj = self.m, self.nj
         o_kd = n + 1 + n * 2 * m * nj
-        return (
-            out[: n + 1],
-            out[n + 1 : o_kd].reshape(n, 2 * m, nj),
-            out[o_kd : o_kd + m * nj].reshape(m, nj),
-        )
+        out = np.empty(self.size[n])
+        ro = out.view()
+        ro.setflags(write=False)
+        return (out, ro[: n + 1], ro[o_kd : o_kd + m * nj].reshape(m, nj),
+                ro[n + 1 : o_kd].reshape(n, 2 * m, nj))
 
-    def block(self, out: FloatArray, n: int) -> tuple[PolynomialBlock, FloatArray, FloatArray]:
-        """The new block from a filled, read-only `out`; and the breakpoints and the
-        knot's derivatives (views)."""
-        breaks, coef, kd = self.parts(out, n)
-        return PolynomialBlock._trusted(coef), breaks, kd
+    def pools(self) -> dict[int, Pool]:
+        """Reused output slots for one and two segments (one set per replanner)."""
+        return {n: Pool(partial(self.slot, n)) for n in (1, 2)}
+
+    def block(self, slot: tuple[Any, ...], n: int) -> PolynomialBlock:
+        """The new block from a filled `slot` (its coefficients the slot's view)."""
+        return PolynomialBlock._trusted(slot[3])
 
     def within(
-        self, parts: tuple[Any, ...], lim: FloatArray, wide: FloatArray,
+        self, slot: tuple[Any, ...], lim: FloatArray, wide: FloatArray,
         active: NDArray[np.bool_], rep: FloatArray,
     ) -> int:
-        """0 if the window in `parts` meets the limits, else 1 (`rep`)."""
-        breaks, coef, _ = parts
-        return int(polynomial_limits(coef, breaks, lim, wide, active, rep))
+        """0 if the window in `slot` meets the limits, else 1 (`rep`)."""
+        return int(polynomial_limits(slot[3], slot[1], lim, wide, active, rep))

@@ -180,7 +180,6 @@ class Replanner:
         self._kernel = window.entry
         self._block = window.block
         self._r_max = window.r_max
-        self._size = window.size
         self._shape = (self._nj,)
         self._strides = (8,)  # a contiguous row of float64
         self._no_poly = no_polynomial(self._nj)
@@ -188,13 +187,17 @@ class Replanner:
             pool = _THREAD.__dict__.setdefault("buffers", {})
             got = pool.get(id(window))
             if got is None:
-                got = pool[id(window)] = (window.workspace(), np.zeros(self._nj), np.zeros(8))
-            self._ws, self._q, self._rep = got
+                got = pool[id(window)] = (window.workspace(), np.zeros(self._nj), np.zeros(8),
+                                          window.pools())
+            self._ws, self._q, self._rep, pools = got
         else:
             self._ws = window.workspace()
             self._q = np.zeros(self._nj)
             self._rep = np.zeros(8)
-        self._scratch: dict[int, tuple[FloatArray, tuple[Any, ...]]] = {}
+            pools = window.pools()
+        self._take1 = pools[1].take
+        self._take2 = pools[2].take
+        self._scratch: dict[int, tuple[Any, ...]] = {}
 
     # ------------------------------------------------------------ properties
     @property
@@ -392,8 +395,13 @@ class Replanner:
             mode = 2 if final else 1
         t_end = g.t_end
         t_knot = 0.5 * (t_start + t_end) if self._equalize and not final else g.t_knot
-        n = 1 if final else 2
-        out = np.empty(self._size[n])
+        if final:
+            n = 1
+            slot = self._take1()
+        else:
+            n = 2
+            slot = self._take2()
+        out = slot[0]
         status = self._kernel(
             self._ws, data, q, out, mode, t_start, t_knot, t_end, self._r_max, pc, prow, px
         )
@@ -402,7 +410,7 @@ class Replanner:
         factor = 1.0
         shift = 0.0
         if self._lim is not None:
-            factor = self._fit(g, data, q, mode, n, t_start, t_knot, t_end, out)
+            factor = self._fit(g, data, q, mode, n, t_start, t_knot, t_end, slot)
             if factor != 1.0:
                 shift = (factor - 1.0) * (t_end - t_start)
                 t_end = t_end + shift
@@ -412,8 +420,9 @@ class Replanner:
                 )
                 self._kernel(self._ws, data, q, out, mode, t_start, t_knot, t_end,
                              self._r_max, self._no_poly, 0, -1.0)
-        out.setflags(write=False)
-        block, breaks, kd = self._block(out, n)
+        block = self._block(slot, n)
+        breaks = slot[1]
+        kd = slot[2]
         times = [t_start, t_end] if final else [t_start, t_knot, t_end]  # = breaks, exactly
         info = self._info.copy()  # the constant entries; then this replacement's
         info["replaced_index"] = k
@@ -476,21 +485,20 @@ class Replanner:
     # ------------------------------------------------------------ limits
     def _fit(
         self, g: Knot, data: FloatArray, q: FloatArray, mode: int, n: int, t_start: float,
-        t_knot: float, t_end: float, out: FloatArray,
+        t_knot: float, t_end: float, slot: tuple[Any, ...],
     ) -> float:
         """The least stretch factor of the window that meets the limits (1.0: none)."""
         window = self._window
         lim = cast(FloatArray, self._lim)
         wide = cast(FloatArray, self._wide)
         active, rep = self._active, self._rep
-        if not window.within(window.parts(out, n), lim, wide, active, rep):
+        if not window.within(slot, lim, wide, active, rep):
             return 1.0
         self._check_fixed(g, data, q, t_start, t_end)
-        got = self._scratch.get(n)
-        if got is None:
-            buf = np.empty(window.size[n])
-            got = self._scratch[n] = (buf, window.parts(buf, n))
-        scratch, parts = got
+        parts = self._scratch.get(n)
+        if parts is None:
+            parts = self._scratch[n] = window.slot(n)
+        scratch = parts[0]
         span = t_end - t_start
         h1 = g.t_knot - t_start
 

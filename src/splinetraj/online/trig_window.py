@@ -5,8 +5,8 @@ as a trajectory of their own (``s = n pi / (m T_w)``, so ``theta_1 + theta_2 = 2
 m``); the knot's free derivatives minimise the squared jerk. Everything, the Gram
 matrices, the min-jerk solve, the segments' (E, O) coefficients, their evaluation
 constants and derivative tables, comes from one compiled call
-(``trig._window_kernels.WINDOW_BY_ORDER``) writing into one buffer, from which the block is
-a set of read-only views.
+(``trig._window_kernels.WINDOW_BY_ORDER``) writing into one buffer, of which the block's
+arrays are read-only views (made once per buffer: `_reuse`).
 
 The jerk Gram matrix ``G(theta)`` of a segment (in scaled data ``(h/2)**r y^(r)``) and
 the inverses of its even and odd Hermite matrices are analytic functions of
@@ -20,7 +20,7 @@ and two small matrix products per joint.
 from __future__ import annotations
 
 import math
-from functools import cache
+from functools import cache, partial
 from typing import Any
 
 import numpy as np
@@ -36,6 +36,7 @@ from ..trig._window_kernels import (
 )
 from ..trig.block import TrigonometricBlock, WindowBlock, _segment_grams, order_array
 from ._calls import compiled_entry, no_polynomial
+from ._reuse import Pool
 
 __all__ = ["TrigWindow", "N_CHEBYSHEV", "gram_chebyshev", "inverse_chebyshev"]
 
@@ -101,9 +102,8 @@ def _front(n: int) -> NDArray[np.bool_]:
 class TrigWindow:
     """The trigonometric window for one order and number of joints.
 
-    `r_max`: the derivative tables computed with the segments (the limit check needs
-    three more than the highest limited derivative); -1: none (the block builds its
-    evaluation tables on first use).
+    `r_max` (>= 3): the derivative tables computed with the segments (the limit check
+    needs three more than the highest limited derivative).
     """
 
     kind = "trigonometric"
@@ -111,16 +111,15 @@ class TrigWindow:
     def __init__(self, m: int, nj: int, r_max: int = 3) -> None:
         self.m = m
         self.nj = nj
-        self.r_max = r = max(3, r_max) if r_max >= 0 else -1
+        self.r_max = r = max(3, r_max)
         self.compute = WINDOW_BY_ORDER[m]
         """``compute(ws, data, q, out, mode, t0, t1, t2, r_max, pc, prow, px)``: fill
         `out` (``size[n]``); returns 0, or 1 (data not finite), 2 (times not
         increasing)."""
         self._layout = {n: window_layout(m, nj, n, r) for n in (1, 2)}
         self.size = {n: lay[-1] for n, lay in self._layout.items()}
-        self._views = {  # offsets, then sizes as ints (reshape(a, b) beats reshape((a, b)))
-            n: (*lay, n, nj, r + 1, 2 * m + 1, m, order_array(n, m), _front(n),
-                (lay[0], lay[2], lay[3], n, 2 * m, nj))
+        self._fixed = {  # the block's constants, and where its lengths and coefficients are
+            n: (order_array(n, m), _front(n), (lay[0], lay[2], lay[3], n, 2 * m, nj))
             for n, lay in self._layout.items()
         }
         self._ws_size = int(window_workspace_size(m, nj))
@@ -137,39 +136,32 @@ class TrigWindow:
         ws[: table.size] = table.ravel()
         return ws
 
-    def parts(self, out: FloatArray, n: int) -> tuple[Any, ...]:
-        """Views of `out`: theta, scale, breaks, coefficients, par, stack (None without
-        limits), knot data."""
-        m, nj = self.m, self.nj
+    def slot(self, n: int) -> tuple[Any, ...]:
+        """A new output buffer for `n` segments and its read-only views (`_reuse`):
+        ``(buffer, breaks, knot data, the whole, scale, par, stack)``; the block views
+        the lengths and coefficients from the whole when first asked for them."""
+        m, nj, r = self.m, self.nj, self.r_max
         o_s, o_b, o_c, o_p, o_st, o_kd, end = self._layout[n]
-        r = self.r_max
-        return (
-            out[:o_s],
-            out[o_s:o_b],
-            out[o_b:o_c],
-            out[o_c:o_p].reshape(n, 2 * m, nj),
-            out[o_p:o_st].reshape(7, n),
-            out[o_st:o_kd].reshape(n, r + 1, 2 * m + 1, nj) if r >= 0 else None,
-            out[o_kd:end].reshape(m, nj),
-        )
+        out = np.empty(end)
+        ro = out.view()
+        ro.setflags(write=False)
+        return (out, ro[o_b:o_c], ro[o_kd:end].reshape(m, nj), ro, ro[o_s:o_b],
+                ro[o_p:o_st].reshape(7, n), ro[o_st:o_kd].reshape(n, r + 1, 2 * m + 1, nj))
 
-    def block(
-        self, out: FloatArray, n: int
-    ) -> tuple[TrigonometricBlock, FloatArray, FloatArray]:
-        """The new block from a filled, read-only `out`; and the breakpoints and the
-        knot's derivatives (views)."""
-        (o_s, o_b, o_c, o_p, o_st, o_kd, end, n, nj, r1, width, m, orders, front,
-         lay) = self._views[n]
-        block = WindowBlock._from_buffer(
-            out, lay, out[o_s:o_b], orders, out[o_p:o_st].reshape(7, n), front,
-            out[o_st:o_kd].reshape(n, r1, width, nj) if r1 > 0 else None, m,
-        )
-        return block, out[o_b:o_c], out[o_kd:end].reshape(m, nj)
+    def pools(self) -> dict[int, Pool]:
+        """Reused output slots for one and two segments (one set per replanner)."""
+        return {n: Pool(partial(self.slot, n)) for n in (1, 2)}
+
+    def block(self, slot: tuple[Any, ...], n: int) -> TrigonometricBlock:
+        """The new block from a filled `slot` (its arrays the slot's views)."""
+        _, _, _, whole, scale, par, stack = slot
+        order, front, lay = self._fixed[n]
+        return WindowBlock._from_buffer(whole, lay, scale, order, par, front, stack, self.m)
 
     def within(
-        self, parts: tuple[Any, ...], lim: FloatArray, wide: FloatArray,
+        self, slot: tuple[Any, ...], lim: FloatArray, wide: FloatArray,
         active: NDArray[np.bool_], rep: FloatArray,
     ) -> int:
-        """0 if the window in `parts` (of `parts`) meets the limits, else 1 (`rep`)."""
-        _, scale, breaks, _, par, stack, _ = parts
+        """0 if the window in `slot` meets the limits, else 1 (`rep`)."""
+        _, breaks, _, _, scale, par, stack = slot
         return int(window_limits(stack, scale, par, breaks, lim, wide, active, rep))
