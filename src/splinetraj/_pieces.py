@@ -251,26 +251,23 @@ def splice(
 
     `cache`: a one-item list the caller keeps for this place of `pieces` alone (the
     same `start`, `start_via`, `end` and number of new segments; e.g. an online
-    replanner's per via point), in which a splice of pieces (not of one flat table,
-    which takes O(1) from the table's own lists) without `shift` keeps what does not
+    replanner's per via point), in which a splice without `shift` keeps what does not
     depend on the window (the pieces around it, their prefix tables), so that the next
     splice there only puts the new window between them."""
-    n_new = len(times) - 1
-    around = None
-    if cache is not None and not shift and len(pieces.parts) > 1:
+    if cache is not None and not shift:
         around = cache[0]
-        if around is None:
-            new, flat = splice(pieces, block, breaks, times, start, start_via, end, shift)
-            if new is not None:
-                cache[0] = _Around(new, breaks)
-            return new, flat
+        if around is not None:
+            return around.around(block, breaks, times), None
+        new, flat = splice(pieces, block, breaks, times, start, start_via, end, shift)
+        if new is not None:
+            cache[0] = _Around(new, breaks, start_via)
+        return new, flat
+    n_new = len(times) - 1
     cls = _WINDOW_CLASSES.get((n_new, start_via)) or _window_class(n_new, start_via)
     window = object.__new__(cls)
     window.breaks = breaks
     window.blocks = (block,)
     window._bl = times
-    if around is not None:
-        return around.around(window, n_new, times), None
     parts = pieces.parts
     if len(parts) == 1:  # a flat table: its head, the window, its tail; tables in O(1)
         src, lo, hi, sh = parts[0]
@@ -390,9 +387,9 @@ class _Around:
     of the result (shared, never modified, by every splice at that place)."""
 
     __slots__ = ("pre", "post", "starts_pre", "starts_post", "seg_off", "knot_off",
-                 "n_seg", "n_knots", "t0", "tn")
+                 "n_seg", "n_knots", "t0", "tn", "window_class", "n_new")
 
-    def __init__(self, made: Pieces, breaks: FloatArray) -> None:
+    def __init__(self, made: Pieces, breaks: FloatArray, start_via: bool) -> None:
         w = next(i for i, part in enumerate(made.parts) if part[0].breaks is breaks)
         self.pre = made.parts[:w]
         self.post = made.parts[w + 1 :]
@@ -404,10 +401,16 @@ class _Around:
         self.n_knots = made.n_knots
         self.t0 = made.t0 if w else None  # None: the window's start, its end
         self.tn = made.tn if self.post else None
+        self.n_new = n_new = breaks.shape[0] - 1
+        self.window_class = _WINDOW_CLASSES[(n_new, start_via)]
 
-    def around(self, window: Flat, n_new: int, times: list[float]) -> Pieces:
+    def around(self, block: SegmentBlock, breaks: FloatArray, times: list[float]) -> Pieces:
+        window = object.__new__(self.window_class)
+        window.breaks = breaks
+        window.blocks = (block,)
+        window._bl = times
         new = object.__new__(Pieces)
-        new.parts = (*self.pre, (window, 0, n_new, 0.0), *self.post)
+        new.parts = (*self.pre, (window, 0, self.n_new, 0.0), *self.post)
         new.starts = [*self.starts_pre, times[0], *self.starts_post]
         new.seg_off = self.seg_off
         new.knot_off = self.knot_off
@@ -454,8 +457,7 @@ def knot_window(pieces: Pieces, k: int, m: int) -> tuple[Any, ...]:
     final one) and their times; the times of the breakpoints strictly between k-1 and k
     and ``(block, row, start)`` of the segments there; the one-sided state
     (derivatives 0..m-1) at the window's end: the right limit at via point k+1 (the
-    left limit at t_n), or the left limit at the final knot; whether `pieces` is one
-    flat table (then a splice needs no cache)."""
+    left limit at t_n), or the left limit at the final knot."""
     final = k == pieces.n_knots - 1
     a = pieces.knot_breakpoint(k - 1)
     parts = pieces.parts
@@ -492,14 +494,13 @@ def knot_window(pieces: Pieces, k: int, m: int) -> tuple[Any, ...]:
     block, row, start = cast(tuple[SegmentBlock, int, float], prev)
     if final:  # the left limit at the knot
         return (True, a, b, b, times[0], t_knot, t_knot, inner, tuple(segs),
-                block.state(row, t_knot - start, m - 1), len(parts) == 1)
+                block.state(row, t_knot - start, m - 1))
     if i < hi:  # the right limit at t_{k+1}
         block, row = src.row(i)
         end = block.state(row, 0.0, m - 1)
     else:  # the left limit at t_n
         end = block.state(row, times[-1] - start, m - 1)
-    return (False, a, b, vias[1], times[0], t_knot, times[-1], inner, tuple(segs), end,
-            len(parts) == 1)
+    return (False, a, b, vias[1], times[0], t_knot, times[-1], inner, tuple(segs), end)
 
 
 def flatten(pieces: Pieces) -> Flat:

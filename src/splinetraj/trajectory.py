@@ -664,8 +664,7 @@ class Trajectory(TrajectoryOutputs):
         return self._splice_window(
             block, readonly(np.array(t_new)), t_new, start, start_via, end, sh,
             as_labels(method, info, False, None, None, block.n_joints)[0],
-            dict(frozen(info or {})),
-        )
+            dict(frozen(info or {})))
 
     def _splice_window(
         self, block: SegmentBlock, breaks: FloatArray, times: list[float], start: int,
@@ -674,14 +673,16 @@ class Trajectory(TrajectoryOutputs):
     ) -> Trajectory:
         """`splice` with the window located (the online replanner's path, which found it
         once per via point): old segments ``0..start-1`` (the last cut at ``times[0]``
-        unless that is breakpoint `start`, whose via flag is `start_via`), the block
-        over `times` (also the read-only array `breaks`, kept), the old segments from
-        breakpoint `end` on, `shift` s later. Unchecked; `info` is kept, not copied (its
-        values must be immutable). Unit and joint names are this trajectory's; `cache`:
-        the caller's for this place of this trajectory (`_pieces.splice`)."""
-        new, flat = splice_pieces(
-            self._pieces(), block, breaks, times, start, start_via, end, shift, cache
-        )
+        unless that is breakpoint `start`, whose via flag is `start_via`), the block over
+        `times` (also the read-only array `breaks`, kept), the old segments from `end`
+        on, `shift` s later. Unchecked; `info` is kept, not copied (its values must be
+        immutable); unit and joint names are this one's; `cache`: `_pieces.splice`'s."""
+        around = cache[0] if cache is not None and not shift else None
+        if around is not None:  # what the pieces around the window are here: kept
+            new, flat = around.around(block, breaks, times), None
+        else:
+            new, flat = splice_pieces(self._pieces(), block, breaks, times, start, start_via,
+                                      end, shift, cache)
         obj = object.__new__(Trajectory)
         obj._flat_ = flat
         obj._pieces_ = new

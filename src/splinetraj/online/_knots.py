@@ -41,7 +41,7 @@ class Knot:
 
     def __init__(self, traj: Trajectory, k: int, m: int) -> None:
         (self.final, self.a, self.b, self.c, self.t_prev, self.t_knot, self.t_end,
-         self.inner, self.segs, end, flat) = traj._knot_window(k, m)
+         self.inner, self.segs, end) = traj._knot_window(k, m)
         # polynomial segments' coefficients: the window kernel evaluates them itself
         self.poly = tuple(
             _c_contiguous_readonly(blk.coefficients) if isinstance(blk, PolynomialBlock) else None
@@ -54,11 +54,9 @@ class Knot:
             inside[m + 1 : 2 * m + 1] = end
         self.left_inside = inside[:m]
         self.before: FloatArray | None = None
-        # the splice's cache cells, for this trajectory only (none for a flat table:
-        # its splice is O(1) without, and a look-up holds less): from before the
-        # window, then from inside it after 0, 1, ... breakpoints between t_{i-1}, t_i
-        self.splices: list[list[Any]] | None = (
-            None if flat else [[None] for _ in range(len(self.segs) + 1)])
+        # the splice's cache cells, for this trajectory only: from before the window,
+        # then from inside it after 0, 1, ... breakpoints between t_{i-1} and t_i
+        self.splices: list[list[Any]] = [[None] for _ in range(len(self.segs) + 1)]
 
     def before_data(self, traj: Trajectory, m: int) -> FloatArray:
         """The data rows of a request from before the window (made on the first)."""

@@ -353,8 +353,7 @@ class Replanner:
             t_start = g.t_prev
             start = g.a
             start_via = True
-            cells = g.splices
-            cell = cells[0] if cells is not None else None
+            cell = g.splices[0]
         else:
             # The window starts at `now`, from the old trajectory's state there (the
             # left limit if `now` is a breakpoint that is not a via point): after the
@@ -375,8 +374,7 @@ class Replanner:
                 px = t_now - t_seg
             start = g.a + 1 + count
             start_via = False
-            cells = g.splices
-            cell = cells[1 + count] if cells is not None else None
+            cell = g.splices[1 + count]
         if position.__class__ is np.ndarray and position.shape == self._shape:  # type: ignore[union-attr]
             if position.dtype is _F8 and position.strides == self._strides:  # type: ignore[union-attr]
                 q = position  # the kernels only read it: no copy
