@@ -13,7 +13,10 @@ interleaved with ``ruckig.Ruckig(7).calculate`` on the same state and target.
 * ``Replanner.replace``: 7 joints, orders 3 and 4, methods trig and quintic, ``now``
   before ``t_{i-1}`` and inside ``(t_{i-1}, t_i)``, one replanner made per case (ruckig's
   ``Ruckig(dofs)`` pattern), on a 10-knot and a 500-knot cubic (length scaling, also
-  with the two lengths' calls alternating in one loop);
+  with the two lengths' calls alternating in one loop). Each result is dropped before
+  the next request, as a control loop replaces its trajectory (a replanner then
+  refills the buffers of results nobody holds any more); a variant keeps every
+  result (new buffers per request);
   then the same plus the first ``state()`` in the new window (what a control loop pays
   before its first setpoint from it: a trigonometric block builds its derivative
   tables on first use), and with limits that the window meets (the exact bound search
@@ -186,8 +189,9 @@ def bench_replace(n_req: int) -> None:
                 for inside in (False, True):
                     planner = Replanner(base, order=order, method=method)
                     reqs = requests(base, n_req, inside, seed=order + 10 * inside)
-                    results = [planner.replace(i, p, now=t) for i, p, t in reqs]  # warm
-                    problems = [rk.problem(base, new) for new in results]
+                    # warm; each result is dropped once ruckig's problem is made from it
+                    problems = [rk.problem(base, planner.replace(i, p, now=t))
+                                for i, p, t in reqs]
                     a, b = paired(lambda r, pl=planner: pl.replace(r[0], r[1], now=r[2]), reqs,
                                   rk, problems)
                     where = "inside" if inside else "before"
@@ -259,8 +263,18 @@ def bench_variants(n_req: int) -> None:
     for method in ("trig", "quintic"):
         reqs = requests(base, n_req, True, seed=21)
         planner = Replanner(base, method=method)
-        results = [planner.replace(i, p, now=t) for i, p, t in reqs]
-        problems = [rk.problem(base, new) for new in results]
+        problems = [rk.problem(base, planner.replace(i, p, now=t)) for i, p, t in reqs]
+        kept: list[Any] = []
+
+        def keep(r: Any, pl: Replanner = planner, kept: list[Any] = kept) -> None:
+            kept.append(pl.replace(r[0], r[1], now=r[2]))
+
+        a, b = paired(lambda r, pl=planner: pl.replace(r[0], r[1], now=r[2]), reqs, rk,
+                      problems)
+        print(row(f"{method:>7}: replace (each result dropped)", a, b))
+        a, b = paired(keep, reqs, rk, problems)
+        kept.clear()
+        print(row(f"{method:>7}: replace, every result kept", a, b))
 
         def first_state(r: Any, pl: Replanner = planner) -> None:
             new = pl.replace(r[0], r[1], now=r[2])

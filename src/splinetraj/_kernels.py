@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._compiled import helper, inline, kernel
+from ._compiled import inline, kernel
 
 __all__ = [
     "HERMITE_WINDOW_BY_ORDER",
@@ -210,15 +210,15 @@ def poly_state_local(c, i, x, out):  # pragma: no cover - compiled
 def _poly_state_impl(c, i, x, out):  # pragma: no cover - compiled
     deg = c.shape[1] - 1
     nj = c.shape[2]
-    for r in range(out.shape[0]):
+    for r in range(out.shape[0]):  # Horner from 0.0, all joints at once
         for j in range(nj):
-            acc = 0.0
-            for p in range(deg, r - 1, -1):
-                f = 1.0
-                for q in range(r):
-                    f *= p - q
-                acc = acc * x + c[i, p, j] * f
-            out[r, j] = acc
+            out[r, j] = 0.0
+        for p in range(deg, r - 1, -1):
+            f = 1.0
+            for q in range(r):
+                f *= p - q
+            for j in range(nj):
+                out[r, j] = out[r, j] * x + c[i, p, j] * f
 
 
 @kernel("void(f8[::1], f8[:, ::1], f8[::1], f8[::1], f8[::1], f8[::1], f8[:, :])")
@@ -344,49 +344,46 @@ def max_abs_rows(c, rows):  # pragma: no cover - compiled
     return np.nan if bad else max(max(top0, top1), max(top2, top3))
 
 
-@helper
-def _nb_spd_solve(a, b):  # pragma: no cover - compiled
+@inline
+def _nb_spd_solve(a, b, nu, nj):  # pragma: no cover - compiled
     """Solve ``a x = b`` in place (x into `b`) for a small symmetric positive definite
-    `a` scaled to a unit diagonal: Gaussian elimination without pivoting, which is
-    stable for SPD matrices. Used on the real-time path instead of LAPACK (no BLAS
-    threads, no call overhead on a 1x1..3x3 system)."""
-    nu = a.shape[0]
-    nj = b.shape[1]
+    `a` (nu, nu) scaled to a unit diagonal, `b` (nu, nj), both flat in C order:
+    Gaussian elimination without pivoting, which is stable for SPD matrices. Used on
+    the real-time path instead of LAPACK (no BLAS threads, no call overhead on a
+    1x1..3x3 system)."""
     for c in range(nu):
-        piv = a[c, c]
+        piv = a[c * nu + c]
         for r in range(c + 1, nu):
-            f = a[r, c] / piv
+            f = a[r * nu + c] / piv
             if f != 0.0:
                 for k in range(c, nu):
-                    a[r, k] -= f * a[c, k]
+                    a[r * nu + k] -= f * a[c * nu + k]
                 for j in range(nj):
-                    b[r, j] -= f * b[c, j]
+                    b[r * nj + j] -= f * b[c * nj + j]
     for r in range(nu - 1, -1, -1):
         for j in range(nj):
-            acc = b[r, j]
+            acc = b[r * nj + j]
             for k in range(r + 1, nu):
-                acc -= a[r, k] * b[k, j]
-            b[r, j] = acc / a[r, r]
+                acc -= a[r * nu + k] * b[k * nj + j]
+            b[r * nj + j] = acc / a[r * nu + r]
 
 
 @inline
-def _jacobi_spd_solve(a, b, sc):  # pragma: no cover - compiled
-    """Solve ``a x = b`` in place (x into `b`) for a small SPD `a`, scaled to a unit
-    diagonal first (Jacobi: ``sc = 1 / sqrt(diag a)``, scratch of ``len(a)``), by
-    `_nb_spd_solve`; `a` is overwritten."""
-    nu = a.shape[0]
-    nj = b.shape[1]
+def _jacobi_spd_solve(a, b, sc, nu, nj):  # pragma: no cover - compiled
+    """Solve ``a x = b`` in place (x into `b`) for a small SPD `a` (nu, nu), `b` (nu,
+    nj), flat in C order, scaled to a unit diagonal first (Jacobi: ``sc = 1 /
+    sqrt(diag a)``, scratch of `nu`), by `_nb_spd_solve`; `a` is overwritten."""
     for i in range(nu):
-        sc[i] = 1.0 / np.sqrt(a[i, i])
+        sc[i] = 1.0 / np.sqrt(a[i * nu + i])
     for i in range(nu):
         for k in range(nu):
-            a[i, k] *= sc[i] * sc[k]
+            a[i * nu + k] *= sc[i] * sc[k]
         for j in range(nj):
-            b[i, j] *= sc[i]
-    _nb_spd_solve(a, b)
+            b[i * nj + j] *= sc[i]
+    _nb_spd_solve(a, b, nu, nj)
     for i in range(nu):
         for j in range(nj):
-            b[i, j] *= sc[i]
+            b[i * nj + j] *= sc[i]
 
 
 @inline
@@ -464,8 +461,8 @@ def _hermite_window_impl(m, ws, data, q, out, mode, t0, t1, t2, pc, prow, px):  
     y = ws[o_y:o_map].reshape((3 * m, nj))  # [L, q, R, d]
     amap = ws[o_map:o_eq].reshape((size, size))
     nu = m - 1
-    a = ws[o_eq : o_eq + nu * nu].reshape((nu, nu))
-    b = ws[o_eq + nu * nu : o_eq + nu * (nu + nj)].reshape((nu, nj))
+    a = ws[o_eq : o_eq + nu * nu]  # (nu, nu), flat
+    b = ws[o_eq + nu * nu : o_eq + nu * (nu + nj)]  # (nu, nj), flat
     sc = ws[o_eq + nu * (nu + nj) : o_pw]
     p1 = ws[o_pw : o_pw + size + 1]  # h**e for e = -5 .. 2m - 4, at index e + 5
     p2 = ws[o_pw + size + 1 : o_pw + 2 * (size + 1)]
@@ -514,24 +511,24 @@ def _hermite_window_impl(m, ws, data, q, out, mode, t0, t1, t2, pc, prow, px):  
         for u in range(nu):
             ru = u + 1
             for j in range(nj):
-                b[u, j] = 0.0
+                b[u * nj + j] = 0.0
             for v in range(nu):
                 rv = v + 1
-                a[u, v] = gmat[m + ru, m + rv] * p1[ru + rv] + gmat[ru, rv] * p2[ru + rv]
+                a[u * nu + v] = gmat[m + ru, m + rv] * p1[ru + rv] + gmat[ru, rv] * p2[ru + rv]
             for col in range(m + 1):
                 w = gmat[m + ru, col] * p1[ru + col % m]
                 for j in range(nj):
-                    b[u, j] -= w * y[col, j]
+                    b[u * nj + j] -= w * y[col, j]
             for col in range(size):
                 if 0 < col < m:
                     continue
                 w = gmat[ru, col] * p2[ru + col % m]
                 for j in range(nj):
-                    b[u, j] -= w * y[m if col == 0 else col + 1, j]
-        _jacobi_spd_solve(a, b, sc)
+                    b[u * nj + j] -= w * y[m if col == 0 else col + 1, j]
+        _jacobi_spd_solve(a, b, sc, nu, nj)
         for i in range(nu):
             for j in range(nj):
-                y[2 * m + 1 + i, j] = b[i, j]
+                y[2 * m + 1 + i, j] = b[i * nj + j]
     for sg in range(2):
         _hermite_map(cmat, h1 if sg == 0 else h2, m, amap)
         for p in range(size):

@@ -29,6 +29,7 @@ from splinetraj import (
     scale_to_limits,
 )
 from splinetraj.exceptions import InfeasibleLimitsError, InputError, LimitsError, ReplanError
+from splinetraj.online._reuse import MAX_SLOTS
 from splinetraj.online.replanner import LIMIT_RTOL, MAX_WINDOW_STRETCH
 from splinetraj.online.trig_window import gram_chebyshev
 from splinetraj.trig.block import TrigonometricBlock, WindowBlock, _segment_grams
@@ -87,6 +88,49 @@ def test_result_shares_every_old_table_and_allocates_nothing_of_its_length() -> 
     state = new.state(traj.knot_times[1500])  # queries work on the pieces
     assert new._flat_ is None and np.array_equal(state, traj.state(traj.knot_times[1500]))
     assert traj.blocks[0] in new.blocks  # evaluation flattens (once): the old block shared
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_a_result_is_never_written_again_whatever_the_caller_keeps(method: str) -> None:
+    """A replanner refills the buffers of results nobody holds any more
+    (`online._reuse`): whatever part of a result is kept (the whole trajectory, its
+    block, one of the block's arrays, the knot's derivatives, a view of one of them),
+    it is unchanged by 40 later requests; and results nobody keeps are made in the
+    same few buffers over and over (none is allocated), also after kept results
+    pinned some."""
+    traj = long_cubic(9, seed=6)
+    planner = Replanner(traj, order=4, method=method)
+    rng = np.random.default_rng(7)
+    t = np.linspace(traj.t_start, traj.t_end, 61)
+
+    def request(k: int = 0) -> Trajectory:
+        k = k or int(rng.integers(1, 9))
+        return planner.replace(k, rng.normal(size=7), now=float(traj.knot_times[k - 1]) - 0.1)
+
+    kept = []
+    for what in range(6):
+        new = request()
+        block = new.segment(new.knot_breakpoint(new.info["replaced_index"] - 1))[0]
+        item = (new, block, block.coefficients, new.info["knot_derivatives"],
+                block.coefficients[0, 1:3], new.info["knot_derivatives"][1])[what]
+        kept.append((item, new.evaluate_all(t, 3) if what == 0 else None,
+                     item.to_dict() if what == 1 else np.array(item, copy=True)))
+        del new, block, item
+        for _ in range(40 // 6):
+            request()
+    for _ in range(8):  # the kept ones pin slots: the pool replaces them as it goes
+        request(3)
+    steady = {id(request(3).info["knot_derivatives"].base) for _ in range(12)}
+    again = {id(request(3).info["knot_derivatives"].base) for _ in range(12)}
+    for what, (item, samples, copy) in enumerate(kept):
+        if what == 0:
+            assert all(np.array_equal(a, b) for a, b in zip(item.evaluate_all(t, 3), samples,
+                                                            strict=True))
+        elif what == 1:
+            assert item.to_dict() == copy
+        else:
+            assert np.array_equal(item, copy) and not item.flags.writeable
+    assert again == steady and len(steady) <= MAX_SLOTS  # refilled, none made
 
 
 def test_successive_replacements_through_with_trajectory() -> None:

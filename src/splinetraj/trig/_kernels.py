@@ -443,16 +443,16 @@ def _nb_derivative_sets(c, par, max_r, out):  # pragma: no cover - compiled
     ``D`` is applied as in `_nb_apply_d` (same operations), on two rows of one
     scratch array (no array references swapped in the loop).
     """
-    _derivative_sets_impl(c, par, max_r, out, np.empty((2, c.shape[1] + 1, c.shape[2])))
+    _derivative_sets_impl(c, par, max_r, out, np.empty((2, c.shape[1] + 1, c.shape[2])),
+                          c.shape[1] // 2)
 
 
 @inline
-def _derivative_sets_impl(c, par, max_r, out, v):  # pragma: no cover - compiled
+def _derivative_sets_impl(c, par, max_r, out, v, big_m):  # pragma: no cover - compiled
     """`_nb_derivative_sets` with its scratch `v` (2, 2M+1, nj) given: all joints at
     once in the innermost loops (contiguous rows), the operations of `_nb_apply_d`
     on each entry."""
     n = c.shape[0]
-    big_m = c.shape[1] // 2
     nj = c.shape[2]
     width = 2 * big_m + 1
     size = width * nj  # a derivative's table, one contiguous run

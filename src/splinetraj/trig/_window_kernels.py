@@ -26,13 +26,13 @@ from ._kernels import (
 
 @inline
 def _series_at(series, theta, m, ne, out, w):  # pragma: no cover - compiled
-    """``out[e]`` = the Chebyshev series ``series[:, e]`` (`N_CHEBYSHEV` terms, `ne`
-    entries) in ``x = 2 (theta / theta_w)**2 - 1`` (``theta_w = 2 pi / m``), all
-    entries at once by Clenshaw's recurrence, entry by entry in the innermost loop
-    over contiguous rows: `out` holds the sums ``b_{k+1}`` until the last step, `w`
-    (scratch) the sums ``b_{k+2}``. The loop bounds are the constants `ne` and
-    `N_CHEBYSHEV`, not the views' shapes (which the compiler reloads after every
-    store, and then does not vectorise the loop: twice the time)."""
+    """``out[e]`` = the Chebyshev series ``series[k ne + e]`` (`N_CHEBYSHEV` terms k,
+    `ne` entries e; `series` flat) in ``x = 2 (theta / theta_w)**2 - 1`` (``theta_w =
+    2 pi / m``), all entries at once by Clenshaw's recurrence, entry by entry in the
+    innermost loop over contiguous rows: `out` holds the sums ``b_{k+1}`` until the
+    last step, `w` (scratch) the sums ``b_{k+2}``. The loop bounds are the constants
+    `ne` and `N_CHEBYSHEV`, not the views' shapes (which the compiler reloads after
+    every store, and then does not vectorise the loop: twice the time)."""
     tw = 2.0 * math.pi / m
     r = theta / tw
     x = 2.0 * r * r - 1.0
@@ -44,10 +44,10 @@ def _series_at(series, theta, m, ne, out, w):  # pragma: no cover - compiled
     for k in range(top, 0, -1):
         for e in range(ne):
             u = out[e]
-            out[e] = series[k, e] + x2 * u - w[e]
+            out[e] = series[k * ne + e] + x2 * u - w[e]
             w[e] = u
     for e in range(ne):
-        out[e] = series[0, e] + x * out[e] - w[e]
+        out[e] = series[e] + x * out[e] - w[e]
 
 
 @kernel("void(i8, f8, f8[:, :, ::1])")
@@ -65,22 +65,25 @@ def hermite_inverses(m, theta, out):  # pragma: no cover - compiled
 
 
 @inline
-def _pair_solve(m, r1, r2, u1, u2, kd, a, b, p1, p2, sc):  # pragma: no cover - compiled
+def _pair_solve(m, vals, u1, u2, kd, a, b, p1, p2, sc):  # pragma: no cover - compiled
     """Derivatives 1..m-1 at the junction of two trigonometric segments, minimising
     the sum of their squared jerks ``u**-5 x^T G x`` (scaled data ``x_r = u**r y^(r)``,
     ``u = h/2``); written into ``kd[1, 1:]``.
 
-    ``r1``, ``r2``: rows 1..m-1 (start derivatives) of the two Gram matrices. Segment
-    1's free data are its end derivatives, whose rows follow by the reflection
-    ``u -> -u`` that swaps the ends: ``G[m+a, c] = (-1)**(a + r_c) G[a, refl(c)]``.
-    In real-time data the normal equations have entries ``G[a, b] u**(r_a + r_b - 5)``;
-    Jacobi-scaled SPD elimination (no pivoting needed). Scratch: `a` (m-1, m-1),
-    `b` (m-1, nj), `p1`, `p2` (2m-1: ``u**e`` for e = -5 .. 2m-6 at index e + 5), `sc`."""
+    ``vals[0, :(m-1) 2m]``, ``vals[1, :(m-1) 2m]``: rows 1..m-1 (start derivatives) of
+    the two Gram matrices (m-1, 2m), flat. Segment 1's free data are its end
+    derivatives, whose rows follow by the reflection ``u -> -u`` that swaps the ends:
+    ``G[m+a, c] = (-1)**(a + r_c) G[a, refl(c)]``. In real-time data the normal
+    equations have entries ``G[a, b] u**(r_a + r_b - 5)``; Jacobi-scaled SPD
+    elimination (no pivoting needed). Scratch, flat: `a` (m-1, m-1), `b` (m-1, nj),
+    `p1`, `p2` (2m-1: ``u**e`` for e = -5 .. 2m-6 at index e + 5), `sc`. (Views of the
+    workspace are made by reshaping only where an index would otherwise need the
+    number of joints: each reshape is a call, and `nj`-strided flat indices defeat
+    the compiler's vectorisation.)"""
     nu = m - 1
     nj = kd.shape[2]
-    for i in range(nu):
-        for j in range(nj):
-            b[i, j] = 0.0
+    for e in range(nu * nj):
+        b[e] = 0.0
     i1 = 1.0 / u1
     i2 = 1.0 / u2
     p1[0] = i1 * i1 * i1 * i1 * i1
@@ -94,24 +97,25 @@ def _pair_solve(m, r1, r2, u1, u2, kd, a, b, p1, p2, sc):  # pragma: no cover - 
         for k in range(nu):
             rk = k + 1
             sk = 1.0 if rk % 2 == 0 else -1.0
-            a[i, k] = si * sk * r1[i, rk] * p1[ri + rk] + r2[i, rk] * p2[ri + rk]
+            a[i * nu + k] = (si * sk * vals[0, i * 2 * m + rk] * p1[ri + rk]
+                             + vals[1, i * 2 * m + rk] * p2[ri + rk])
         # segment 1 fixed data: start derivatives 0..m-1, then the knot position
         for k in range(m + 1):
             rk = k if k < m else 0
             sk = 1.0 if rk % 2 == 0 else -1.0
-            w = si * sk * r1[i, m + k if k < m else 0] * p1[ri + rk]
+            w = si * sk * vals[0, i * 2 * m + (m + k if k < m else 0)] * p1[ri + rk]
             for j in range(nj):
-                b[i, j] -= w * (kd[0, k, j] if k < m else kd[1, 0, j])
+                b[i * nj + j] -= w * (kd[0, k, j] if k < m else kd[1, 0, j])
         # segment 2 fixed data: the knot position, then end derivatives 0..m-1
         for k in range(m + 1):
             rk = 0 if k == 0 else k - 1
-            w = r2[i, 0 if k == 0 else m + k - 1] * p2[ri + rk]
+            w = vals[1, i * 2 * m + (0 if k == 0 else m + k - 1)] * p2[ri + rk]
             for j in range(nj):
-                b[i, j] -= w * (kd[1, 0, j] if k == 0 else kd[2, k - 1, j])
-    _jacobi_spd_solve(a, b, sc)
+                b[i * nj + j] -= w * (kd[1, 0, j] if k == 0 else kd[2, k - 1, j])
+    _jacobi_spd_solve(a, b, sc, nu, nj)
     for r in range(nu):
         for j in range(nj):
-            kd[1, 1 + r, j] = b[r, j]
+            kd[1, 1 + r, j] = b[r * nj + j]
 
 
 #: Chebyshev terms of the window's series (online.trig_window builds them).
@@ -191,21 +195,18 @@ def _window_impl(m, ws, data, q, out, mode, t0, t1, t2, r_max, pc, prow, px):  #
     size = 2 * m
     ng = nu * size
     ne = ng + 2 * m * m
-    series = ws[0:o_kd].reshape((N_CHEBYSHEV, ne))
     kd = ws[o_kd:o_val].reshape((3, m, nj))
-    vals = ws[o_val : o_val + 2 * ne].reshape((2, ne))
-    sums = ws[o_val + 2 * ne : o_pair].reshape((2, ne))
+    vals = ws[o_val:o_pair].reshape((4, ne))  # the series' values, then Clenshaw sums
     o = o_pair
-    pa = ws[o : o + nu * nu].reshape((nu, nu))
+    pa = ws[o : o + nu * nu]  # (nu, nu), flat
     o += nu * nu
-    pb = ws[o : o + nu * nj].reshape((nu, nj))
+    pb = ws[o : o + nu * nj]  # (nu, nj), flat
     o += nu * nj
     psc = ws[o : o + nu]
     o += nu
     p1 = ws[o : o + 2 * m - 1]
     p2 = ws[o + 2 * m - 1 : o + 4 * m - 2]
-    de = ws[o_end : o_end + m * nj].reshape((m, nj))
-    do = ws[o_end + m * nj : o_v].reshape((m, nj))
+    dd = ws[o_end:o_v].reshape((2, m, nj))  # even and odd end data
     v = ws[o_v : o_v + 2 * (2 * m + 1) * nj].reshape((2, 2 * m + 1, nj))
     o_s, o_b, o_c, o_p, o_st, o_kdo, _ = window_layout(m, nj, n, r_max)
     theta = out[0:n]
@@ -213,7 +214,6 @@ def _window_impl(m, ws, data, q, out, mode, t0, t1, t2, r_max, pc, prow, px):  #
     breaks = out[o_b : o_b + n + 1]
     coef = out[o_c:o_p].reshape((n, size, nj))
     par = out[o_p:o_st].reshape((7, n))
-    kdo = out[o_kdo : o_kdo + m * nj].reshape((m, nj))
     s = n * math.pi / (m * (t2 - t0))
     breaks[0] = t0
     breaks[n] = t2
@@ -235,7 +235,7 @@ def _window_impl(m, ws, data, q, out, mode, t0, t1, t2, r_max, pc, prow, px):  #
         par[5, i] = db
         par[6, i] = dc
     for i in range(n):
-        _series_at(series, theta[i], m, ne, vals[i], sums[i])
+        _series_at(ws, theta[i], m, ne, vals[i], vals[2 + i])
     for r in range(m):
         for j in range(nj):
             kd[0, r, j] = data[r, j]
@@ -250,11 +250,8 @@ def _window_impl(m, ws, data, q, out, mode, t0, t1, t2, r_max, pc, prow, px):  #
             for j in range(nj):
                 kd[2, r, j] = data[m + 1 + r, j]
     if mode == 0:
-        _pair_solve(m, vals[0, 0:ng].reshape((nu, size)), vals[1, 0:ng].reshape((nu, size)),
-                    0.5 * (t1 - t0), 0.5 * (t2 - t1), kd, pa, pb, p1, p2, psc)
+        _pair_solve(m, vals, 0.5 * (t1 - t0), 0.5 * (t2 - t1), kd, pa, pb, p1, p2, psc)
     for i in range(n):
-        ie = vals[i, ng : ng + m * m].reshape((m, m))
-        io = vals[i, ng + m * m : ne].reshape((m, m))
         hh = theta[i] / (2.0 * s)
         f = 0.5
         for r in range(m):
@@ -262,28 +259,28 @@ def _window_impl(m, ws, data, q, out, mode, t0, t1, t2, r_max, pc, prow, px):  #
                 dl = kd[i, r, j] * f
                 dr = kd[i + 1, r, j] * f
                 if r % 2:
-                    de[r, j] = dr - dl
-                    do[r, j] = dr + dl
+                    dd[0, r, j] = dr - dl
+                    dd[1, r, j] = dr + dl
                 else:
-                    de[r, j] = dr + dl
-                    do[r, j] = dr - dl
+                    dd[0, r, j] = dr + dl
+                    dd[1, r, j] = dr - dl
             f *= hh
-        for r in range(m):  # sums from 0.0 in the order of k, all joints at once
+        for r in range(m):  # sums from 0.0 in the order of k
             for j in range(nj):
-                coef[i, r, j] = 0.0
-                coef[i, m + r, j] = 0.0
-            for k in range(m):
-                we = ie[r, k]
-                wo = io[r, k]
-                for j in range(nj):
-                    coef[i, r, j] += we * de[k, j]
-                    coef[i, m + r, j] += wo * do[k, j]
+                acc_e = 0.0
+                acc_o = 0.0
+                for k in range(m):
+                    acc_e += vals[i, ng + r * m + k] * dd[0, k, j]
+                    acc_o += vals[i, ng + m * m + r * m + k] * dd[1, k, j]
+                coef[i, r, j] = acc_e
+                coef[i, m + r, j] = acc_o
     if r_max >= 0:
         stack = out[o_st:o_kdo].reshape((n, r_max + 1, size + 1, nj))
-        _derivative_sets_impl(coef, par, r_max, stack, v)
-    for r in range(m):
-        for j in range(nj):
-            kdo[r, j] = kd[1, r, j]
+        _derivative_sets_impl(coef, par, r_max, stack, v, m)
+    kdo = out[o_kdo : o_kdo + m * nj]
+    knot = ws[o_kd + m * nj : o_kd + 2 * m * nj]
+    for e in range(m * nj):
+        kdo[e] = knot[e]
     return 0
 
 
