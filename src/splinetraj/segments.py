@@ -382,8 +382,9 @@ class PolynomialBlock(SegmentBlock):
         coeffs = self._c[np.asarray(rows, dtype=np.intp)]
         part = (_cubic_extremes(coeffs, lengths, derivatives, times) if self.degree <= 3
                 else None)
-        if part is None:
-            part = _polynomial_extremes(coeffs, lengths, derivatives, times)
+        if part is None:  # non-finite coefficients: non-finite extremes, quietly
+            with np.errstate(invalid="ignore", over="ignore"):
+                part = _polynomial_extremes(coeffs, lengths, derivatives, times)
         return {r: (*v, np.zeros_like(v[0])) for r, v in part.items()}
 
     def cost(
