@@ -398,12 +398,7 @@ class TrigonometricBlock(SegmentBlock):
         if orders.size == 0:
             return {}
         big_m = self._big_m
-        back = self._back[rows]
-        if back.any():  # derivative_bound's powers, from numpy as there
-            zpow = np.where(back, self._par[1, rows], 1.0)[:, None] ** np.arange(big_m + 1)
-            smax = np.where(back, np.abs(self._par[2, rows]), 1.0)
-        else:
-            zpow, smax = np.ones((rows.size, big_m + 1)), np.ones(rows.size)
+        zpow, smax = self._bound_scales(rows)
         out = np.empty((orders.size, 5, rows.size, self.n_joints))
         grid, lin, n_refine = _SAMPLE_GRID
         d3 = ((h / (grid.size - 1)) / (lin.size - 1)) ** 3  # sampled_extremes' d**3
@@ -412,6 +407,16 @@ class TrigonometricBlock(SegmentBlock):
                orders, grid, lin, n_refine, np.ascontiguousarray(d3), np.ascontiguousarray(zpow),
                smax, out)
         return {int(r): tuple(out[a]) for a, r in enumerate(orders)}
+
+    def _bound_scales(self, rows: NDArray[np.intp]) -> tuple[FloatArray, FloatArray]:
+        """``z_max**k`` (k = 0..M) and ``S_max`` per segment `rows` (1 on front
+        segments), the scales of :meth:`derivative_bound`'s sums."""
+        back = self._back[rows]
+        if not back.any():  # front segments only: 1.0**k, without the powers
+            return np.ones((rows.size, self._big_m + 1)), np.ones(rows.size)
+        z_max = np.where(back, self._par[1, rows], 1.0)
+        s_max = np.where(back, np.abs(self._par[2, rows]), 1.0)
+        return z_max[:, None] ** np.arange(self._big_m + 1), s_max
 
     def derivative_bound(self, rows: IntArray, derivative: int) -> FloatArray:
         """Upper bound of ``|derivative|`` over each segment `rows`, (len(rows), nj).
@@ -424,10 +429,7 @@ class TrigonometricBlock(SegmentBlock):
         rows = np.asarray(rows, dtype=np.intp)
         big_m = self._big_m
         c = self._stack(derivative)[rows, derivative]  # (k, 2M+1, nj)
-        back = self._back[rows]
-        z_max = np.where(back, self._par[1, rows], 1.0)
-        s_max = np.where(back, np.abs(self._par[2, rows]), 1.0)
-        powers = z_max[:, None] ** np.arange(big_m + 1)
+        powers, s_max = self._bound_scales(rows)
         even = (np.abs(c[:, : big_m + 1]) * powers[:, :, None]).sum(axis=1)
         odd = (np.abs(c[:, big_m + 1 :]) * powers[:, :big_m, None]).sum(axis=1)
         return (even + s_max[:, None] * odd) * (1.0 + 1e-12)
