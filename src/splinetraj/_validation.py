@@ -23,6 +23,8 @@ from ._frozen import MAX_INFO_DEPTH, FrozenDict, FrozenList, frozen  # noqa: F40
 from .exceptions import FileFormatError, IllConditionedError, InputError, TimeDomainError, UnitError
 from .units import UNITS
 
+_EPS = float(np.finfo(np.float64).eps)
+
 __all__ = [
     "as_times",
     "as_knots",
@@ -382,6 +384,21 @@ def as_segment_tables(
             raise InputError(
                 f"`segment_index[{i}]`={int(seg_index[i])} is out of range for block {k} "
                 f"({b.n_segments} segments)"
+            )
+    for k, b in enumerate(blocks):
+        segs = np.flatnonzero(seg_block == k)
+        top = b.longest(seg_index[segs]) if segs.size else None
+        if top is None:
+            continue
+        # forgiven: 1e-9 relative and the rounding of the breakpoints (ulps of the times)
+        ends = np.maximum(np.abs(breaks[segs]), np.abs(breaks[segs + 1]))
+        over = breaks[segs + 1] - breaks[segs] > top * (1.0 + 1e-9) + 16.0 * _EPS * ends
+        if over.any():
+            i = int(segs[np.argmax(over)])
+            raise InputError(
+                f"`breakpoints`: segment {i} ([{fmt(breaks[i])}, {fmt(breaks[i + 1])}] s) is "
+                f"longer than the {fmt(float(top[np.argmax(over)]))} s on which block {k}'s "
+                f"segment {int(seg_index[i])} is defined"
             )
     if via is None:
         via_arr = np.ones(n_seg + 1, dtype=bool)

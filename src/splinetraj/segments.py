@@ -138,6 +138,12 @@ class SegmentBlock(ABC):
         has none (limit checks then estimate one from samples)."""
         return None
 
+    def longest(self, rows: IntArray) -> FloatArray | None:
+        """Optional: the longest local length (seconds) on which each of the segments
+        `rows` is defined, ``(len(rows),)``; None (the default): any length. A
+        trajectory refuses a longer segment (:func:`~splinetraj._validation.as_segment_tables`)."""
+        return None
+
     def proves_finite(self, rows: IntArray | None, lengths: FloatArray) -> bool:
         """Optional: True when a bound from the coefficients alone proves that
         position..jerk of the segments `rows` (all when None; local lengths `lengths`,
@@ -494,6 +500,10 @@ def evaluate_blocks(
 #: does not count towards a polynomial's degree when its roots are sought.
 _DEGREE_RTOL = 1e-14
 
+#: Below this ``h**r`` the extremes of derivative r are evaluated in local time, not in
+#: unit time divided by ``h**r`` (whose rounding would grow as it nears underflow).
+_TINY_POWER = 1e-200
+
 
 def _unit_interval_roots(a: FloatArray) -> FloatArray:
     """Real parts of the roots in [0, 1] of polynomials with ascending coefficients.
@@ -559,7 +569,7 @@ def _cubic_extremes(
     (`_root_kernels.cubic_extremes`: its operations, the same bits, with the powers of
     the lengths from numpy as there; with ``times=False`` a zero extreme may differ in
     sign, where numpy's ``max``/``min`` reductions return -0.0 for a tie of zeros); None
-    where it does not apply (a length whose power underflows: `_polynomial_extremes`
+    where it does not apply (a length whose power nears underflow: `_polynomial_extremes`
     evaluates those in local time)."""
     orders = list(orders)
     h = np.ascontiguousarray(lengths, dtype=np.float64)
@@ -573,7 +583,7 @@ def _cubic_extremes(
         if r <= deg:
             hr[a] = h**r
             factors[a, : deg - r + 1] = derivative_factors(deg, r)
-    if not np.all(hr > 0.0):
+    if not np.all(hr >= _TINY_POWER):
         return None
     hp = np.ascontiguousarray(h[:, None] ** np.arange(d1))
     out = np.empty((len(orders), 4, n_seg, n_j))
@@ -614,7 +624,9 @@ def _polynomial_extremes(
         s = np.concatenate([ends, roots], axis=2)
         valid = ~np.isnan(s)
         s_eval = np.where(valid, s, 0.0)
-        tiny = ~(h**r > 0.0)  # h**r underflows (h below ~1e-100 s): evaluate in x itself
+        # h**r near or below underflow (h below ~1e-67 s): dividing by a subnormal
+        # power loses digits (1e-3 of a jerk at h = 1e-107 s): evaluate in x itself
+        tiny = ~(h**r >= _TINY_POWER)
         vals = _horner(gr, s_eval) / np.where(tiny, 1.0, h**r)[:, None, None]
         if tiny.any():
             vals[tiny] = _horner(coeffs[tiny, r:, :] * derivative_factors(deg, r)[None, :, None],

@@ -251,7 +251,7 @@ def check_limits(trajectory: Trajectory, limits: Limits, *, rtol: float = 1e-12)
         extremes[q] = e
         ratios[q] = readonly(usage)
         if r == 0:
-            slack = rtol * 0.5 * (hi - lo)
+            slack = rtol * (0.5 * hi - 0.5 * lo)  # halves first: hi - lo may overflow
             up = (e.max_value > hi + slack) | bad_hi
             down = (e.min_value < lo - slack) | bad_lo
         else:
@@ -267,7 +267,7 @@ def check_limits(trajectory: Trajectory, limits: Limits, *, rtol: float = 1e-12)
             v = val[s, j]
             with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
                 if r == 0:
-                    ratio = np.abs(v - 0.5 * (hi[j] + lo[j])) / (0.5 * (hi[j] - lo[j]))
+                    ratio = np.abs(v - (0.5 * hi[j] + 0.5 * lo[j])) / (0.5 * hi[j] - 0.5 * lo[j])
                 else:
                     ratio = v / lim_arr[j]
             ratio = np.where(np.isfinite(v), ratio, np.inf)

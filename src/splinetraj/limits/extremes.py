@@ -98,9 +98,8 @@ def _position_usage(ext: Extremes, lower: FloatArray, upper: FloatArray) -> Floa
     0 for a joint without a range (infinite bounds)."""
     ranged = np.isfinite(upper) & np.isfinite(lower)
     lo, hi = np.where(ranged, lower, -1.0), np.where(ranged, upper, 1.0)
-    usage = np.maximum(ext.max_value - 0.5 * (hi + lo), 0.5 * (hi + lo) - ext.min_value) / (
-        0.5 * (hi - lo)
-    )
+    centre, half = 0.5 * hi + 0.5 * lo, 0.5 * hi - 0.5 * lo  # halves first: no overflow
+    usage = np.maximum(ext.max_value - centre, centre - ext.min_value) / half
     return np.where(ranged, usage, 0.0)
 
 

@@ -434,6 +434,13 @@ class TrigonometricBlock(SegmentBlock):
         odd = (np.abs(c[:, big_m + 1 :]) * powers[:, :big_m, None]).sum(axis=1)
         return (even + s_max[:, None] * odd) * (1.0 + 1e-12)
 
+    def longest(self, rows: IntArray) -> FloatArray:
+        """``theta / s``: a segment is its own arc. Beyond it a front segment's
+        evaluation (sine and cosine of ``u/2`` for ``|u/2| <= pi/4``) is not the
+        segment's function, and :meth:`derivative_bound` (``z <= 1``) is no bound."""
+        rows = np.asarray(rows, dtype=np.intp)
+        return self._theta[rows] / self._s[rows]
+
     def proves_finite(self, rows: IntArray | None, lengths: FloatArray) -> bool:
         """True when position..jerk of front segments no longer than their own
         ``theta / s`` are provably finite (False: unknown).

@@ -1,0 +1,126 @@
+"""check_limits under review (review8): what let a violating or undefined trajectory pass,
+with a reproducer each; the fixed ones assert the fix, the one left is marked xfail."""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from splinetraj import Limits, Trajectory, check_limits, trig_spline
+from splinetraj.exceptions import FileFormatError, InputError
+from splinetraj.trig.block import TrigonometricBlock
+
+
+def _one_trig_segment(length: float, theta: float = math.pi) -> Trajectory:
+    block = TrigonometricBlock(np.array([theta]), np.array([1.0]), np.array([4]),
+                               np.ones((1, 8, 1)))
+    return Trajectory([0.0, length], [block], [0], [0], scalar_joint=True)
+
+
+def test_a_trigonometric_segment_longer_than_its_arc_is_refused() -> None:
+    """A segment is defined on its arc ``[0, theta / s]``. Beyond it a front segment's
+    evaluation is not its function (sine and cosine of ``u/2`` are computed for
+    ``|u/2| <= pi/4``): a kinked curve, NaN at some times, and a derivative bound that is
+    none. Accepted before, check_limits passed such a trajectory with max_velocity=14.6
+    while its velocity reached -14.9997 (h = 6 s on a 3.14 s arc) and passed one that is
+    NaN over most of its length (h = 20 s)."""
+    ok = _one_trig_segment(math.pi)  # the arc itself, and within rounding of it
+    _one_trig_segment(math.pi * (1.0 + 1e-10))
+    for length in (3.2, 6.0, 20.0):
+        with pytest.raises(InputError, match=r"`breakpoints`: segment 0 .* is longer than"):
+            _one_trig_segment(length)
+    data = ok.to_dict()
+    data["breakpoints"] = [0.0, 6.0]
+    with pytest.raises(FileFormatError, match="is longer than the 3.14159"):
+        Trajectory.from_dict(data)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(2, 8), st.sampled_from([0.0, 1e3, 1e6, 1e8]),
+       st.floats(0.05, 20.0))
+def test_planned_and_rescaled_trig_trajectories_are_never_refused(seed, n, t0, factor) -> None:
+    """The length check forgives what rounding gives the producers: knot times far from
+    zero (the breakpoints' ulps) and time scaling, through a saved-and-reloaded file."""
+    rng = np.random.default_rng(seed)
+    t = t0 + np.concatenate([[0.0], np.cumsum(rng.uniform(0.01, 5.0, n - 1))])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # overshoot warnings of random data
+        traj = trig_spline(t, rng.uniform(-1.0, 1.0, (n, 2)), order=int(rng.integers(3, 6)))
+    for one in (traj, traj.time_scaled(factor)):
+        again = Trajectory.from_json(one.to_json())
+        assert np.array_equal(again.breakpoints, one.breakpoints)
+
+
+def test_a_joint_range_near_overflow_still_bounds_the_position() -> None:
+    """`hi - lo` of a range of +-1e308 overflows: the slack `rtol * 0.5 * (hi - lo)` was
+    inf (NaN for rtol=0), so a position of 1.5e308 passed with ratio 0."""
+    traj = Trajectory.from_polynomials([0.0, 1.0], [[1.5e308, 0.0, 0.0, 0.0]])
+    lim = Limits(min_position=-1e308, max_position=1e308)
+    for rtol in (1e-12, 0.0):
+        report = check_limits(traj, lim, rtol=rtol)
+        assert not report.ok
+        assert report.max_ratio("position") == 1.5
+        assert report.violations[0].ratio == 1.5
+    inside = Trajectory.from_polynomials([0.0, 1.0], [[0.9e308, 0.0, 0.0, 0.0]])
+    assert check_limits(inside, lim).ok
+    assert check_limits(inside, lim).max_ratio() == pytest.approx(0.9, rel=1e-15)
+
+
+#: Velocity of an order-4 front segment (theta = 3.14159, s = 1) with an M-shaped top:
+#: stationary points near 1.48, 1.497 and 1.513 s, the higher maximum (1.513) and the
+#: minimum in one sample cell (no sign change of the acceleration at its ends), crafted
+#: by a linear program (Taylor conditions at 1.497, the rest of the segment below 1).
+_M_TOP = np.array([0.0, -0.003034910279854792, -0.4333820522895594, 0.30890479343308686,
+                   0.9999419349585997, 0.2961181650714551, -0.824875791816599,
+                   0.1370287753930589])
+_M_LIMIT = 1.0000012405
+_M_TRUE_MAX = 1.0000012411780876  # at t = 1.5129922 s (bounded scalar search, 1e-12 s)
+
+
+def _m_top() -> Trajectory:
+    block = TrigonometricBlock(np.array([3.14159]), np.array([1.0]), np.array([4]),
+                               _M_TOP[None, :, None])
+    return Trajectory([0.0, 3.14159], [block], [0], [0], scalar_joint=True)
+
+
+def test_a_hidden_maximum_lies_within_the_reported_accuracy() -> None:
+    """The sub-cell search misses the hidden maximum by 1.1e-9 (relative), but its
+    accuracy bound covers that: what the accuracy promises holds."""
+    traj = _m_top()
+    ext = check_limits(traj, Limits(max_velocity=_M_LIMIT)).extremes["velocity"]
+    x = np.linspace(1.50, 1.53, 300_001)
+    dense = float(np.max(traj.evaluate(x, 1)))
+    assert dense == pytest.approx(_M_TRUE_MAX, rel=1e-15)
+    assert dense > _M_LIMIT * (1.0 + 1e-10)  # beyond the limit by 100 rtol (6.8e-10)
+    assert ext.max_value[0, 0] < _M_LIMIT  # the search reports less than the limit
+    assert ext.max_value[0, 0] + ext.accuracy[0, 0] >= dense  # and its bound covers it
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "left open (review8): check_limits judges sampled extremes without their accuracy; a "
+    "maximum hidden between sub-cell samples of a suspect cell can exceed the limit by up "
+    "to the accuracy (here 6.8e-10 relative, far above rtol=1e-12) and pass"))
+def test_a_hidden_maximum_above_the_limit_fails_the_check() -> None:
+    assert not check_limits(_m_top(), Limits(max_velocity=_M_LIMIT)).ok
+
+
+@pytest.mark.parametrize("h", [1e-106, 1e-107, 1.37e-107, 1e-70, 1e-300])
+def test_extremes_of_very_short_cubic_segments_are_exact(h: float) -> None:
+    """The extremes were evaluated in unit time and divided by ``h**r``, which for
+    ``h**r`` subnormal loses digits: at h = 1e-107 s a jerk of 10.2 was reported as
+    10.188 (1.2e-3 low; 1.2e-6 at h = 1e-106 s), so a limit 1e-9 below it passed."""
+    for c3 in (1.7, 1.3, 1.9):
+        traj = Trajectory.from_polynomials([0.0, h], [[0.0, 2.0, -1.0, c3]])
+        jerk = float(traj.evaluate(0.5 * h, 3))
+        report = check_limits(traj, Limits(max_velocity=1e300, max_acceleration=1e300,
+                                           max_jerk=jerk * (1.0 - 1e-9)))
+        assert report.extremes["jerk"].max_value[0, 0] == jerk == 6.0 * c3
+        assert not report.ok and [v.quantity for v in report.violations] == ["jerk"]
+        for q, r in (("velocity", 1), ("acceleration", 2)):
+            ends = traj.evaluate(np.array([0.0, h]), r)
+            assert report.extremes[q].max_value[0, 0] == pytest.approx(max(ends), rel=1e-15)
