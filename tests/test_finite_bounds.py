@@ -14,7 +14,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from splinetraj import Trajectory, cubic_spline, trig_spline
-from splinetraj.exceptions import IllConditionedError, OvershootWarning
+from splinetraj.exceptions import IllConditionedError, InputError, OvershootWarning
 from splinetraj.segments import PolynomialBlock
 from splinetraj.trig import TrigonometricBlock
 
@@ -115,6 +115,10 @@ def test_trig_bound_never_vouches_for_an_overflow(n_seg, m, nj, pool, thetas, ex
     if not (np.isfinite(breaks).all() and np.all(np.diff(breaks) > 0)):
         return
     lengths = np.diff(breaks)
+    if stretch > 1.0 + 1e-9:  # beyond the arcs: a trajectory refuses such segments
+        with pytest.raises(InputError, match="is longer than"):
+            Trajectory(breaks, [block], np.zeros(n_seg, dtype=np.intp), rows)
+        return
     traj = Trajectory(breaks, [block], np.zeros(n_seg, dtype=np.intp), rows)
     try:
         traj._require_finite("test")

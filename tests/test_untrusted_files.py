@@ -235,7 +235,8 @@ SAVED_CASES: list[tuple[str, str, tuple[Any, ...], Any, str]] = [
     ("trig-order-float", "trig", ("blocks", 0, "order", 0), 4.5, r"order\[0\]`: expected an integer"),
     ("trig-theta-negative", "trig", ("blocks", 0, "theta", 1), -0.3, r"blocks\[0\].*theta"),
     ("trig-time_scale-zero", "trig", ("blocks", 0, "time_scale", 0), 0.0, r"blocks\[0\].*time_scale"),
-    ("trig-time_scale-huge", "trig", ("blocks", 0, "time_scale", 0), 1e300, r"non-finite"),
+    ("trig-time_scale-huge", "trig", ("blocks", 0, "time_scale", 0), 1e300,  # arc 7.9e-301 s
+     r"segment 0 \(\[0.0, 1.0\] s\) is longer than the 7.85\d*e-301 s"),
     ("trig-theta-tiny", "trig", ("blocks", 0, "theta", 0), 2.8e-234,  # hypothesis found it
      r"blocks\[0\].*segment lengths .*overflow double precision"),
     ("trig-nan", "trig", ("blocks", 0, "coefficients", 0, 0, 0), math.nan, r"non-finite value nan"),
