@@ -124,3 +124,40 @@ def test_extremes_of_very_short_cubic_segments_are_exact(h: float) -> None:
         for q, r in (("velocity", 1), ("acceleration", 2)):
             ends = traj.evaluate(np.array([0.0, h]), r)
             assert report.extremes[q].max_value[0, 0] == pytest.approx(max(ends), rel=1e-15)
+
+
+#: A random order-4 block (only E_3, O_3; not crafted): its snap is exactly 0.0 at the
+#: middle sample (32), negative just after it and 0 again at 5.7479 s, inside cell 32-33,
+#: where the jerk has its minimum. ``signbit(+0.0) == signbit(positive)``: the sign
+#: change is bracketed in cell 31-32 (Newton lands on the double root at the sample) and
+#: the minimum's cell is only sub-sampled.
+_ZERO_AT_SAMPLE = (1.5729906826057447, 0.14021881911679257,
+                   np.array([0.0, 0.0, 0.0, -0.07887315015111548, 0.0, 0.0, 0.0,
+                             1.2294827091950125]))
+_ZERO_LIMITS = Limits(max_jerk=2.0, min_jerk=-2.372e-7)  # asymmetric
+_ZERO_TRUE_MIN = -2.3736067314697537e-07  # at t = 5.7478730 s (bounded scalar search)
+
+
+def _zero_at_sample() -> Trajectory:
+    theta, s, c = _ZERO_AT_SAMPLE
+    block = TrigonometricBlock(np.array([theta]), np.array([s]), np.array([4]), c[None, :, None])
+    return Trajectory([0.0, theta / s], [block], [0], [0], scalar_joint=True)
+
+
+def test_a_minimum_next_to_an_exact_zero_lies_within_the_reported_accuracy() -> None:
+    traj = _zero_at_sample()
+    ext = check_limits(traj, _ZERO_LIMITS).extremes["jerk"]
+    x = np.linspace(5.6, 5.9, 300_001)
+    dense = float(np.min(traj.evaluate(x, 3)))
+    assert dense == pytest.approx(_ZERO_TRUE_MIN, rel=1e-11)
+    assert dense < -2.372e-7 * (1.0 + 6e-4)  # 6.8e-4 beyond the lower limit
+    assert ext.min_value[0, 0] > -2.372e-7  # reported inside it
+    assert ext.min_value[0, 0] - ext.accuracy[0, 0] <= dense  # the bound covers it
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "left open (review8): as above; a stationary point next to an exact zero of the next "
+    "derivative at a sample is left to the sub-cells, whose samples miss it by 2.6e-10 "
+    "(6.8e-4 of this lower jerk limit)"))
+def test_a_minimum_next_to_an_exact_zero_below_the_limit_fails_the_check() -> None:
+    assert not check_limits(_zero_at_sample(), _ZERO_LIMITS).ok
