@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["SAMPLE_GRID", "SUBCELLS", "sampled_extremes", "subcell_bounds"]
+__all__ = ["SAMPLE_GRID", "SUBCELLS", "bracket_ends", "sampled_extremes", "subcell_bounds"]
 
 FloatArray = NDArray[np.float64]
 
@@ -79,14 +79,15 @@ def sampled_extremes(
         dv = vals[r + 1].reshape(n_seg, n_s, n_j)
         xs = np.broadcast_to(grid[:, :, None], v.shape)
         # Brackets: sign changes of the next derivative between neighbouring samples.
-        change = np.signbit(dv[:, :-1]) != np.signbit(dv[:, 1:])
+        left, right = bracket_ends(dv[:, :-1], dv[:, 1:])
+        change = np.signbit(left) != np.signbit(right)
         i_seg, i_cell, i_joint = np.nonzero(change)
         cand_v = [v]
         cand_x = [xs]
         if i_seg.size:
             a = xs[i_seg, i_cell, i_joint].copy()
             b = xs[i_seg, i_cell + 1, i_joint].copy()
-            fa = dv[i_seg, i_cell, i_joint].copy()
+            fa = left[i_seg, i_cell, i_joint].copy()
             sel = np.arange(i_seg.size)
             mid = 0.5 * (a + b)
             best_x = mid.copy()
@@ -157,6 +158,19 @@ def sampled_extremes(
         accuracy = np.maximum(np.maximum(reach_hi - max_v, 0.0), np.maximum(min_v - reach_lo, 0.0))
         out[r] = (max_v, max_t, min_v, min_t, accuracy)
     return out
+
+
+def bracket_ends(fa: FloatArray, fb: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """The values of derivative ``r + 1`` at the two ends of each cell as the sign test
+    reads them: an end where it is exactly 0 (and the other end is not) takes the
+    other end's opposite sign. A zero at a sample then brackets the cells on both
+    sides, and Newton finds a stationary point beside it (``signbit(+0.0)`` counts as
+    positive: an extremum just after a zero, e.g. a joint starting at rest, was
+    bracketed nowhere and left to the sub-cells, which missed it by up to their
+    accuracy; review8). Where the zero is the only root the refinement ends on it."""
+    left = np.where((fa == 0.0) & (fb != 0.0), -fb, fa)
+    right = np.where((fb == 0.0) & (fa != 0.0), -fa, fb)
+    return left, right
 
 
 def subcell_bounds(

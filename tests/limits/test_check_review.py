@@ -1,5 +1,5 @@
 """check_limits under review (review8): what let a violating or undefined trajectory pass,
-with a reproducer each; the fixed ones assert the fix, the one left is marked xfail."""
+with a reproducer each; the fixed ones assert the fix, the one left open is marked xfail."""
 
 from __future__ import annotations
 
@@ -144,20 +144,20 @@ def _zero_at_sample() -> Trajectory:
     return Trajectory([0.0, theta / s], [block], [0], [0], scalar_joint=True)
 
 
-def test_a_minimum_next_to_an_exact_zero_lies_within_the_reported_accuracy() -> None:
+def test_a_minimum_next_to_an_exact_zero_is_found_and_fails_the_check() -> None:
+    """The snap is exactly 0.0 at the middle sample; ``signbit(+0.0)`` read it as
+    positive, so the sign change to the jerk minimum just after it was bracketed nowhere,
+    and the sub-cells missed the minimum by 2.6e-10 (6.8e-4 of this lower jerk limit):
+    the check passed. A zero at a sample now brackets the cells on both sides
+    (:func:`splinetraj._sampled.bracket_ends`), so Newton finds the minimum."""
     traj = _zero_at_sample()
-    ext = check_limits(traj, _ZERO_LIMITS).extremes["jerk"]
+    report = check_limits(traj, _ZERO_LIMITS)
+    ext = report.extremes["jerk"]
     x = np.linspace(5.6, 5.9, 300_001)
     dense = float(np.min(traj.evaluate(x, 3)))
     assert dense == pytest.approx(_ZERO_TRUE_MIN, rel=1e-11)
     assert dense < -2.372e-7 * (1.0 + 6e-4)  # 6.8e-4 beyond the lower limit
-    assert ext.min_value[0, 0] > -2.372e-7  # reported inside it
-    assert ext.min_value[0, 0] - ext.accuracy[0, 0] <= dense  # the bound covers it
-
-
-@pytest.mark.xfail(strict=True, reason=(
-    "left open (review8): as above; a stationary point next to an exact zero of the next "
-    "derivative at a sample is left to the sub-cells, whose samples miss it by 2.6e-10 "
-    "(6.8e-4 of this lower jerk limit)"))
-def test_a_minimum_next_to_an_exact_zero_below_the_limit_fails_the_check() -> None:
-    assert not check_limits(_zero_at_sample(), _ZERO_LIMITS).ok
+    assert ext.min_value[0, 0] <= dense  # found (to rounding), not only bounded
+    assert ext.min_value[0, 0] == pytest.approx(_ZERO_TRUE_MIN, rel=1e-12)
+    assert not report.ok
+    assert [v.quantity for v in report.violations] == ["jerk"]

@@ -86,6 +86,16 @@ def trig_extremes_m4(stack, s, par, back, rows, h, orders, grid, lin, n_refine, 
 
 
 @inline
+def _left_sign(f, other):  # pragma: no cover - compiled
+    """`f`, or ``-other`` where `f` is exactly 0 and `other` is not: a zero of
+    derivative ``r + 1`` at a sample brackets the cells on both sides of it
+    (:func:`splinetraj._sampled.bracket_ends`)."""
+    if f == 0.0 and other != 0.0:
+        return -other
+    return f
+
+
+@inline
 def _extremes_impl(stack, s, par, back, rows, h, orders, grid, lin, n_refine, d3, zpow,
                    smax, out, big_m):  # pragma: no cover - compiled
     nj = stack.shape[3]
@@ -134,8 +144,9 @@ def _extremes_impl(stack, s, par, back, rows, h, orders, grid, lin, n_refine, d3
                             x_lo = xs[k]
                 # every sign change of derivative r + 1, refined by safeguarded Newton
                 for c in range(n_s - 1):
-                    fa = vals[o + 1, c, j]
-                    if np.signbit(fa) == np.signbit(vals[o + 1, c + 1, j]):
+                    fa = _left_sign(vals[o + 1, c, j], vals[o + 1, c + 1, j])
+                    fb = _left_sign(vals[o + 1, c + 1, j], vals[o + 1, c, j])
+                    if np.signbit(fa) == np.signbit(fb):
                         continue
                     lo_x = xs[c]
                     hi_x = xs[c + 1]
@@ -180,7 +191,7 @@ def _extremes_impl(stack, s, par, back, rows, h, orders, grid, lin, n_refine, d3
                 for c in range(n_s - 1):
                     fa = vals[o + 1, c, j]
                     fb = vals[o + 1, c + 1, j]
-                    if np.signbit(fa) != np.signbit(fb):
+                    if np.signbit(_left_sign(fa, fb)) != np.signbit(_left_sign(fb, fa)):
                         continue
                     if not (abs(fa) <= lim1 and abs(vals[o + 2, c, j]) <= lim2
                             and abs(fb) <= lim1 and abs(vals[o + 2, c + 1, j]) <= lim2):
