@@ -128,7 +128,7 @@ def test_the_compiled_rows_are_the_blocks_linearisation(m, r, seed):
     out = _row_buffers(m, n_pt)
     n = search_rows(ub.stack, ub.par, r, y, h, s_i, u, j_i, col, sig, c_of.astype(float), c_of,
                     np.zeros((2, n_pt)), np.ones((2, n_pt), dtype=bool), np.ones(n_pt),
-                    np.zeros(0), 1e300, 1e300, True, -1, *out)
+                    1e300, 1e300, True, -1, *out)
     _, cols, vals, rhs = out
     assert n == 2 * n_pt  # nothing left out: the trust region reaches every limit
     ref = _block_values(m, d, h, s_i, u, r)[np.arange(n_pt), j_i]
@@ -136,7 +136,7 @@ def test_the_compiled_rows_are_the_blocks_linearisation(m, r, seed):
     np.testing.assert_allclose(-rhs[:n_pt], ref, rtol=0, atol=1e-11 * scale)
     np.testing.assert_allclose(rhs[n_pt:], ref, rtol=0, atol=1e-11 * scale)
     np.testing.assert_array_equal(cols[:n_pt, 0], s_i)
-    np.testing.assert_array_equal(cols[:n, 2 * m + 2:], -1)  # no neighbour terms
+    np.testing.assert_array_equal(cols[:n, 2 * m + 1], -1)  # no slack column asked for
     for c in range(2 * m):
         bumped = d.copy()
         knot = s_i + c // m
@@ -157,76 +157,8 @@ def test_the_compiled_rows_are_the_blocks_linearisation(m, r, seed):
 
 
 def _row_buffers(m, n_pt):
-    return (np.empty((n_pt, 2 * m + 5)), np.empty((2 * n_pt, 2 * m + 4), dtype=np.intp),
-            np.empty((2 * n_pt, 2 * m + 4)), np.empty(2 * n_pt))
-
-
-@settings(max_examples=40, deadline=None)
-@given(m=st.integers(3, 6), r=st.integers(0, 3), seed=st.integers(0, 2**32 - 1))
-def test_the_compiled_step_rows_linearise_the_scaled_step(m, r, seed):
-    """`search_rows` with `kscale` (the search's step): each row is the linearisation at
-    zero step of ``(1 + dh_s/h_s)**r (value - bound)`` (normalised) at the point after
-    the step map ``h (1 + dh/h)``, ``(d + sig x) k**-c`` at knots with kscale 1 (``k``:
-    geometric mean of their segments' ``1 + dh/h``), ``d + sig x`` at the others:
-    central differences in every interval and datum."""
-    d, h = _segments(m, seed)
-    n_seg, nj = h.size, d.shape[2]
-    ub = _UnitBasis(m, 5)
-    rng = np.random.default_rng(seed + 2)
-    n_pt = 6
-    s_i = rng.integers(0, n_seg, n_pt)
-    j_i = rng.integers(0, nj, n_pt)
-    u = rng.uniform(0.0, 1.0, n_pt)
-    kscale = np.zeros(n_seg + 1)
-    kscale[1:-1] = rng.integers(0, 2, n_seg - 1)
-    c_of = np.concatenate([np.arange(m), np.arange(m)])
-    col = np.tile(np.arange(2 * m), (n_pt, 1))
-    sig = rng.uniform(0.5, 2.0, (n_pt, 2 * m))
-    tight = np.stack([rng.uniform(0.5, 2.0, n_pt), -rng.uniform(0.5, 2.0, n_pt)])
-    inv_scl = rng.uniform(0.5, 2.0, n_pt)
-    out = _row_buffers(m, n_pt)
-    n = search_rows(ub.stack, ub.par, r, _scaled_data(d, h, m), h, s_i, u, j_i, col, sig,
-                    c_of.astype(float), c_of, tight, np.ones((2, n_pt), dtype=bool), inv_scl,
-                    kscale, 1e300, 1e300, True, -1, *out)
-    _, cols, vals, rhs = out
-    assert n == 2 * n_pt
-
-    def row_value(p_, side, dh, x):
-        k = 1.0 + dh
-        kk = np.ones(n_seg + 1)
-        kk[1:-1] = np.sqrt(k[:-1] * k[1:])
-        kk = np.where(kscale > 0, kk, 1.0)
-        dd = d.copy()
-        s = s_i[p_]
-        for c in range(2 * m):
-            dd[s + c // m, c_of[c], j_i[p_]] += sig[p_, c] * x[c]
-        dd = dd * (kk[:, None] ** -np.arange(m)[None, :])[:, :, None]
-        v = _block_values(m, dd, h * k, s_i[p_:p_ + 1], u[p_:p_ + 1], r)[0, j_i[p_]]
-        sgn = 1.0 if side == 0 else -1.0
-        return sgn * k[s] ** r * (v - tight[side, p_]) * inv_scl[p_]
-
-    eps = 1e-6
-    # the rows' magnitude (their terms can cancel to a small value)
-    scale = 1.0 + np.abs(rhs[:n]).max() + np.abs(vals[:n]).max()
-    for row in range(n):
-        side, p_ = divmod(row, n_pt)
-        zero_h, zero_x = np.zeros(n_seg), np.zeros(2 * m)
-        f0 = row_value(p_, side, zero_h, zero_x)
-        np.testing.assert_allclose(-rhs[row], f0, rtol=0, atol=1e-10 * scale)
-        grad_h = np.zeros(n_seg)
-        for w in (0, 2 * m + 2, 2 * m + 3):
-            if cols[row, w] >= 0:
-                grad_h[cols[row, w]] += vals[row, w]
-        for i in range(n_seg):
-            e = np.zeros(n_seg)
-            e[i] = eps
-            fd = (row_value(p_, side, e, zero_x) - row_value(p_, side, -e, zero_x)) / (2 * eps)
-            np.testing.assert_allclose(grad_h[i], fd, rtol=1e-5, atol=1e-6 * scale)
-        for c in range(2 * m):
-            e = np.zeros(2 * m)
-            e[c] = eps
-            fd = (row_value(p_, side, zero_h, e) - row_value(p_, side, zero_h, -e)) / (2 * eps)
-            np.testing.assert_allclose(vals[row, 1 + c], fd, rtol=1e-5, atol=1e-6 * scale)
+    return (np.empty((n_pt, 2 * m + 3)), np.empty((2 * n_pt, 2 * m + 2), dtype=np.intp),
+            np.empty((2 * n_pt, 2 * m + 2)), np.empty(2 * n_pt))
 
 
 @settings(max_examples=40, deadline=None)
@@ -302,15 +234,12 @@ def test_the_split_data_steps_stay_where_no_row_needs_them():
     assert y is not None and abs(y[2]) == pytest.approx(2.0)
 
 
-@pytest.mark.parametrize("scaled, most", [(False, 0.2), (True, 0.08)])
-def test_the_step_points_need_little_stretch(monkeypatch, scaled, most):
+def test_the_step_points_need_little_stretch(monkeypatch):
     """On the first benchmark set, the step's own points (before the restoration) need
-    at most 20 % of uniform stretch with the split data steps, 8 % when the data also
-    follow their segments' time scale (`_SCALED_STEPS`); with additive data steps and no
-    data cost (before) the largest was 42 %."""
+    at most 20 % of uniform stretch with the split data steps; with additive data steps
+    and no data cost (before) the largest was 42 %."""
     from splinetraj.robots import FRANKA_PANDA
 
-    monkeypatch.setattr(_slp, "_SCALED_STEPS", scaled)
     lim = Limits(min_position=FRANKA_PANDA.min_position, max_position=FRANKA_PANDA.max_position,
                  max_velocity=FRANKA_PANDA.max_velocity,
                  max_acceleration=FRANKA_PANDA.max_acceleration, max_jerk=FRANKA_PANDA.max_jerk)
@@ -325,7 +254,7 @@ def test_the_step_points_need_little_stretch(monkeypatch, scaled, most):
     traj = min_time_spline(_panda_sets(5, 1)[0], lim)
     assert check_limits(traj, lim).ok
     assert len(seen) >= 3
-    assert max(seen) < 1.0 + most
+    assert max(seen) < 1.2
 
 
 @pytest.mark.parametrize("order", [3, 4, 5])
@@ -362,7 +291,8 @@ def test_restored_points_stay_in_the_range(monkeypatch, rounds, fails):
     """The restoration at fixed intervals adds the positions' new extremes and re-solves:
     each restored point then stays in the range (with one round, on this benchmark set,
     one left it and its step was lost; on the first set, before the split data steps,
-    some left it by 1e-6..1e-3 of the span)."""
+    some left it by 1e-6..1e-3 of the span; with the cubic start, 2 of the first 20
+    5-point sets and 7 of the 10-point ones lose a step so)."""
     from splinetraj.robots import FRANKA_PANDA
 
     monkeypatch.setattr(_slp, "_EXCHANGE_RESTORE", rounds)
@@ -379,7 +309,7 @@ def test_restored_points_stay_in_the_range(monkeypatch, rounds, fails):
         return out
 
     monkeypatch.setattr(Search, "_lp", recording)
-    traj = min_time_spline(_panda_sets(5, 6)[5], lim)
+    traj = min_time_spline(_panda_sets(5, 17)[16], lim)
     assert check_limits(traj, lim).ok
-    assert len(seen) >= 5
+    assert len(seen) >= 4
     assert (not all(seen)) is fails

@@ -35,16 +35,17 @@ def test_the_result_is_the_checked_block_and_reproduces_from_its_knot_data() -> 
 
 
 def test_the_finish_counts_its_check_rounds() -> None:
-    """The 4th 5-point benchmark set needs a second exact check: its search point,
+    """The 1st 5-point benchmark set needs a second exact check: its search point,
     stretched by 1 + MARGIN, still exceeds a velocity..jerk limit by a little, which one
-    exact uniform stretch removes (the info said 1 round before). (Before the split data
-    steps of the search it was the 17th 10-point set.)"""
-    traj = min_time_spline(_panda_set(2026, 5, 3), FRANKA_PANDA)
+    exact uniform stretch removes (the info said 1 round before). (Before the cubic
+    start of the search it was the 4th set, before the split data steps the 17th
+    10-point set.) The 2nd needs one."""
+    traj = min_time_spline(_panda_set(2026, 5, 0), FRANKA_PANDA)
     info = traj.info
     assert info["min_time"]["finish"] == "search point"
     assert info["min_time"]["finish_stretch"] > 1.0 + MARGIN
     assert info["limits_plan"]["check_rounds"] == 2
     assert check_limits(traj, FRANKA_PANDA).ok
-    first = min_time_spline(_panda_set(2026, 5, 0), FRANKA_PANDA).info
+    first = min_time_spline(_panda_set(2026, 5, 1), FRANKA_PANDA).info
     assert first["min_time"]["finish_stretch"] == 1.0 + MARGIN
     assert first["limits_plan"]["check_rounds"] == 1

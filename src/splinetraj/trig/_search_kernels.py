@@ -109,45 +109,33 @@ def search_extremes(stack, u_s, z_s, sv_s, y, h, orders, n_newton, par, u_out, v
                         v_out[a, g, s, j] = sign * best
 
 
-
 @kernel(
     "i8(f8[:, :, ::1], f8[::1], i8, f8[:, :, ::1], f8[::1], i8[::1], f8[::1], i8[::1], "
-    "i8[:, ::1], f8[:, ::1], f8[::1], i8[::1], f8[:, ::1], b1[:, ::1], f8[::1], f8[::1], f8, "
+    "i8[:, ::1], f8[:, ::1], f8[::1], i8[::1], f8[:, ::1], b1[:, ::1], f8[::1], f8, "
     "f8, b1, i8, f8[:, ::1], i8[:, ::1], f8[:, ::1], f8[::1])"
 )
 def search_rows(stack, par, r, y, h, s_i, u, j_i, col, sig, rho, c_of, tight, finite,
-                inv_scl, kscale, trust_h, box, with_h, slack_col, work, cols, vals,
+                inv_scl, trust_h, box, with_h, slack_col, work, cols, vals,
                 rhs):  # pragma: no cover
     """The search's linearised rows of derivative `r` at points ``(s_i, u, j_i)``
     (segment, unit local time, joint), each normalised by its limit (``inv_scl``).
 
-    Without `kscale` (size 0): the plain linearisation in ``(dh/h, data)``,
-    ``gd dh/h + sum coef x_data - slack <= (tight - v)``, with ``v`` the value, ``gd``
-    its derivative in ``dh/h`` (``rho``: the data's derivative orders) and ``coef``
-    its coefficients on the scaled free data (``col``: their columns or -1, ``sig``:
-    their scale). With `kscale` (per knot, 1 or 0): the step of the search, in which
-    the data of a knot with ``kscale`` 1 follow the time scale of its two segments
-    (``(d_c + step) k**-c``, ``k`` the geometric mean of their ``1 + dh/h``; those of
-    a knot with 0 get the step only), and each limit is multiplied by its segment's
-    ``(1 + dh/h)**r`` before the linearisation: a uniform scaling of time is then
-    exact in the data, and its linearised limit ``1 + r dh/h`` is a lower bound of the
-    true ``(1 + dh/h)**r`` (measured on the benchmark sets: the step's points need
-    2-6 % of uniform stretch instead of 5-12 %, the acceleration errors up to 14 %
-    instead of up to 96 %). A row then also has the ``dh/h`` of the neighbouring
-    segments. Upper side (``tight[0]``, where ``finite[0]``) first, then the lower one
-    (signs flipped). A row whose slack exceeds what the trust region can change
-    (``trust_h`` on each interval, `box` on the data) is left out, and so is one no
-    step can change. Writes rows ``0..n-1`` of `cols` and `vals` (width 2m+4: the own
-    interval column if `with_h`, else -1; the 2m data; the slack column `slack_col`,
-    -1: none; the left and right neighbours' interval columns, -1: none) and `rhs`,
-    and returns n. `work` (P, 2m+5): scratch."""
+    The linearisation in ``(dh/h, data)``, ``gd dh/h + sum coef x_data - slack <=
+    (tight - v)``, with ``v`` the value, ``gd`` its derivative in ``dh/h`` (``rho``: the
+    data's derivative orders) and ``coef`` its coefficients on the scaled free data
+    (``col``: their columns or -1, ``sig``: their scale). Upper side (``tight[0]``,
+    where ``finite[0]``) first, then the lower one (signs flipped). A row whose slack
+    exceeds what the trust region can change (``trust_h`` on its interval, `box` on
+    the data) is left out, and so is one no step can change. Writes rows ``0..n-1`` of
+    `cols` and `vals` (width 2m+2: the own interval column if `with_h`, else -1; the 2m
+    data; the slack column `slack_col`, -1: none) and `rhs`, and returns n. `work`
+    (P, 2m+3): scratch."""
     n_pt = s_i.size
     two_m = y.shape[1]
     m = two_m // 2
     theta, half, inv_c, inv_sh = par[0], par[1], par[2], par[3]
     design = np.empty(two_m + 1)
     n_seg = h.size
-    scaled = kscale.size > 0
     h_pow = np.empty((n_seg, two_m + 1))  # h**(c - r) for the data columns, h**-r last
     for s in range(n_seg):
         for c in range(two_m):
@@ -167,12 +155,8 @@ def search_rows(stack, par, r, y, h, s_i, u, j_i, col, sig, rho, c_of, tight, fi
         s = s_i[p]
         j = j_i[p]
         hr = h_pow[s, two_m]
-        k_l = kscale[s] if scaled else 0.0
-        k_r = kscale[s + 1] if scaled else 0.0
         val = 0.0
         g_own = 0.0
-        g_left = 0.0
-        g_right = 0.0
         reach_d = 0.0
         for c in range(two_m):
             b = 0.0
@@ -180,51 +164,34 @@ def search_rows(stack, par, r, y, h, s_i, u, j_i, col, sig, rho, c_of, tight, fi
                 b += design[k] * stack[r, k, c]
             yc = y[s, c, j]
             val += b * yc
-            if scaled:
-                e = b * c_of[c] * yc
-                if c < m:
-                    g_own += e * (1.0 - 0.5 * k_l)
-                    g_left -= 0.5 * k_l * e
-                else:
-                    g_own += e * (1.0 - 0.5 * k_r)
-                    g_right -= 0.5 * k_r * e
-            else:
-                g_own += b * (rho[c] - r) * yc
+            g_own += b * (rho[c] - r) * yc
             cf = b * h_pow[s, c] * sig[p, c]
-            work[p, 5 + c] = cf
+            work[p, 3 + c] = cf
             reach_d += abs(cf)
         work[p, 0] = val * hr
         work[p, 1] = g_own * hr
         work[p, 2] = reach_d * box
-        work[p, 3] = g_left * hr if s > 0 else 0.0
-        work[p, 4] = g_right * hr if s < n_seg - 1 else 0.0
     n = 0
     for side in range(2):
         sgn = 1.0 if side == 0 else -1.0
         for p in range(n_pt):
             if not finite[side, p]:
                 continue
-            g0 = work[p, 1] - r * tight[side, p] if scaled else work[p, 1]
-            reach = ((abs(g0) + abs(work[p, 3]) + abs(work[p, 4])) * trust_h
-                     + work[p, 2]) * inv_scl[p]
+            g0 = work[p, 1]
+            reach = (abs(g0) * trust_h + work[p, 2]) * inv_scl[p]
             if not reach > 1e-12:
                 continue
             slack = sgn * (tight[side, p] - work[p, 0]) * inv_scl[p]
             if not slack <= reach:
                 continue
             inv = sgn * inv_scl[p]
-            s = s_i[p]
-            cols[n, 0] = s if with_h else -1
+            cols[n, 0] = s_i[p] if with_h else -1
             vals[n, 0] = g0 * inv
             for c in range(two_m):
                 cols[n, 1 + c] = col[p, c]
-                vals[n, 1 + c] = work[p, 5 + c] * inv
+                vals[n, 1 + c] = work[p, 3 + c] * inv
             cols[n, two_m + 1] = slack_col
             vals[n, two_m + 1] = -1.0
-            cols[n, two_m + 2] = s - 1 if with_h and work[p, 3] != 0.0 else -1
-            vals[n, two_m + 2] = work[p, 3] * inv
-            cols[n, two_m + 3] = s + 1 if with_h and work[p, 4] != 0.0 else -1
-            vals[n, two_m + 3] = work[p, 4] * inv
             rhs[n] = slack
             n += 1
     return n

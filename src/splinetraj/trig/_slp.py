@@ -8,18 +8,22 @@ trigonometric spline whose segments all have ``theta = pi / m`` (see
 The search (sequential linear programming in the intervals and the knot data, measured
 against alternatives in docs/limits.md):
 
-1. start: per interval the slowest joint's rest-to-rest time for its displacement,
-   split equally among its segments, knot velocities the harmonic mean of the adjacent
-   chord velocities (0 where a joint turns; all 0 if that leaves the joint range),
-   then one uniform time scaling to the limits (exact: derivative ``r`` scales as
-   ``k**-r``);
+1. start: the knot data of the clamped cubic spline through the via points (its
+   positions at the free knots, its velocity, acceleration and jerk at every knot),
+   drawn halfway towards the chord, and then onto it, in each interval and joint
+   whose positions leave the range; intervals first the slowest joint's rest-to-rest
+   time, then ``_START_ROUNDS`` times each interval scaled by its own factor to the
+   limits (the cubic follows the new intervals), then one uniform time scaling
+   (exact: derivative ``r`` scales as ``k**-r``). Measured on the benchmark sets: the
+   start is 1.29-1.30x the search's result (median; 1.51-1.57x with the harmonic-mean
+   knot velocities and the rest-to-rest intervals of before, 1.41-1.50x with those
+   velocities and the per-interval scaling);
 2. linearise every limit at sample points (``_SAMPLES`` per segment) and at each
    segment's current extremes in the step ``(dh/h, data step)`` and solve the LP
    "shortest total duration" inside a trust region (HiGHS dual simplex through
    ``highspy``, rows by row generation, cold:
    :class:`~splinetraj.trig._row_lp.RowGenerationLP`); each data step costs
-   ``_DATA_COST`` (split ``p - n``: a datum no row needs stays; optionally,
-   ``_SCALED_STEPS``, the data follow their segments' time scale); rows that cannot
+   ``_DATA_COST`` (split ``p - n``: a datum no row needs stays); rows that cannot
    reach their limit inside the trust region, or that no step can change, are left
    out (the rows and the extremes are compiled kernels:
    :mod:`splinetraj.trig._search_kernels`);
@@ -29,9 +33,12 @@ against alternatives in docs/limits.md):
    jerk by one uniform time scaling; it is kept if the total duration fell, else the
    fractions ``_LINE`` of the LP's step are tried (no LP) before the trust region
    shrinks;
-4. stop when ``_SMALL_STEPS`` steps in a row gain less than `tolerance` of the
-   duration, or the trust region has shrunk below ``_TRUST_MIN``, or after
-   `max_iterations`.
+4. a kept step that gains less than ``_RHO`` of what its LP promised shrinks the
+   trust region (the linearisation was poor there); one that does not is a small
+   step if it gains less than `tolerance` of the duration, or less than ``_PREDICT``
+   times that while the next gain predicted from the last two would be below it;
+   stop after ``_SMALL_STEPS`` small steps in a row, or when the trust region has
+   shrunk below ``_TRUST_MIN``, or after `max_iterations`.
 
 A via point on (within the margin of) a bound of the joint range can only be touched:
 its velocity (and jerk) stay 0 and its acceleration points inward, and the range the
@@ -82,6 +89,26 @@ _EXCHANGE = 1
 #: 1e-6..1e-3 of the span in 0 to 11 of a plan's 10-15 steps, each a step lost.
 _EXCHANGE_RESTORE = 3
 
+#: Rounds of per-interval scaling of the start (each: the clamped cubic at the current
+#: intervals, every interval scaled by its own factor to the limits).
+_START_ROUNDS = 4
+
+#: Halvings of the start's knot data (towards the chord) in an (interval, joint) pair
+#: whose positions leave the range, before its data are set to the chord's.
+_START_SHRINK = 3
+
+#: A step that gains less than this many times the tolerance also stops the search
+#: when the next gain, predicted from the last two (``gain**2 / previous gain``: linear
+#: convergence), would be below the tolerance. Measured on the benchmark sets: 4 steps
+#: and 8 LPs per plan instead of 5 and 10, durations 0.3-0.5 % longer (median).
+_PREDICT = 2.0
+
+#: Share of its LP's promised gain below which a kept step shrinks the trust region and
+#: is not taken as a sign of convergence. Measured: no benchmark set has a step below
+#: it; on docs/cli.md's two-joint example the third step gained 0.26 % of the 3.3 % its
+#: LP promised (the search stopped there at 2.954 s; 2.871 s with the rule).
+_RHO = 0.25
+
 #: Relative margin of the limits in the search (the exact finish restores them).
 MARGIN = 2e-4
 
@@ -111,18 +138,6 @@ _LINE = (0.5, 0.25)
 #: moved 100-160 of the 175 data of a 5-point plan by the full trust region, and the
 #: step's point needed 5-12 % of uniform stretch; with it 30-70 move.
 _DATA_COST = 1e-3
-
-#: Steps in which the data of interior knots follow their segments' time scale,
-#: ``(d_c + step) k**-c`` (``k``: the geometric mean of the two segments' ``1 + dh/h``),
-#: with each limit multiplied by ``(1 + dh/h)**r`` before the linearisation (exact for a
-#: uniform scaling of time; rows: :func:`~splinetraj.trig._search_kernels.search_rows`
-#: with ``kscale``). Off: measured on the benchmark sets (docs/limits.md), the step's own
-#: points need 2.8 % / 3.8 % of uniform stretch (median, 5 / 10 via points) instead of
-#: 7.7 % / 10.6 % (19 % / 27 % before the data-step cost), and the 10-point durations
-#: are 1.4 % shorter (median), but the rows have three interval columns and the LPs take
-#: longer (82 against 66 ms per 10-point plan), and the 5-point durations are 0.8 %
-#: longer; on random orders 3-6 it is better or worse than without by up to 10-15 %.
-_SCALED_STEPS = False
 
 
 @lru_cache(maxsize=8)
@@ -232,15 +247,15 @@ class Search:
         self.ub = _UnitBasis(m, 5)
         self._z_s, self._sv_s = self.ub.zs(self.u)
         self._orders_arr = np.asarray(self.orders, dtype=np.intp)
-        # every sample of every segment and joint
-        s_i, k_i, j_i = (a.ravel() for a in np.indices((n_seg, self.u.size, nj)))
-        self._samples = (s_i, self.u[k_i], j_i)
         self.lp_solves = 0
         self._ext_cache: dict[tuple[bytes, bytes], Any] = {}
         self._solver = new_solver()
         s_e, j_e = (a.ravel() for a in np.indices((n_seg, nj)))
         self._ext_points = (np.concatenate([s_e, s_e]), np.concatenate([j_e, j_e]))
         self._ext_static = self._static_terms(*self._ext_points)
+        # every sample of every segment and joint, and the columns of its rows
+        s_i, k_i, j_i = (a.ravel() for a in np.indices((n_seg, self.u.size, nj)))
+        self._samples = (s_i, self.u[k_i], j_i)
         self._sample_static = self._static_terms(s_i, j_i)
         self._bounds_cache: dict[tuple[int, int], Any] = {}
         # per order: the tightened bounds (2, J) (upper, lower; 0 where absent), where
@@ -264,15 +279,6 @@ class Search:
                 self.on_bound.append((knots, joints))
             else:
                 self.on_bound.append((np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp)))
-
-        # knots whose data follow the time scale of their segments in a step (interior
-        # knots not held at a bound of the range)
-        self.kscale = np.zeros(n_seg + 1)
-        self.kscale[1:-1] = 1.0
-        for ks, _ in self.on_bound:
-            self.kscale[ks] = 0.0
-        self._no_kscale = np.zeros(0)
-        self._k_pow = -np.arange(m, dtype=float)
 
     # ------------------------------------------------------------ evaluation
     def _y(self, h: FloatArray, d: FloatArray) -> FloatArray:
@@ -407,16 +413,15 @@ class Search:
               trust: float, data_box: float, with_h: bool, soft: bool) -> _Rows:
         """Linearised rows (normalised by their limit) at the points `pts`, columns
         ``[dh/h (S), data (J nf), slack (1)]``: each row has its segment's interval
-        column and those of its neighbours (with `with_h`: the step, whose data follow
-        their segments' time scale, :func:`~splinetraj.trig._search_kernels.search_rows`),
-        the 2m data of its segment's two knots and the slack (-1 where absent). A row
-        that cannot reach its limit inside the trust region is left out."""
+        column (with `with_h`: the step), the 2m data of its segment's two knots and the
+        slack (-1 where absent;
+        :func:`~splinetraj.trig._search_kernels.search_rows`). A row that cannot reach
+        its limit inside the trust region is left out."""
         m, n_seg, nj, nf = self.m, self.n_seg, self.nj, self.nf
         y = self._y(h, d)
         h = np.ascontiguousarray(h, dtype=np.float64)
         cols_l, vals_l, rhs_l = [], [], []
         slack_col = n_seg + nj * nf if soft else -1
-        kscale = self.kscale if (with_h and _SCALED_STEPS) else self._no_kscale
         for r, groups in pts.items():
             for s_i, u_flat, j_i in groups:
                 if s_i is self._samples[0]:
@@ -427,21 +432,21 @@ class Search:
                     col, sig = self._static_terms(s_i, j_i)
                 tight, finite, inv_scl = self._bounds_at(r, j_i)
                 n_pt = s_i.size
-                work = np.empty((n_pt, 2 * m + 5))
-                cols = np.empty((2 * n_pt, 2 * m + 4), dtype=np.intp)
-                vals = np.empty((2 * n_pt, 2 * m + 4))
+                work = np.empty((n_pt, 2 * m + 3))
+                cols = np.empty((2 * n_pt, 2 * m + 2), dtype=np.intp)
+                vals = np.empty((2 * n_pt, 2 * m + 2))
                 rhs = np.empty(2 * n_pt)
                 n = search_rows(self.ub.stack, self.ub.par, r, y, h, s_i,
                                 np.ascontiguousarray(u_flat, dtype=np.float64), j_i, col, sig,
-                                self.rho, self._c_of, tight, finite, inv_scl, kscale,
-                                trust * with_h, data_box, with_h,
-                                slack_col if r > 0 else -1, work, cols, vals, rhs)
+                                self.rho, self._c_of, tight, finite, inv_scl, trust * with_h,
+                                data_box, with_h, slack_col if r > 0 else -1, work, cols,
+                                vals, rhs)
                 if n:
                     cols_l.append(cols[:n])
                     vals_l.append(vals[:n])
                     rhs_l.append(rhs[:n])
         if not rhs_l:
-            return _Rows(np.zeros((0, 2 * m + 4), dtype=np.intp), np.zeros((0, 2 * m + 4)),
+            return _Rows(np.zeros((0, 2 * m + 2), dtype=np.intp), np.zeros((0, 2 * m + 2)),
                          np.zeros(0))
         return _Rows(np.concatenate(cols_l), np.concatenate(vals_l), np.concatenate(rhs_l))
 
@@ -473,11 +478,8 @@ class Search:
         """One step of the search (`with_h`), or a restoration of the positions at fixed
         intervals (velocity..jerk elastic): the LP at the base points, re-solved with the
         new point's violated extremes added (linearised at the base point) until there
-        are none or `_EXCHANGE` (`_EXCHANGE_RESTORE`) rounds have passed. With
-        `_SCALED_STEPS` the knot data follow their segments' time scale in a step:
-        ``(d_c + step) k**-c`` at the interior knots (``k``: the geometric mean of the two
-        segments' ``1 + dh/h``), except at via points held on a bound of the range.
-        Returns the new (h, d) or None."""
+        are none or `_EXCHANGE` (`_EXCHANGE_RESTORE`) rounds have passed. Returns the
+        new (h, d) or None."""
         n_seg, nj, nf = self.n_seg, self.nj, self.nf
         soft = not with_h
         box = _DATA_BOX * trust
@@ -511,11 +513,6 @@ class Search:
             d_new = d.copy()
             step = x[n_seg: n_seg + n_d].reshape(nj, nf)
             d_new[self.fk, self.fc, :] += (step * self.sigma[self.fc, :].T).T
-            if with_h and _SCALED_STEPS:
-                k = np.ones(n_seg + 1)
-                k[1:-1] = np.sqrt((1.0 + x[:n_seg - 1]) * (1.0 + x[1:n_seg]))
-                k = np.where(self.kscale > 0, k, 1.0)
-                d_new *= (k[:, None] ** self._k_pow[None, :])[:, :, None]
             out = (h_new, d_new)
             if round_ == rounds - 1:
                 break
@@ -528,22 +525,83 @@ class Search:
         return out
 
     # ------------------------------------------------------------------ run
-    def start(self) -> None:
-        # knot velocities: the harmonic mean of the adjacent chord velocities where a
-        # joint keeps its direction (0 where it turns); zero data if that leaves the range
+    def _cubic_data(self, h: FloatArray, keep: FloatArray) -> FloatArray:
+        """Knot data of the clamped cubic spline through the via points at intervals `h`
+        (positions at the free knots, velocity and acceleration, the mean of the jerks
+        on both sides, higher derivatives 0), drawn towards the chord by the factors
+        `keep` (n_int, J) in [0, 1] (at a via point the smaller of its two intervals'):
+        free positions ``chord + keep (cubic - chord)``, derivatives ``keep`` times the
+        cubic's (0: each segment moves monotonically between its knots, inside the
+        range). The data pinned (via positions, both ends at rest) keep their values."""
+        from scipy.interpolate import CubicSpline
+
         d = self.d.copy()
-        chord = np.diff(d[:, 0], axis=0) / self.h[:, None]
-        left, right = chord[:-1], chord[1:]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            v = np.where(left * right > 0, 2.0 * left * right / (left + right), 0.0)
-        d[1:-1, 1] = np.where(self.free[1:-1, 1, None], v, 0.0)
-        cand = self.scaled(self.h, d, self.needed(self.h, d))
-        if self.positions_ok(*cand):
-            self.h, self.d = cand
-            return
-        g = self.needed(self.h, self.d)
-        if g > 0:
-            self.h, self.d = self.scaled(self.h, self.d, g)
+        t = np.concatenate([[0.0], np.cumsum(h)])
+        cubic = CubicSpline(t[self.via], self.d[self.via, 0], bc_type="clamped")
+        eps = 1e-9 * t[-1]
+        for c in range(min(self.m, 4)):
+            vals = (cubic(t, c) if c < 3
+                    else 0.5 * (cubic(t - eps, 3) + cubic(t + eps, 3)))
+            d[self.free[:, c], c] = vals[self.free[:, c]]
+        if np.any(keep < 1.0):
+            per = self.n_seg // keep.shape[0]
+            at_knot = np.ones((self.n_seg + 1, self.nj))
+            for e in range(per + 1):
+                np.minimum(at_knot[e:e + self.n_seg:per][:keep.shape[0]], keep,
+                           out=at_knot[e:e + self.n_seg:per][:keep.shape[0]])
+            d[:, 0] = self.d[:, 0] + at_knot * (d[:, 0] - self.d[:, 0])
+            d[:, 1:] *= at_knot[:, None, :]
+        return d
+
+    def _inside_range(self, h: FloatArray, keep: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """:meth:`_cubic_data`, with `keep` halved in the (interval, joint) pairs whose
+        positions leave the range until none does (0 after `_START_SHRINK` halvings;
+        positions do not depend on a uniform time scale)."""
+        d = self._cubic_data(h, keep)
+        if 0 not in self.lims:
+            return d, keep
+        lo_ok, hi_ok = self.range_ok
+        for _ in range(keep.shape[0] * _START_SHRINK + 1):
+            _, p_max, _, p_min = self.extremes_of(h, d, 0)
+            bad = (p_max > hi_ok) | (p_min < lo_ok)
+            if not bad.any():
+                break
+            bad_pair = bad.reshape(keep.shape[0], -1, self.nj).any(axis=1)
+            keep = np.where(bad_pair, keep * 0.5, keep)
+            keep[keep < 0.5**_START_SHRINK] = 0.0
+            d = self._cubic_data(h, keep)
+        else:  # pragma: no cover - a pair with keep 0 cannot leave: all 0 then
+            keep = np.zeros_like(keep)
+            d = self._cubic_data(h, keep)
+        return d, keep
+
+    def _segment_needed(self, h: FloatArray, d: FloatArray) -> FloatArray:
+        """Per segment, the time factor that brings velocity..jerk to (1 - margin) of
+        the limits (:meth:`needed` for each segment alone)."""
+        g = np.zeros(self.n_seg)
+        for r, (_, v_max, _, v_min) in self.extremes(h, d).items():
+            if r == 0:
+                continue
+            lo, hi, _ = self.lims[r]
+            with np.errstate(invalid="ignore", divide="ignore"):
+                ratio = np.maximum(np.where(np.isfinite(hi), v_max / hi, 0.0),
+                                   np.where(np.isfinite(lo), v_min / lo, 0.0))
+            g = np.maximum(g, (ratio.max(axis=1) / (1.0 - MARGIN)) ** (1.0 / r))
+        return g
+
+    def start(self) -> None:
+        """Step 1 of the search: the clamped cubic's knot data (:meth:`_inside_range`),
+        each interval scaled by its own factor to the limits `_START_ROUNDS` times (the
+        cubic follows the new intervals), then one uniform scaling."""
+        per = self.n_seg // (self.interval[-1] + 1)
+        keep = np.ones((self.interval[-1] + 1, self.nj))
+        h = self.h
+        for _ in range(_START_ROUNDS):
+            d, keep = self._inside_range(h, keep)
+            g = self._segment_needed(h, d).reshape(-1, per).max(axis=1)
+            h = h * np.repeat(np.where(g > 0, g, 1.0), per)
+        d, keep = self._inside_range(h, keep)
+        self.h, self.d = self.scaled(h, d, self.needed(h, d))
 
     def _feasible(self, h: FloatArray, d: FloatArray) -> tuple[FloatArray, FloatArray] | None:
         """(h, d) scaled uniformly to velocity..jerk, or None if it leaves the range."""
@@ -568,6 +626,7 @@ class Search:
         iterations = accepted = 0
         start_total = float(self.h.sum())
         small = 0
+        last_gain = 0.0
         for iterations in range(1, max_iterations + 1):  # noqa: B007 (reported)
             total = float(self.h.sum())
             step = self._lp(self.h, self.d, trust, True)
@@ -581,10 +640,23 @@ class Search:
                         break
             if new is not None and float(new[0].sum()) < total:
                 gain = total - float(new[0].sum())
+                assert step is not None
                 self.h, self.d = new
                 accepted += 1
+                if gain < _RHO * (total - float(step[0].sum())):
+                    # the linearisation was poor: a small gain says nothing of convergence
+                    trust *= _TRUST_DOWN
+                    if trust < _TRUST_MIN:
+                        break
+                    continue
                 trust = min(_TRUST_MAX, _TRUST_UP * trust)
-                small = small + 1 if gain < tolerance * total else 0
+                predicted = gain * gain / last_gain if last_gain > 0 else gain
+                last_gain = gain
+                if gain < tolerance * total or (gain < _PREDICT * tolerance * total
+                                                and predicted < tolerance * total):
+                    small += 1
+                else:
+                    small = 0
                 if small >= _SMALL_STEPS:
                     break
             else:
