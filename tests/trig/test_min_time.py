@@ -313,3 +313,60 @@ def test_restored_points_stay_in_the_range(monkeypatch, rounds, fails):
     assert check_limits(traj, lim).ok
     assert len(seen) >= 4
     assert (not all(seen)) is fails
+
+
+@settings(max_examples=30, deadline=None)
+@given(n=st.integers(2, 7), extra=st.integers(0, 3), seed=st.integers(0, 2**32 - 1))
+def test_the_start_is_scipys_clamped_cubic(n, extra, seed):
+    """The start's cubic (:meth:`Search._clamped_cubic`) is scipy's ``CubicSpline`` with
+    ``bc_type='clamped'`` at every knot: positions, velocity, acceleration, and the mean
+    of the jerks on both sides of an interior via point."""
+    from scipy.interpolate import CubicSpline
+
+    rng = np.random.default_rng(seed)
+    q = rng.uniform(-1.0, 1.0, (n, 2))
+    s = Search(q, LIM, 4, extra, rng.uniform(0.2, 3.0, n - 1))
+    h = s.h * rng.uniform(0.5, 1.5, s.h.size)
+    got = s._clamped_cubic(h)
+    t = np.concatenate([[0.0], np.cumsum(h)])
+    ref = CubicSpline(t[s.via], q, bc_type="clamped")
+    scale = np.abs(q).max() + 1.0
+    for c in range(3):
+        want = ref(t, c)
+        np.testing.assert_allclose(got[c], want, rtol=0,
+                                   atol=1e-12 * scale / np.min(h) ** c)
+    # jerk: constant per interval, the mean of both sides at the interior via points
+    mid = 0.5 * (t[:-1] + t[1:])
+    per_seg = ref(mid, 3)
+    want = np.concatenate([per_seg[:1], per_seg])
+    want[-1] = per_seg[-1]
+    inner = np.flatnonzero(s.via[1:-1]) + 1
+    want[inner] = 0.5 * (per_seg[inner - 1] + per_seg[inner])
+    np.testing.assert_allclose(got[3], want, rtol=0, atol=1e-10 * scale / np.min(h) ** 3)
+
+
+@settings(max_examples=30, deadline=None)
+@given(n=st.integers(2, 8), m=st.integers(3, 6), extra=st.integers(0, 2),
+       seed=st.integers(0, 2**32 - 1))
+def test_the_start_stays_in_the_range(n, m, extra, seed):
+    """Via points anywhere in the range, some on its bounds: the start (the cubic drawn
+    towards the chord where it leaves the range) keeps every position inside the joint
+    range (the search's tightened range too, unless two successive via points of a
+    joint lie on one bound: the chord between them is on it) and needs no stretch
+    (velocity..jerk at (1 - margin) of the limits at most)."""
+    rng = np.random.default_rng(seed)
+    q = rng.uniform(LO, HI, (n, 2))
+    on = rng.random((n, 2)) < 0.2
+    q = np.where(on, np.where(rng.random((n, 2)) < 0.5, LO, HI), q)
+    if not np.any(q != q[0]):
+        return
+    lim_v = np.array([1.0, 1.5]), np.array([2.0, 3.0]), np.array([20.0, 30.0])
+    s = Search(q, LIM, m, extra, np.maximum(
+        rest_to_rest(np.diff(q, axis=0), *lim_v).max(axis=1), 1e-3))
+    s.start()
+    assert np.all(np.isfinite(s.h)) and np.all(s.h > 0)
+    _, p_max, _, p_min = s.extremes_of(s.h, s.d, 0)
+    assert np.all(p_max <= HI + 1e-12) and np.all(p_min >= LO - 1e-12)
+    on_one_bound = np.any((q[1:] == q[:-1]) & ((q[1:] == LO) | (q[1:] == HI)))
+    assert s.positions_ok(s.h, s.d) or on_one_bound
+    assert s.needed(s.h, s.d) == pytest.approx(1.0, rel=1e-9)

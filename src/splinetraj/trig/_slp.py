@@ -525,6 +525,37 @@ class Search:
         return out
 
     # ------------------------------------------------------------------ run
+    def _clamped_cubic(self, h: FloatArray) -> FloatArray:
+        """Position, velocity, acceleration and jerk (4, S+1, J) at every knot of the C2
+        cubic spline through the via points at intervals `h`, at rest at both ends (its
+        jerk, constant per interval, averaged at an interior via point)."""
+        t = np.concatenate([[0.0], np.cumsum(h)])
+        tv, q = t[self.via], self.d[self.via, 0]
+        dt = np.diff(tv)
+        slope = np.diff(q, axis=0) / dt[:, None]
+        v = np.zeros_like(q)
+        if dt.size > 1:  # the interior velocities: C2 at the via points (tridiagonal)
+            from scipy.linalg import solve_banded
+
+            band = np.zeros((3, dt.size - 1))
+            band[0, 1:] = dt[:-2]
+            band[1] = 2.0 * (dt[:-1] + dt[1:])
+            band[2, :-1] = dt[2:]
+            rhs = 3.0 * (dt[1:, None] * slope[:-1] + dt[:-1, None] * slope[1:])
+            v[1:-1] = solve_banded((1, 1), band, rhs)
+        c2 = (3.0 * slope - 2.0 * v[:-1] - v[1:]) / dt[:, None]
+        c3 = (v[:-1] + v[1:] - 2.0 * slope) / (dt * dt)[:, None]
+        per = self.n_seg // dt.size
+        i = np.minimum(np.arange(self.n_seg + 1) // per, dt.size - 1)
+        x = (t - tv[i])[:, None]
+        out = np.empty((4, self.n_seg + 1, q.shape[1]))
+        out[0] = q[i] + x * (v[i] + x * (c2[i] + x * c3[i]))
+        out[1] = v[i] + x * (2.0 * c2[i] + 3.0 * x * c3[i])
+        out[2] = 2.0 * c2[i] + 6.0 * x * c3[i]
+        out[3] = 6.0 * c3[i]
+        out[3, per:-1:per] = 3.0 * (c3[:-1] + c3[1:])
+        return out
+
     def _cubic_data(self, h: FloatArray, keep: FloatArray) -> FloatArray:
         """Knot data of the clamped cubic spline through the via points at intervals `h`
         (positions at the free knots, velocity and acceleration, the mean of the jerks
@@ -533,16 +564,10 @@ class Search:
         free positions ``chord + keep (cubic - chord)``, derivatives ``keep`` times the
         cubic's (0: each segment moves monotonically between its knots, inside the
         range). The data pinned (via positions, both ends at rest) keep their values."""
-        from scipy.interpolate import CubicSpline
-
         d = self.d.copy()
-        t = np.concatenate([[0.0], np.cumsum(h)])
-        cubic = CubicSpline(t[self.via], self.d[self.via, 0], bc_type="clamped")
-        eps = 1e-9 * t[-1]
+        cubic = self._clamped_cubic(h)
         for c in range(min(self.m, 4)):
-            vals = (cubic(t, c) if c < 3
-                    else 0.5 * (cubic(t - eps, 3) + cubic(t + eps, 3)))
-            d[self.free[:, c], c] = vals[self.free[:, c]]
+            d[self.free[:, c], c] = cubic[c][self.free[:, c]]
         if np.any(keep < 1.0):
             per = self.n_seg // keep.shape[0]
             at_knot = np.ones((self.n_seg + 1, self.nj))
