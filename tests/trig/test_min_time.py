@@ -112,7 +112,8 @@ def _block_values(m, d, h, seg, u, r):
 def test_the_compiled_rows_are_the_blocks_linearisation(m, r, seed):
     """`search_rows` at points: the value is the block's, its coefficient on every knot
     datum is the exact change of the block's value (the spline is linear in its data)
-    and its interval entry is the derivative in dh/h (central differences)."""
+    and its interval entry is the derivative in dh/h (central differences); with the
+    unit basis from a table (the search's samples) the rows are the same to rounding."""
     d, h = _segments(m, seed)
     n_seg, nj = h.size, d.shape[2]
     ub = _UnitBasis(m, 5)
@@ -126,10 +127,23 @@ def test_the_compiled_rows_are_the_blocks_linearisation(m, r, seed):
     col = np.tile(np.arange(2 * m), (n_pt, 1))
     sig = rng.uniform(0.5, 2.0, (n_pt, 2 * m))
     out = _row_buffers(m, n_pt)
-    n = search_rows(ub.stack, ub.par, r, y, h, s_i, u, j_i, col, sig, c_of.astype(float), c_of,
+    n = search_rows(ub.stack, ub.par, r, y, h, s_i, u, np.zeros((1, 2 * m)),
+                    np.zeros(0, dtype=np.intp), j_i, col, sig, c_of.astype(float), c_of,
                     np.zeros((2, n_pt)), np.ones((2, n_pt), dtype=bool), np.ones(n_pt),
                     1e300, 1e300, True, -1, *out)
     _, cols, vals, rhs = out
+    # the same rows from a table of the unit basis at the points' times
+    tabled = _row_buffers(m, n_pt)
+    n_t = search_rows(ub.stack, ub.par, r, y, h, s_i, u, ub.basis(r, u[::-1].copy()),
+                      np.arange(n_pt)[::-1].copy(), j_i, col, sig, c_of.astype(float), c_of,
+                      np.zeros((2, n_pt)), np.ones((2, n_pt), dtype=bool), np.ones(n_pt),
+                      1e300, 1e300, True, -1, *tabled)
+    assert n_t == n
+    np.testing.assert_array_equal(tabled[1][:n], cols[:n])
+    np.testing.assert_allclose(tabled[2][:n], vals[:n], rtol=1e-12,
+                               atol=1e-12 * np.abs(vals[:n]).max())
+    np.testing.assert_allclose(tabled[3][:n], rhs[:n], rtol=1e-12,
+                               atol=1e-12 * np.abs(rhs[:n]).max())
     assert n == 2 * n_pt  # nothing left out: the trust region reaches every limit
     ref = _block_values(m, d, h, s_i, u, r)[np.arange(n_pt), j_i]
     scale = np.abs(ref).max() + 1.0

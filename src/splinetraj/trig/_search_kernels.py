@@ -110,15 +110,18 @@ def search_extremes(stack, u_s, z_s, sv_s, y, h, orders, n_newton, par, u_out, v
 
 
 @kernel(
-    "i8(f8[:, :, ::1], f8[::1], i8, f8[:, :, ::1], f8[::1], i8[::1], f8[::1], i8[::1], "
-    "i8[:, ::1], f8[:, ::1], f8[::1], i8[::1], f8[:, ::1], b1[:, ::1], f8[::1], f8, "
-    "f8, b1, i8, f8[:, ::1], i8[:, ::1], f8[:, ::1], f8[::1])"
+    "i8(f8[:, :, ::1], f8[::1], i8, f8[:, :, ::1], f8[::1], i8[::1], f8[::1], f8[:, ::1], "
+    "i8[::1], i8[::1], i8[:, ::1], f8[:, ::1], f8[::1], i8[::1], f8[:, ::1], b1[:, ::1], "
+    "f8[::1], f8, f8, b1, i8, f8[:, ::1], i8[:, ::1], f8[:, ::1], f8[::1])"
 )
-def search_rows(stack, par, r, y, h, s_i, u, j_i, col, sig, rho, c_of, tight, finite,
-                inv_scl, trust_h, box, with_h, slack_col, work, cols, vals,
+def search_rows(stack, par, r, y, h, s_i, u, basis, k_b, j_i, col, sig, rho, c_of, tight,
+                finite, inv_scl, trust_h, box, with_h, slack_col, work, cols, vals,
                 rhs):  # pragma: no cover
     """The search's linearised rows of derivative `r` at points ``(s_i, u, j_i)``
     (segment, unit local time, joint), each normalised by its limit (``inv_scl``).
+    With `k_b` (size P; else size 0), the unit basis of derivative `r` at point ``p``
+    is row ``k_b[p]`` of `basis` (its values at a few fixed unit times, the samples),
+    not computed from ``u[p]``.
 
     The linearisation in ``(dh/h, data)``, ``gd dh/h + sum coef x_data - slack <=
     (tight - v)``, with ``v`` the value, ``gd`` its derivative in ``dh/h`` (``rho``: the
@@ -141,17 +144,28 @@ def search_rows(stack, par, r, y, h, s_i, u, j_i, col, sig, rho, c_of, tight, fi
         for c in range(two_m):
             h_pow[s, c] = h[s] ** (c_of[c] - r)
         h_pow[s, two_m] = h[s] ** -r
+    tabled = k_b.size > 0
+    bvec = np.empty(two_m)
     for p in range(n_pt):
-        w = 0.5 * (theta * u[p] - half)
-        sh = math.sin(w)
-        z = sh * sh * inv_c
-        sv = (2.0 * inv_sh) * sh * math.cos(w)
-        design[0] = 1.0
-        design[m + 1] = sv
-        for k in range(1, m + 1):
-            design[k] = design[k - 1] * z
-            if k < m:
-                design[m + 1 + k] = design[m + k] * z
+        if tabled:
+            for c in range(two_m):
+                bvec[c] = basis[k_b[p], c]
+        else:
+            w = 0.5 * (theta * u[p] - half)
+            sh = math.sin(w)
+            z = sh * sh * inv_c
+            sv = (2.0 * inv_sh) * sh * math.cos(w)
+            design[0] = 1.0
+            design[m + 1] = sv
+            for k in range(1, m + 1):
+                design[k] = design[k - 1] * z
+                if k < m:
+                    design[m + 1 + k] = design[m + k] * z
+            for c in range(two_m):
+                b = 0.0
+                for k in range(two_m + 1):
+                    b += design[k] * stack[r, k, c]
+                bvec[c] = b
         s = s_i[p]
         j = j_i[p]
         hr = h_pow[s, two_m]
@@ -159,9 +173,7 @@ def search_rows(stack, par, r, y, h, s_i, u, j_i, col, sig, rho, c_of, tight, fi
         g_own = 0.0
         reach_d = 0.0
         for c in range(two_m):
-            b = 0.0
-            for k in range(two_m + 1):
-                b += design[k] * stack[r, k, c]
+            b = bvec[c]
             yc = y[s, c, j]
             val += b * yc
             g_own += b * (rho[c] - r) * yc

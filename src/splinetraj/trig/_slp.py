@@ -63,6 +63,7 @@ from numpy.typing import NDArray
 from ..limits.spec import QUANTITIES, Limits
 from ._row_lp import RowGenerationLP, _Rows, new_solver
 from ._search_kernels import search_extremes, search_rows
+from ._start import StartMixin
 from .limited import per_segment_block
 
 __all__ = ["Search", "MARGIN", "rest_to_rest"]
@@ -88,14 +89,6 @@ _EXCHANGE = 1
 #: one round, on 6 of the benchmark sets, the restored point left the range by
 #: 1e-6..1e-3 of the span in 0 to 11 of a plan's 10-15 steps, each a step lost.
 _EXCHANGE_RESTORE = 3
-
-#: Rounds of per-interval scaling of the start (each: the clamped cubic at the current
-#: intervals, every interval scaled by its own factor to the limits).
-_START_ROUNDS = 4
-
-#: Halvings of the start's knot data (towards the chord) in an (interval, joint) pair
-#: whose positions leave the range, before its data are set to the chord's.
-_START_SHRINK = 3
 
 #: A step that gains less than this many times the tolerance also stops the search
 #: when the next gain, predicted from the last two (``gain**2 / previous gain``: linear
@@ -167,6 +160,23 @@ class _UnitBasis:
         self.half, self.inv_c, self.inv_sh = (float(par[k, 0]) for k in range(3))
         self.par = np.array([self.theta, self.half, self.inv_c, self.inv_sh])
 
+    def basis(self, r: int, u: FloatArray) -> FloatArray:
+        """``U^(r)(u)`` (len(u), 2m) at unit times `u`, summed in the compiled rows' order
+        (:func:`~splinetraj.trig._search_kernels.search_rows` takes it as a table)."""
+        z, sv = self.zs(u)
+        m = self.m
+        design = np.empty((u.size, 2 * m + 1))
+        design[:, 0] = 1.0
+        design[:, m + 1] = sv
+        for k in range(1, m + 1):
+            design[:, k] = design[:, k - 1] * z
+            if k < m:
+                design[:, m + 1 + k] = design[:, m + k] * z
+        out = np.zeros((u.size, 2 * m))
+        for k in range(2 * m + 1):
+            out += design[:, k, None] * self.stack[r, k][None, :]
+        return out
+
     def zs(self, u: FloatArray) -> tuple[FloatArray, FloatArray]:
         """``z`` and ``S`` at unit times `u`."""
         w = 0.5 * (self.theta * u - self.half)
@@ -187,7 +197,7 @@ def rest_to_rest(dq: FloatArray, v: FloatArray, a: FloatArray, j: FloatArray) ->
     return np.nan_to_num(np.maximum(t_va, t_j), nan=0.0)
 
 
-class Search:
+class Search(StartMixin):
     """State and steps of the sequential LP (module docstring, steps 1-4)."""
 
     def __init__(self, q: FloatArray, lim: Limits, m: int, extra: int, h_via: FloatArray):
@@ -257,6 +267,10 @@ class Search:
         s_i, k_i, j_i = (a.ravel() for a in np.indices((n_seg, self.u.size, nj)))
         self._samples = (s_i, self.u[k_i], j_i)
         self._sample_static = self._static_terms(s_i, j_i)
+        self._sample_k = np.ascontiguousarray(k_i, dtype=np.intp)
+        self._sample_basis = {r: self.ub.basis(r, self.u) for r in self.orders}
+        self._no_k = np.zeros(0, dtype=np.intp)
+        self._no_basis = np.zeros((1, 2 * m))
         self._bounds_cache: dict[tuple[int, int], Any] = {}
         # per order: the tightened bounds (2, J) (upper, lower; 0 where absent), where
         # they exist, and 1 / the scale of the rows
@@ -309,10 +323,10 @@ class Search:
         self._ext_cache[key] = out
         return out
 
-    def needed(self, h: FloatArray, d: FloatArray) -> float:
-        """Uniform time factor that brings velocity..jerk to (1 - margin) of the limits
-        (at the refined extremes)."""
-        g = 0.0
+    def _segment_needed(self, h: FloatArray, d: FloatArray) -> FloatArray:
+        """Per segment, the time factor that brings velocity..jerk to (1 - margin) of
+        the limits (:meth:`needed` for each segment alone)."""
+        g = np.zeros(self.n_seg)
         for r, (_, v_max, _, v_min) in self.extremes(h, d).items():
             if r == 0:
                 continue
@@ -320,8 +334,13 @@ class Search:
             with np.errstate(invalid="ignore", divide="ignore"):
                 ratio = np.maximum(np.where(np.isfinite(hi), v_max / hi, 0.0),
                                    np.where(np.isfinite(lo), v_min / lo, 0.0))
-            g = max(g, (float(ratio.max()) / (1.0 - MARGIN)) ** (1.0 / r))
+            g = np.maximum(g, (ratio.max(axis=1) / (1.0 - MARGIN)) ** (1.0 / r))
         return g
+
+    def needed(self, h: FloatArray, d: FloatArray) -> float:
+        """Uniform time factor that brings velocity..jerk to (1 - margin) of the limits
+        (at the refined extremes)."""
+        return float(self._segment_needed(h, d).max())
 
     def _range_ok(self) -> tuple[FloatArray, FloatArray]:
         """Per (segment, joint) the range the search keeps positions in: the joint range
@@ -424,8 +443,10 @@ class Search:
         slack_col = n_seg + nj * nf if soft else -1
         for r, groups in pts.items():
             for s_i, u_flat, j_i in groups:
+                basis, k_b = self._no_basis, self._no_k
                 if s_i is self._samples[0]:
                     col, sig = self._sample_static
+                    basis, k_b = self._sample_basis[r], self._sample_k
                 elif s_i is self._ext_points[0]:
                     col, sig = self._ext_static
                 else:
@@ -437,7 +458,8 @@ class Search:
                 vals = np.empty((2 * n_pt, 2 * m + 2))
                 rhs = np.empty(2 * n_pt)
                 n = search_rows(self.ub.stack, self.ub.par, r, y, h, s_i,
-                                np.ascontiguousarray(u_flat, dtype=np.float64), j_i, col, sig,
+                                np.ascontiguousarray(u_flat, dtype=np.float64), basis, k_b,
+                                j_i, col, sig,
                                 self.rho, self._c_of, tight, finite, inv_scl, trust * with_h,
                                 data_box, with_h, slack_col if r > 0 else -1, work, cols,
                                 vals, rhs)
@@ -525,109 +547,6 @@ class Search:
         return out
 
     # ------------------------------------------------------------------ run
-    def _clamped_cubic(self, h: FloatArray) -> FloatArray:
-        """Position, velocity, acceleration and jerk (4, S+1, J) at every knot of the C2
-        cubic spline through the via points at intervals `h`, at rest at both ends (its
-        jerk, constant per interval, averaged at an interior via point)."""
-        t = np.concatenate([[0.0], np.cumsum(h)])
-        tv, q = t[self.via], self.d[self.via, 0]
-        dt = np.diff(tv)
-        slope = np.diff(q, axis=0) / dt[:, None]
-        v = np.zeros_like(q)
-        if dt.size > 1:  # the interior velocities: C2 at the via points (tridiagonal)
-            from scipy.linalg import solve_banded
-
-            band = np.zeros((3, dt.size - 1))
-            band[0, 1:] = dt[:-2]
-            band[1] = 2.0 * (dt[:-1] + dt[1:])
-            band[2, :-1] = dt[2:]
-            rhs = 3.0 * (dt[1:, None] * slope[:-1] + dt[:-1, None] * slope[1:])
-            v[1:-1] = solve_banded((1, 1), band, rhs)
-        c2 = (3.0 * slope - 2.0 * v[:-1] - v[1:]) / dt[:, None]
-        c3 = (v[:-1] + v[1:] - 2.0 * slope) / (dt * dt)[:, None]
-        per = self.n_seg // dt.size
-        i = np.minimum(np.arange(self.n_seg + 1) // per, dt.size - 1)
-        x = (t - tv[i])[:, None]
-        out = np.empty((4, self.n_seg + 1, q.shape[1]))
-        out[0] = q[i] + x * (v[i] + x * (c2[i] + x * c3[i]))
-        out[1] = v[i] + x * (2.0 * c2[i] + 3.0 * x * c3[i])
-        out[2] = 2.0 * c2[i] + 6.0 * x * c3[i]
-        out[3] = 6.0 * c3[i]
-        out[3, per:-1:per] = 3.0 * (c3[:-1] + c3[1:])
-        return out
-
-    def _cubic_data(self, h: FloatArray, keep: FloatArray) -> FloatArray:
-        """Knot data of the clamped cubic spline through the via points at intervals `h`
-        (positions at the free knots, velocity and acceleration, the mean of the jerks
-        on both sides, higher derivatives 0), drawn towards the chord by the factors
-        `keep` (n_int, J) in [0, 1] (at a via point the smaller of its two intervals'):
-        free positions ``chord + keep (cubic - chord)``, derivatives ``keep`` times the
-        cubic's (0: each segment moves monotonically between its knots, inside the
-        range). The data pinned (via positions, both ends at rest) keep their values."""
-        d = self.d.copy()
-        cubic = self._clamped_cubic(h)
-        for c in range(min(self.m, 4)):
-            d[self.free[:, c], c] = cubic[c][self.free[:, c]]
-        if np.any(keep < 1.0):
-            per = self.n_seg // keep.shape[0]
-            at_knot = np.ones((self.n_seg + 1, self.nj))
-            for e in range(per + 1):
-                np.minimum(at_knot[e:e + self.n_seg:per][:keep.shape[0]], keep,
-                           out=at_knot[e:e + self.n_seg:per][:keep.shape[0]])
-            d[:, 0] = self.d[:, 0] + at_knot * (d[:, 0] - self.d[:, 0])
-            d[:, 1:] *= at_knot[:, None, :]
-        return d
-
-    def _inside_range(self, h: FloatArray, keep: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """:meth:`_cubic_data`, with `keep` halved in the (interval, joint) pairs whose
-        positions leave the range until none does (0 after `_START_SHRINK` halvings;
-        positions do not depend on a uniform time scale)."""
-        d = self._cubic_data(h, keep)
-        if 0 not in self.lims:
-            return d, keep
-        lo_ok, hi_ok = self.range_ok
-        for _ in range(keep.shape[0] * _START_SHRINK + 1):
-            _, p_max, _, p_min = self.extremes_of(h, d, 0)
-            bad = (p_max > hi_ok) | (p_min < lo_ok)
-            if not bad.any():
-                break
-            bad_pair = bad.reshape(keep.shape[0], -1, self.nj).any(axis=1)
-            keep = np.where(bad_pair, keep * 0.5, keep)
-            keep[keep < 0.5**_START_SHRINK] = 0.0
-            d = self._cubic_data(h, keep)
-        else:  # pragma: no cover - a pair with keep 0 cannot leave: all 0 then
-            keep = np.zeros_like(keep)
-            d = self._cubic_data(h, keep)
-        return d, keep
-
-    def _segment_needed(self, h: FloatArray, d: FloatArray) -> FloatArray:
-        """Per segment, the time factor that brings velocity..jerk to (1 - margin) of
-        the limits (:meth:`needed` for each segment alone)."""
-        g = np.zeros(self.n_seg)
-        for r, (_, v_max, _, v_min) in self.extremes(h, d).items():
-            if r == 0:
-                continue
-            lo, hi, _ = self.lims[r]
-            with np.errstate(invalid="ignore", divide="ignore"):
-                ratio = np.maximum(np.where(np.isfinite(hi), v_max / hi, 0.0),
-                                   np.where(np.isfinite(lo), v_min / lo, 0.0))
-            g = np.maximum(g, (ratio.max(axis=1) / (1.0 - MARGIN)) ** (1.0 / r))
-        return g
-
-    def start(self) -> None:
-        """Step 1 of the search: the clamped cubic's knot data (:meth:`_inside_range`),
-        each interval scaled by its own factor to the limits `_START_ROUNDS` times (the
-        cubic follows the new intervals), then one uniform scaling."""
-        per = self.n_seg // (self.interval[-1] + 1)
-        keep = np.ones((self.interval[-1] + 1, self.nj))
-        h = self.h
-        for _ in range(_START_ROUNDS):
-            d, keep = self._inside_range(h, keep)
-            g = self._segment_needed(h, d).reshape(-1, per).max(axis=1)
-            h = h * np.repeat(np.where(g > 0, g, 1.0), per)
-        d, keep = self._inside_range(h, keep)
-        self.h, self.d = self.scaled(h, d, self.needed(h, d))
-
     def _feasible(self, h: FloatArray, d: FloatArray) -> tuple[FloatArray, FloatArray] | None:
         """(h, d) scaled uniformly to velocity..jerk, or None if it leaves the range."""
         if not self.positions_ok(h, d):

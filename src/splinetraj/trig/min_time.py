@@ -104,8 +104,9 @@ def min_time_spline(
         chosen by the search, ``via_mask`` is False there. Default 1 (measured in
         docs/limits.md: 5-15 % shorter than none on the benchmark sets).
     times : (n_knots,) array_like, optional
-        Initial knot times (a starting timing for the search; the result starts at
-        ``times[0]``). Default: per interval the slowest joint's rest-to-rest time.
+        Initial knot times (a starting timing for the search, whose start scales each
+        interval to the limits; the result starts at ``times[0]``). Default: per
+        interval the slowest joint's rest-to-rest time.
     tolerance : float
         Stop when a step shortens the motion by less than this fraction. In (0, 0.1).
         Default 1e-2 (on the benchmark sets, docs/limits.md: 5e-3 gives motions 0.1-0.5 %
