@@ -44,11 +44,16 @@ A via point on (within the margin of) a bound of the joint range can only be tou
 its velocity (and jerk) stay 0 and its acceleration points inward, and the range the
 search keeps positions in is widened there by the knot's own rounding.
 
-Measured (``python benchmarks/bench_limits.py --only-min-time``, its breakdown line;
-docs/limits.md): 6 steps and 12 LPs per plan (8 and 18-20 before the split data
-steps); the LPs (HiGHS and the building and checking of their rows) take 55-66 % of
-the time, the assembly of the rows 16-18 %, the extremes 7-8 %, the exact finish's
-``check_limits`` 3-4 %, the start and bookkeeping the rest.
+Measured (``python benchmarks/bench_limits.py --only-min-time``, its breakdown line, at
+23:05 UTC on a shared machine, load 4-5): 4 steps and 8 LPs per plan (6 and 12 with the
+rest-to-rest start and without the predicted stop, 8 and 18-20 before the split data
+steps); planning 21.6-22.4 ms against TOPP-RA's 24.9-25.1 ms at 5 via points, 40.6-42.1
+against 50.5-50.6 ms at 10 (main before these changes, in the run just after: 29.3
+against 25.6 and 66.6 against 51.0 ms); durations / TOPP-RA's median 1.023 and 0.990,
+p90 1.064 and 1.023 (before 1.025 / 1.052 and 0.999 / 1.025). The LPs (HiGHS and the
+building and checking of their rows) take 50-62 % of the time, the assembly of the rows
+9-10 %, the extremes 11 %, the exact finish's ``check_limits`` 4-5 %, the start and
+bookkeeping the rest (14-24 %).
 """
 
 from __future__ import annotations
@@ -92,8 +97,10 @@ _EXCHANGE_RESTORE = 3
 
 #: A step that gains less than this many times the tolerance also stops the search
 #: when the next gain, predicted from the last two (``gain**2 / previous gain``: linear
-#: convergence), would be below the tolerance. Measured on the benchmark sets: 4 steps
-#: and 8 LPs per plan instead of 5 and 10, durations 0.3-0.5 % longer (median).
+#: convergence), would be below the tolerance. Measured on the benchmark sets (with the
+#: cubic start): 4 steps and 8 LPs per plan instead of 5 and 10, durations 0.1-0.5 %
+#: longer (median; p90 1.064 instead of 1.044 of TOPP-RA's at 5 via points, 1.023
+#: instead of 1.016 at 10), as with a tolerance of 2e-2.
 _PREDICT = 2.0
 
 #: Share of its LP's promised gain below which a kept step shrinks the trust region and

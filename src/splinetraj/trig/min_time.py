@@ -108,9 +108,11 @@ def min_time_spline(
         interval to the limits; the result starts at ``times[0]``). Default: per
         interval the slowest joint's rest-to-rest time.
     tolerance : float
-        Stop when a step shortens the motion by less than this fraction. In (0, 0.1).
-        Default 1e-2 (on the benchmark sets, docs/limits.md: 5e-3 gives motions 0.1-0.5 %
-        shorter (median) with 2 LPs more per plan, 1.5e-2 0.3-1 % longer with 2 fewer).
+        Stop when a step shortens the motion by less than this fraction, or by less
+        than twice it while the next step's gain, predicted from the last two, would be
+        less (:mod:`splinetraj.trig._slp`). In (0, 0.1). Default 1e-2 (on the benchmark
+        sets: 5e-3 gives motions 0.2-0.8 % shorter (median) with 2 LPs more per plan,
+        1.5e-2 the same at 5 via points and 0.9 % longer at 10 with 1-2 fewer).
     max_iterations : int
         Largest number of LP steps of the search (>= 1).
     unit, joint_names : optional
