@@ -783,10 +783,20 @@ def _random_trig_problem(seed: int, fewest_knots: int) -> tuple[Any, Any, Limits
 @settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.integers(0, 2**32 - 1), st.sampled_from([3, 4]),
        st.sampled_from(["uniform", "per_interval"]))
+@example(319225, 3, "per_interval")  # per_interval refuses: its violations are coupled
 def test_trig_scaled_meets_every_limit_at_1khz_property(seed: int, order: int,
                                                         method: str) -> None:
     t, q, lim = _random_trig_problem(seed, fewest_knots=2)
-    out = scale_to_limits(trig.trig_spline(t, q, order=order), lim, method=method)
+    traj = trig.trig_spline(t, q, order=order)
+    try:
+        out = scale_to_limits(traj, lim, method=method)
+    except InfeasibleLimitsError as exc:
+        # as in test_scaled_trajectories_meet_every_limit_at_1khz: per_interval stretches
+        # only intervals that violate; hypothesis found seed 319225 (order 3, 4 intervals),
+        # where stretching them leaves a violation the re-planned knot derivatives carry
+        assert method == "per_interval" and "try method='uniform'" in str(exc)
+        assert check_limits(scale_to_limits(traj, lim, method="uniform"), lim).ok
+        return
     assert check_limits(out, lim).ok
     ok, worst = sampled_ok(out, lim)
     assert ok, worst

@@ -57,8 +57,10 @@ def _scale_per_interval(
         why = f"; the producer refused timings: {problem.refused[-1]}" if problem.refused else ""
         raise InfeasibleLimitsError(
             f"per-interval scaling found no timing within the limits after {search.iterations} "
-            f"re-plans (largest needed factor {float(seg_f.max()):.4g}); the producer's "
-            f"fixed boundary values may exceed a limit; try method='uniform'{why}"
+            f"re-plans (largest needed factor {float(seg_f.max()):.4g}): it stretches only "
+            f"intervals that violate, and re-planning can tie a violation to intervals that "
+            f"do not, or the producer's fixed boundary values exceed a limit; try "
+            f"method='uniform'{why}"
         )
     _, h_best, result = finish.best
     info = {
