@@ -241,7 +241,8 @@ class Pieces:
 
 def splice(
     pieces: Pieces, block: SegmentBlock, breaks: FloatArray, times: list[float], start: int,
-    start_via: bool, end: int, shift: float, cache: list[Any] | None = None,
+    start_via: bool, end: int, shift: float, cache: list[Any] | None = None, k_head: int = -1,
+    cell: int = -1,
 ) -> tuple[Pieces | None, Flat | None]:
     """The pieces of global segments ``0..start-1`` (the last one cut at ``times[0]``
     when that is not a breakpoint), the segments of `block` over `times` (read-only
@@ -249,11 +250,60 @@ def splice(
     segments from breakpoint `end` on, shifted by `shift`. Returns the new pieces, or
     (beyond `MAX_PIECES`) the flattened table.
 
-    `cache`: a one-item list the caller keeps for this place of `pieces` alone (the
-    same `start`, `start_via`, `end` and number of new segments; e.g. an online
-    replanner's per via point), in which a splice without `shift` keeps what does not
-    depend on the window (the pieces around it, their prefix tables), so that the next
-    splice there only puts the new window between them."""
+    `k_head` >= 0 (an online replacement): the window keeps the number of via points,
+    `k_head` of them before breakpoint `start`; without shift, pieces of one part are
+    then spliced from these integers and the times alone, reading nothing of the
+    source but its part (and no cache), so that what a request touches does not grow
+    with the trajectory. Else `cache` (``cache[cell]`` if `cell` >= 0, read only when
+    needed): a one-item list the caller keeps for this place
+    of `pieces` alone (the same `start`, `start_via`, `end` and number of new
+    segments; e.g. an online replanner's per via point), in which a splice without
+    `shift` keeps what does not depend on the window (the pieces around it, their
+    prefix tables), so that the next splice there only puts the new window between
+    them."""
+    parts = pieces.parts
+    if k_head >= 0 and not shift and len(parts) == 1 and not parts[0][3]:
+        n_new = len(times) - 1
+        window: Flat = object.__new__(_ONLINE_CLASSES[start_via][n_new])
+        window.breaks = breaks
+        window.blocks = (block,)
+        window._bl = times
+        src, lo, hi, sh = parts[0]
+        k_window = k_head + start_via + n_new - 1  # via points before the window's end
+        made = object.__new__(Pieces)
+        if lo + end < hi:  # a tail: it starts at the window's end, the same time
+            after = (src, lo + end, hi, sh)
+            if start:
+                made.parts = ((src, lo, lo + start, sh), (window, 0, n_new, 0.0), after)
+                made.starts = [pieces.t0, times[0], times[-1]]
+                made.seg_off = [0, start, start + n_new]
+                made.knot_off = [0, k_head, k_window]
+            else:
+                made.parts = ((window, 0, n_new, 0.0), after)
+                made.starts = [times[0], times[-1]]
+                made.seg_off = [0, n_new]
+                made.knot_off = [0, k_window]
+            made.n_seg = pieces.n_seg + start + n_new - end
+            made.n_knots = pieces.n_knots
+            made.tn = pieces.tn
+        else:
+            if start:
+                made.parts = ((src, lo, lo + start, sh), (window, 0, n_new, 0.0))
+                made.starts = [pieces.t0, times[0]]
+                made.seg_off = [0, start]
+                made.knot_off = [0, k_head]
+            else:
+                made.parts = ((window, 0, n_new, 0.0),)
+                made.starts = [times[0]]
+                made.seg_off = [0]
+                made.knot_off = [0]
+            made.n_seg = start + n_new
+            made.n_knots = k_window + 1
+            made.tn = times[-1]
+        made.t0 = made.starts[0]
+        return made, None
+    if cell >= 0 and cache is not None:
+        cache = cache[cell]
     if cache is not None and not shift:
         around = cache[0]
         if around is not None:
@@ -268,7 +318,6 @@ def splice(
     window.breaks = breaks
     window.blocks = (block,)
     window._bl = times
-    parts = pieces.parts
     if len(parts) == 1:  # a flat table: its head, the window, its tail; tables in O(1)
         src, lo, hi, sh = parts[0]
         cum = src.cum
@@ -585,3 +634,9 @@ def _make_single(n_seg: int) -> tuple[IntArray, IntArray, NDArray[np.bool_]]:
 
 
 _single_tables = lru_cache(maxsize=32)(_make_single)
+
+
+#: The window classes of online replacements (one or two segments), by via flag.
+_ONLINE_CLASSES: list[list[type[_WindowFlat]]] = [
+    [_WindowFlat, *(_window_class(n, via) for n in (1, 2))] for via in (False, True)
+]

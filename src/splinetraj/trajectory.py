@@ -668,26 +668,24 @@ class Trajectory(TrajectoryOutputs):
 
     def _splice_window(
         self, block: SegmentBlock, breaks: FloatArray, times: list[float], start: int,
-        start_via: bool, end: int, shift: float, method: str, info: dict[str, Any],
-        cache: list[Any] | None = None,
+        start_via: bool, end: int, shift: float, method: str, info: Mapping[str, Any],
+        cells: list[Any] | None = None, cell: int = -1, k_head: int = -1,
     ) -> Trajectory:
         """`splice` with the window located (the online replanner's path, which found it
         once per via point): old segments ``0..start-1`` (the last cut at ``times[0]``
         unless that is breakpoint `start`, whose via flag is `start_via`), the block over
         `times` (also the read-only array `breaks`, kept), the old segments from `end`
         on, `shift` s later. Unchecked; `info` is kept, not copied (its values must be
-        immutable); unit and joint names are this one's; `cache`: `_pieces.splice`'s."""
-        around = cache[0] if cache is not None and not shift else None
-        if around is not None:  # what the pieces around the window are here: kept
-            new, flat = around.around(block, breaks, times), None
-        else:
-            new, flat = splice_pieces(self._pieces(), block, breaks, times, start, start_via,
-                                      end, shift, cache)
+        immutable; a dict is wrapped read-only, another mapping must be read-only); unit
+        and joint names are this one's; ``cells[cell]`` and `k_head`: `_pieces.splice`'s
+        cache and via-point count."""
+        new, flat = splice_pieces(self._pieces_ or self._pieces(), block, breaks, times, start,
+                                  start_via, end, shift, cells, k_head, cell)
         obj = object.__new__(Trajectory)
         obj._flat_ = flat
         obj._pieces_ = new
         obj._method = method
-        obj._info = MappingProxyType(info)
+        obj._info = MappingProxyType(info) if info.__class__ is dict else info
         obj._scalar_joint = self._scalar_joint
         obj._n_joints = self._n_joints
         obj._unit = self._unit

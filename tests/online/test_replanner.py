@@ -487,3 +487,62 @@ def test_threaded_stream_with_limits() -> None:
 
 def test_limit_rtol_is_inside_check_limits_default() -> None:
     assert LIMIT_RTOL < 1e-12
+
+
+# ----------------------------------------------------------------- the O(1) splice
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(n_knots=st.integers(2, 12), seed=st.integers(0, 2**31 - 1),
+       where=st.floats(-0.3, 0.95), method=st.sampled_from(METHODS))
+def test_flat_splice_equals_general_splice(n_knots: int, seed: int, where: float,
+                                           method: str) -> None:
+    """A replacement on a flat trajectory builds its pieces from the window's counts
+    alone (`_pieces.splice` with `k_head`); they answer every query as the general
+    splice of the same block over the same times (``Trajectory.splice``) does: number
+    of segments and knots, every breakpoint's time and via flag, every via point's
+    breakpoint, the state on either side of every breakpoint."""
+    traj = long_cubic(n_knots, nj=2, seed=seed % 1000)
+    rng = np.random.default_rng(seed)
+    k = int(rng.integers(1, n_knots))
+    t = traj.knot_times
+    now = t[k - 1] + where * (t[k] - t[k - 1])
+    new = Replanner(traj, method=method).replace(k, rng.normal(size=2), now=float(now))
+    t0, t1 = new.info["window"]
+    start = next(i for i in range(new.n_segments) if new.breakpoint_time(i) == t0)
+    block = new.segment(start)[0]
+    times = [new.breakpoint_time(i) for i in range(start, start + block.n_segments + 1)]
+    assert times[-1] == t1
+    ref = traj.splice(block, times)
+    assert (new.n_segments, new.n_knots, new.t_start, new.t_end) == (
+        ref.n_segments, ref.n_knots, ref.t_start, ref.t_end)
+    for j in range(new.n_knots):
+        assert new.knot_breakpoint(j) == ref.knot_breakpoint(j)
+    for i in range(new.n_segments + 1):
+        assert new.breakpoint_time(i) == ref.breakpoint_time(i)
+        for side in ("left", "right"):
+            if (side, i) in (("left", 0), ("right", new.n_segments)):
+                continue
+            assert np.array_equal(new.knot_state(i, side), ref.knot_state(i, side))
+    assert np.array_equal(new.via_mask, ref.via_mask)
+    assert np.array_equal(new.breakpoints, ref.breakpoints)
+
+
+def test_info_is_a_read_only_mapping() -> None:
+    """A result's ``info`` (`online._info.ReplaceInfo`) is an ordinary read-only
+    mapping: its keys in order, equal to the dict of its items, JSON-able, no item
+    assignment, unknown keys raise KeyError."""
+    traj = long_cubic(6, nj=3)
+    new = Replanner(traj).replace(2, np.zeros(3), now=0.5)
+    info = new.info
+    assert list(info) == ["producer", "base_method", "replaced_index", "replace_method",
+                          "order", "equalize", "window", "knot_time", "original_knot_time",
+                          "knot_derivatives", "added_time", "window_stretch"]
+    as_dict = dict(info)
+    assert info == as_dict and len(info) == 12 and "window" in info and "x" not in info
+    assert info["replaced_index"] == 2 and info.get("x", 5) == 5
+    assert repr(info) == repr(as_dict)
+    with pytest.raises(KeyError):
+        info["x"]
+    with pytest.raises(TypeError):
+        info["window"] = (0.0, 1.0)  # type: ignore[index]
+    assert not info["knot_derivatives"].flags.writeable
+    assert new.to_dict()["info"]["replaced_index"] == 2

@@ -36,16 +36,18 @@ class Knot:
     and, on the first request from before the window, a copy with the state at
     ``t_{i-1}`` (`before`)."""
 
-    __slots__ = ("a", "b", "c", "t_prev", "t_knot", "t_end", "inner", "segs", "poly",
-                 "final", "before", "inside", "left_inside", "splices")
+    __slots__ = ("a", "b", "c", "t_prev", "t_knot", "t_end", "inner", "segs", "final",
+                 "before", "inside", "left_inside", "splices")
 
     def __init__(self, traj: Trajectory, k: int, m: int) -> None:
         (self.final, self.a, self.b, self.c, self.t_prev, self.t_knot, self.t_end,
-         self.inner, self.segs, end) = traj._knot_window(k, m)
-        # polynomial segments' coefficients: the window kernel evaluates them itself
-        self.poly = tuple(
-            _c_contiguous_readonly(blk.coefficients) if isinstance(blk, PolynomialBlock) else None
-            for blk, _, _ in self.segs
+         self.inner, segs, end) = traj._knot_window(k, m)
+        # ``(block, row, start, coefficients)`` of the old segments before the knot; the
+        # coefficients of a polynomial one, which the window kernel evaluates itself
+        self.segs = tuple(
+            (blk, row, t, _c_contiguous_readonly(blk.coefficients)
+             if isinstance(blk, PolynomialBlock) else None)
+            for blk, row, t in segs
         )
         self.inside = inside = np.zeros((3 * m, traj.n_joints))
         if self.final:  # by default the end conditions are kept
@@ -65,7 +67,7 @@ class Knot:
             block, row, start = traj.segment(self.a - 1)
             block.state(row, self.t_prev - start, m - 1, data[:m])
         else:
-            block, row, _ = self.segs[0]
+            block, row, _, _ = self.segs[0]
             block.state(row, 0.0, m - 1, data[:m])
         self.before = data
         return data
@@ -94,7 +96,7 @@ class Lineage:
 
     __slots__ = ("knots", "k", "delta", "tail", "parent", "depth")
 
-    def __init__(self, knots: dict[int, Knot], k: int, old_end: int, new_end: int,
+    def __init__(self, knots: list[Knot | None], k: int, old_end: int, new_end: int,
                  same_tail: bool, parent: Lineage | None) -> None:
         self.knots = knots
         self.k = k
@@ -119,14 +121,14 @@ class Lineage:
                 keep_before = keep_before and j != k + 2
             elif j > k - 3:
                 return None
-            got = node.knots.get(j)
+            got = node.knots[j]
             if got is not None:
                 return got.moved(delta, keep_before)
             node = node.parent
         return None
 
 
-def lineage_of(last: Any, trajectory: Trajectory, knots: dict[int, Knot],
+def lineage_of(last: Any, trajectory: Trajectory, knots: list[Knot | None],
                parent: Lineage | None) -> Lineage | None:
     """The lineage of `trajectory` if it is `last`'s result (``(result, k, old end
     breakpoint, new end breakpoint, added time)`` of a replanner's last replacement)."""

@@ -19,6 +19,7 @@ from ..exceptions import InfeasibleLimitsError, InputError, LimitsError, ReplanE
 from ..limits.spec import QUANTITIES, Limits
 from ..trajectory import Trajectory
 from ._calls import no_polynomial
+from ._info import ReplaceInfo
 from ._knots import Knot, Lineage, lineage_of
 from .hermite_window import HermiteWindow
 from .trig_window import TrigWindow
@@ -48,6 +49,7 @@ LIMIT_RTOL = 0.5e-12
 
 _INF = float("inf")
 _F8 = np.dtype(np.float64)
+_new_info = object.__new__
 
 
 class Replanner:
@@ -168,10 +170,10 @@ class Replanner:
             top = int(np.flatnonzero(self._active).max()) if self._active.any() else 0
             self._window = _window(method, m, nj, top + 3)
         self._set_buffers(shared)
-        self._knots: dict[int, Knot] = {}
+        self._knots: list[Knot | None] = [None] * self._n_knots
         self._lineage: Lineage | None = None
         self._last: tuple[Any, ...] | None = None
-        self._info = self._info_template(trajectory)
+        self._head = self._info_head(trajectory)
 
     def _set_buffers(self, shared: bool = False) -> None:
         """This replanner's buffers: its own (a replanner serves one thread at a time),
@@ -256,29 +258,17 @@ class Replanner:
         new.__dict__.update(self.__dict__)  # options, constants, buffers; then its own:
         new._traj = trajectory
         new._n_knots = trajectory.n_knots
-        new._knots = {}
+        new._knots = [None] * new._n_knots
         new._lineage = lineage_of(last, trajectory, self._knots, self._lineage)
         new._last = None
-        new._info = new._info_template(trajectory)
+        new._head = new._info_head(trajectory)
         return new
 
-    def _info_template(self, trajectory: Trajectory) -> dict[str, Any]:
-        """A result's ``info``, its keys in order, with the entries that do not depend
-        on the request filled (`replace` copies it; a copy is cheaper than a literal)."""
-        return {
-            "producer": "replace_via_point",
-            "base_method": trajectory.info.get("base_method", trajectory.method),
-            "replaced_index": 0,
-            "replace_method": self._method,
-            "order": self._m,
-            "equalize": False,
-            "window": None,
-            "knot_time": None,
-            "original_knot_time": None,
-            "knot_derivatives": None,
-            "added_time": 0.0,
-            "window_stretch": 1.0,
-        }
+    def _info_head(self, trajectory: Trajectory) -> tuple[Any, ...]:
+        """The entries of a result's ``info`` that do not depend on the request:
+        producer, base method, replace method, order (`ReplaceInfo`)."""
+        return ("replace_via_point", trajectory.info.get("base_method", trajectory.method),
+                self._method, self._m)
 
     def _knot(self, k: int) -> Knot:
         """The look-up of via point `k` (carried from an older revision if it holds)."""
@@ -335,7 +325,7 @@ class Replanner:
         t_now = now if now.__class__ is float else _as_now(now)
         if not t_now - t_now == 0.0:
             raise InputError(f"`now` must be a finite time in seconds; got {t_now!r}")
-        g = self._knots.get(k)
+        g = self._knots[k]
         if g is None:
             g = self._knot(k)
         if t_now >= g.t_knot:
@@ -353,7 +343,8 @@ class Replanner:
             t_start = g.t_prev
             start = g.a
             start_via = True
-            cell = g.splices[0]
+            cell = 0
+            k_head = k - 1
         else:
             # The window starts at `now`, from the old trajectory's state there (the
             # left limit if `now` is a breakpoint that is not a via point): after the
@@ -364,8 +355,7 @@ class Replanner:
             for tb in g.inner:
                 if tb < t_now:
                     count += 1
-            block, row, t_seg = g.segs[count]
-            poly = g.poly[count]
+            block, row, t_seg, poly = g.segs[count]
             if poly is None:
                 block.state(row, t_now - t_seg, self._m - 1, g.left_inside)
             else:  # evaluated by the window kernel itself
@@ -374,7 +364,8 @@ class Replanner:
                 px = t_now - t_seg
             start = g.a + 1 + count
             start_via = False
-            cell = g.splices[1 + count]
+            cell = 1 + count
+            k_head = k
         if position.__class__ is np.ndarray and position.shape == self._shape:  # type: ignore[union-attr]
             if position.dtype is _F8 and position.strides == self._strides:  # type: ignore[union-attr]
                 q = position  # the kernels only read it: no copy
@@ -420,22 +411,18 @@ class Replanner:
                              self._r_max, self._no_poly, 0, -1.0)
         block = self._block(slot, n)
         breaks = slot[1]
-        kd = slot[2]
         times = [t_start, t_end] if final else [t_start, t_knot, t_end]  # = breaks, exactly
-        info = self._info.copy()  # the constant entries; then this replacement's
-        info["replaced_index"] = k
-        info["equalize"] = self._equalize and not final
-        info["window"] = (t_start, t_end)
-        info["knot_time"] = t_end if final else t_knot
-        info["original_knot_time"] = g.t_knot
-        info["knot_derivatives"] = kd
-        info["added_time"] = shift
-        info["window_stretch"] = factor
+        info = _new_info(ReplaceInfo)
         new = self._traj._splice_window(
-            block, breaks, times, start, start_via, g.c, shift, "replanned", info, cell
+            block, breaks, times, start, start_via, g.c, shift, "replanned", info, g.splices,
+            cell, k_head,
         )
+        window = (t_start, t_end)
         if shift and not final:  # the shifted tail's start, as the new trajectory has it
-            info["window"] = (t_start, new.breakpoint_time(start + n))
+            window = (t_start, new.breakpoint_time(start + n))
+        head = self._head
+        info._values = (head[0], head[1], k, head[2], head[3], self._equalize and not final,
+                        window, t_end if final else t_knot, g.t_knot, slot[2], shift, factor)
         self._last = (new, k, g.c, start + n, shift)
         return new
 
