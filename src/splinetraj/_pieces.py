@@ -504,12 +504,14 @@ def knot_window(pieces: Pieces, k: int, m: int) -> tuple[Any, ...]:
     """What replacing via point `k` (1..n_knots-1) needs, in one pass: whether it is
     the final knot; the breakpoint indices of via points k-1, k and k+1 (k for the
     final one) and their times; the times of the breakpoints strictly between k-1 and k
-    and ``(block, row, start)`` of the segments there; the one-sided state
+    and ``(block, row, start)`` of the segments there; whether `pieces` is one part
+    without shift (then `splice` splices it from counts); the one-sided state
     (derivatives 0..m-1) at the window's end: the right limit at via point k+1 (the
     left limit at t_n), or the left limit at the final knot."""
     final = k == pieces.n_knots - 1
     a = pieces.knot_breakpoint(k - 1)
     parts = pieces.parts
+    flat = len(parts) == 1 and not parts[0][3]  # what `splice` splices from counts
     p = bisect.bisect_right(pieces.seg_off, a) - 1
     src, lo, hi, sh = parts[p]
     i = lo + a - pieces.seg_off[p]
@@ -542,14 +544,14 @@ def knot_window(pieces: Pieces, k: int, m: int) -> tuple[Any, ...]:
     inner = tuple(times[1 : b - a])
     block, row, start = cast(tuple[SegmentBlock, int, float], prev)
     if final:  # the left limit at the knot
-        return (True, a, b, b, times[0], t_knot, t_knot, inner, tuple(segs),
+        return (True, a, b, b, times[0], t_knot, t_knot, inner, tuple(segs), flat,
                 block.state(row, t_knot - start, m - 1))
     if i < hi:  # the right limit at t_{k+1}
         block, row = src.row(i)
         end = block.state(row, 0.0, m - 1)
     else:  # the left limit at t_n
         end = block.state(row, times[-1] - start, m - 1)
-    return (False, a, b, vias[1], times[0], t_knot, times[-1], inner, tuple(segs), end)
+    return (False, a, b, vias[1], times[0], t_knot, times[-1], inner, tuple(segs), flat, end)
 
 
 def flatten(pieces: Pieces) -> Flat:

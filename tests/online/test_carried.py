@@ -216,7 +216,9 @@ def test_window_look_up_agrees_with_the_public_queries() -> None:
     assert max(len(t._pieces().parts) for t in trajs) >= 5
     for tr in trajs:
         for k in range(1, tr.n_knots):
-            final, a, b, c, t_prev, t_knot, t_end, inner, segs, end = tr._knot_window(k, 4)
+            (final, a, b, c, t_prev, t_knot, t_end, inner, segs, flat,
+             end) = tr._knot_window(k, 4)
+            assert flat == (len(tr._pieces().parts) == 1)
             assert final == (k == tr.n_knots - 1)
             assert (a, b) == (tr.knot_breakpoint(k - 1), tr.knot_breakpoint(k))
             assert c == (b if final else tr.knot_breakpoint(k + 1))

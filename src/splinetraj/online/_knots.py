@@ -41,7 +41,7 @@ class Knot:
 
     def __init__(self, traj: Trajectory, k: int, m: int) -> None:
         (self.final, self.a, self.b, self.c, self.t_prev, self.t_knot, self.t_end,
-         self.inner, segs, end) = traj._knot_window(k, m)
+         self.inner, segs, flat, end) = traj._knot_window(k, m)
         # ``(block, row, start, coefficients)`` of the old segments before the knot; the
         # coefficients of a polynomial one, which the window kernel evaluates itself
         self.segs = tuple(
@@ -57,8 +57,10 @@ class Knot:
         self.left_inside = inside[:m]
         self.before: FloatArray | None = None
         # the splice's cache cells, for this trajectory only: from before the window,
-        # then from inside it after 0, 1, ... breakpoints between t_{i-1} and t_i
-        self.splices: list[list[Any]] = [[None] for _ in range(len(self.segs) + 1)]
+        # then from inside it after 0, 1, ... breakpoints between t_{i-1} and t_i (none
+        # for a flat trajectory: it is spliced from the window's counts)
+        self.splices: list[list[Any]] | None = (
+            None if flat else [[None] for _ in range(len(self.segs) + 1)])
 
     def before_data(self, traj: Trajectory, m: int) -> FloatArray:
         """The data rows of a request from before the window (made on the first)."""

@@ -413,8 +413,9 @@ class Replanner:
         breaks = slot[1]
         times = [t_start, t_end] if final else [t_start, t_knot, t_end]  # = breaks, exactly
         info = _new_info(ReplaceInfo)
+        end = g.c
         new = self._traj._splice_window(
-            block, breaks, times, start, start_via, g.c, shift, "replanned", info, g.splices,
+            block, breaks, times, start, start_via, end, shift, "replanned", info, g.splices,
             cell, k_head,
         )
         window = (t_start, t_end)
@@ -423,7 +424,7 @@ class Replanner:
         head = self._head
         info._values = (head[0], head[1], k, head[2], head[3], self._equalize and not final,
                         window, t_end if final else t_knot, g.t_knot, slot[2], shift, factor)
-        self._last = (new, k, g.c, start + n, shift)
+        self._last = (new, k, end, start + n, shift)
         return new
 
     # ------------------------------------------------------------ validation
