@@ -81,6 +81,9 @@ class HermiteWindow:
         increasing)."""
         self.size = {n: n + 1 + n * 2 * m * nj + m * nj for n in (1, 2)}
         self._ws_size = int(hermite_workspace_size(m, nj))
+        self.blocks = {n: _block_of_slot for n in (1, 2)}
+        """``blocks[n](slot)``: the new block from a filled slot (its coefficients the
+        slot's view)."""
         self.entry = compiled_entry(
             self.compute, self.workspace(), np.zeros((3 * m, nj)), np.zeros(nj),
             np.empty(self.size[2]), 1, 0.0, 0.5, 1.0, self.r_max, no_polynomial(nj), 0, -1.0,
@@ -111,13 +114,13 @@ class HermiteWindow:
         """Reused output slots for one and two segments (one set per replanner)."""
         return {n: Pool(partial(self.slot, n)) for n in (1, 2)}
 
-    def block(self, slot: tuple[Any, ...], n: int) -> PolynomialBlock:
-        """The new block from a filled `slot` (its coefficients the slot's view)."""
-        return PolynomialBlock._trusted(slot[3])
-
     def within(
         self, slot: tuple[Any, ...], lim: FloatArray, wide: FloatArray,
         active: NDArray[np.bool_], rep: FloatArray,
     ) -> int:
         """0 if the window in `slot` meets the limits, else 1 (`rep`)."""
         return int(polynomial_limits(slot[3], slot[1], lim, wide, active, rep))
+
+
+def _block_of_slot(slot: tuple[Any, ...]) -> PolynomialBlock:
+    return PolynomialBlock._trusted(slot[3])

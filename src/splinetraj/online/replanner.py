@@ -180,7 +180,8 @@ class Replanner:
         or, `shared`, those of this thread (for one that lives during one call)."""
         window = self._window
         self._kernel = window.entry
-        self._block = window.block
+        self._block1 = window.blocks[1]
+        self._block2 = window.blocks[2]
         self._r_max = window.r_max
         self._shape = (self._nj,)
         self._strides = (8,)  # a contiguous row of float64
@@ -387,9 +388,11 @@ class Replanner:
         if final:
             n = 1
             slot = self._take1()
+            make = self._block1
         else:
             n = 2
             slot = self._take2()
+            make = self._block2
         out = slot[0]
         status = self._kernel(
             self._ws, data, q, out, mode, t_start, t_knot, t_end, self._r_max, pc, prow, px
@@ -409,7 +412,7 @@ class Replanner:
                 )
                 self._kernel(self._ws, data, q, out, mode, t_start, t_knot, t_end,
                              self._r_max, self._no_poly, 0, -1.0)
-        block = self._block(slot, n)
+        block = make(slot)
         breaks = slot[1]
         times = [t_start, t_end] if final else [t_start, t_knot, t_end]  # = breaks, exactly
         info = _new_info(ReplaceInfo)

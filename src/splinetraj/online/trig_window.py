@@ -34,7 +34,7 @@ from ..trig._window_kernels import (
     window_limits,
     window_workspace_size,
 )
-from ..trig.block import TrigonometricBlock, WindowBlock, _segment_grams, order_array
+from ..trig.block import WindowBlock, _segment_grams, order_array
 from ._calls import compiled_entry, no_polynomial
 from ._reuse import Pool
 
@@ -118,10 +118,13 @@ class TrigWindow:
         increasing)."""
         self._layout = {n: window_layout(m, nj, n, r) for n in (1, 2)}
         self.size = {n: lay[-1] for n, lay in self._layout.items()}
-        self._fixed = {  # the block's constants, and where its lengths and coefficients are
-            n: (order_array(n, m), _front(n), (lay[0], lay[2], lay[3], n, 2 * m, nj))
+        self.blocks = {  # the new block from a filled slot: its constants bound
+            n: partial(WindowBlock._from_slot,
+                       ((lay[0], lay[2], lay[3], n, 2 * m, nj), order_array(n, m), _front(n), m))
             for n, lay in self._layout.items()
         }
+        """``blocks[n](slot)``: the new block of `n` segments from a filled slot (its
+        arrays the slot's views)."""
         self._ws_size = int(window_workspace_size(m, nj))
         self.entry = compiled_entry(
             self.compute, self.workspace(), np.zeros((3 * m, nj)), np.zeros(nj),
@@ -151,12 +154,6 @@ class TrigWindow:
     def pools(self) -> dict[int, Pool]:
         """Reused output slots for one and two segments (one set per replanner)."""
         return {n: Pool(partial(self.slot, n)) for n in (1, 2)}
-
-    def block(self, slot: tuple[Any, ...], n: int) -> TrigonometricBlock:
-        """The new block from a filled `slot` (its arrays the slot's views)."""
-        _, _, _, whole, scale, par, stack = slot
-        order, front, lay = self._fixed[n]
-        return WindowBlock._from_buffer(whole, lay, scale, order, par, front, stack, self.m)
 
     def within(
         self, slot: tuple[Any, ...], lim: FloatArray, wide: FloatArray,

@@ -556,23 +556,17 @@ class WindowBlock(TrigonometricBlock):
     _c_view: FloatArray | None
 
     @classmethod
-    def _from_buffer(
-        cls, out: FloatArray, layout: tuple[int, ...], time_scale: FloatArray,
-        order: NDArray[np.intp], par: FloatArray, back: NDArray[np.bool_],
-        stack: FloatArray | None, big_m: int,
-    ) -> WindowBlock:
-        """`layout`: ``(theta end, coefficients start, end, n, 2M, nj)`` in `out`."""
+    def _from_slot(cls, fixed: tuple[Any, ...], slot: tuple[Any, ...]) -> WindowBlock:
+        """The block of a filled window slot ``(buffer, breaks, knot data, the whole
+        buffer read-only, time scales, evaluation constants, derivative stack)``
+        (``online.trig_window``) and the constants of its kind, ``(layout, order,
+        back, M)``; `layout`: ``(theta end, coefficients start, end, n, 2M, nj)`` in
+        the whole buffer."""
         obj = cls.__new__(cls)
-        obj._buf = out
-        obj._lay = layout
+        _, _, _, obj._buf, obj._s, obj._par, obj._stack_cache = slot
+        obj._lay, obj._order, obj._back, obj._big_m = fixed
         obj._theta_view = None
         obj._c_view = None
-        obj._s = time_scale
-        obj._order = order
-        obj._big_m = big_m
-        obj._par = par
-        obj._back = back
-        obj._stack_cache = stack
         return obj
 
     @property  # type: ignore[override]
