@@ -47,7 +47,11 @@ class StartMixin:
     def _clamped_cubic(self, h: FloatArray) -> FloatArray:
         """Position, velocity, acceleration and jerk (4, S+1, J) at every knot of the C2
         cubic spline through the via points at intervals `h`, at rest at both ends (its
-        jerk, constant per interval, averaged at an interior via point)."""
+        jerk, constant per interval, averaged at an interior via point). Written out
+        rather than through :class:`scipy.interpolate.CubicSpline` (``bc_type='clamped'``,
+        which gives the same knot data: ``tests/trig/test_min_time.py``): its
+        construction and evaluations took 3-4 ms of a 5-point plan's ~25 ms (branch
+        ``issue13g``, the engineer's profile); a plan calls it 5 times or more."""
         t = np.concatenate([[0.0], np.cumsum(h)])
         tv, q = t[self.via], self.d[self.via, 0]
         dt = np.diff(tv)
