@@ -61,7 +61,7 @@ F = TypeVar("F", bound=Callable[..., Any])
 KERNEL_MODULES = (
     "_kernels", "_banded", "_root_kernels", "trig._kernels", "trig._gram_kernels",
     "trig._eval_kernels", "trig._knot_kernels", "trig._window_kernels", "trig._search_kernels",
-    "trig._extreme_kernels",
+    "trig._extreme_kernels", "online._stretch_kernels",
 )
 
 #: Name of the extension module built by ``setup.py``.

@@ -28,10 +28,14 @@ from splinetraj import (
     replace_via_point,
     scale_to_limits,
 )
+from splinetraj._kernels import HERMITE_WINDOW_BY_ORDER, polynomial_limits
 from splinetraj.exceptions import InfeasibleLimitsError, InputError, LimitsError, ReplanError
+from splinetraj.online import replanner as replanner_module
 from splinetraj.online._reuse import MAX_SLOTS
+from splinetraj.online._stretch_kernels import TRIG, stretch_window
 from splinetraj.online.replanner import LIMIT_RTOL, MAX_WINDOW_STRETCH
 from splinetraj.online.trig_window import gram_chebyshev
+from splinetraj.trig._window_kernels import WINDOW_BY_ORDER, window_limits
 from splinetraj.trig.block import TrigonometricBlock, WindowBlock, _segment_grams
 
 METHODS = ("quintic", "trig")
@@ -385,6 +389,86 @@ def test_random_replacements_under_random_limits(req: tuple) -> None:
         i1 = int(np.flatnonzero(new.breakpoints == b)[0])
         top = max(float(ratio[i0:i1].max()) for ratio in report.ratios.values())
         assert top >= 1.0 - 1e-4
+
+
+def _python_stretch(method: int, m: int, ws: np.ndarray, data: np.ndarray, q: np.ndarray,
+                    out: np.ndarray, mode: int, t0: float, t1: float, t2: float, r_max: int,
+                    pc: np.ndarray, stack: np.ndarray, s: np.ndarray, par: np.ndarray,
+                    coef: np.ndarray, breaks: np.ndarray, lim: np.ndarray, wide: np.ndarray,
+                    active: np.ndarray, rep: np.ndarray, equal: int,
+                    search: np.ndarray) -> tuple[float, list[tuple[float, bool]]]:
+    """The stretch search as the Python loop it replaced (one window kernel call and
+    one bound per factor): its result, and every factor tried with its verdict."""
+    growth, top, tol = search.tolist()
+    span, h1 = t2 - t0, t1 - t0
+    tried: list[tuple[float, bool]] = []
+
+    def works(k: float) -> bool:
+        te = t2 + (k - 1.0) * span
+        tk = 0.5 * (t0 + te) if equal else t0 + k * h1
+        if method == TRIG:
+            WINDOW_BY_ORDER[m](ws, data, q, out, mode, t0, tk, te, r_max, pc, 0, -1.0)
+            ok = window_limits(stack, s, par, breaks, lim, wide, active, rep) == 0
+        else:
+            HERMITE_WINDOW_BY_ORDER[m](ws, data, q, out, mode, t0, tk, te, r_max, pc, 0, -1.0)
+            ok = polynomial_limits(coef, breaks, lim, wide, active, rep) == 0
+        tried.append((k, bool(ok)))
+        return bool(ok)
+
+    lo, hi = 1.0, growth
+    while not works(hi):
+        lo = hi
+        if hi >= top:
+            return -hi, tried
+        hi = min(hi * growth, top)
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        if works(mid):
+            hi = mid
+        else:
+            lo = mid
+    return hi, tried
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(limited_requests())
+def test_compiled_stretch_search_is_the_python_loop(req: tuple) -> None:
+    """`stretch_window` (one compiled call) returns the factor of the Python loop of one
+    window and one bound per factor, bit for bit, and that factor is the least on the
+    search's terms: it works, every scanned factor below its bracket fails, and a factor
+    at most 1e-6 below it fails."""
+    seed, index, before, frac, method, order, equalize, move = req
+    traj, lim = limited_base(seed)
+    times = traj.knot_times
+    now = times[index - 1] - 0.5 if before else times[index - 1] + frac * (
+        times[index] - times[index - 1])
+    pos = np.clip(traj.evaluate(times[index]) + move, -5.5, 5.5)
+    planner = Replanner(traj, order=order, method=method, equalize=equalize, limits=lim)
+    calls: list[tuple[float, float, list[tuple[float, bool]]]] = []
+
+    def spy(*args: object) -> float:
+        got = stretch_window(*args)
+        again = list(args)
+        again[20] = np.zeros(8)  # its own report row
+        want, tried = _python_stretch(*again)  # type: ignore[arg-type]
+        calls.append((got, want, tried))
+        return got
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(replanner_module, "stretch_window", spy)
+        try:
+            new = planner.replace(index, pos, now=float(now))
+        except InfeasibleLimitsError:
+            new = None
+    for got, want, tried in calls:
+        assert got == want
+        if got > 0:
+            assert (got, True) in tried
+            below = [k for k, ok in tried if k < got]
+            assert below and not any(ok for k, ok in tried if k < got)
+            assert got - max(below) <= 1e-6
+    if new is not None and calls:
+        assert new.info["window_stretch"] == calls[-1][0]
 
 
 def test_example_vii_replacement_is_stretched_and_meets_the_limits() -> None:

@@ -22,6 +22,7 @@ from .._kernels import HERMITE_WINDOW_BY_ORDER, hermite_workspace_size, polynomi
 from ..segments import PolynomialBlock
 from ._calls import compiled_entry, no_polynomial
 from ._reuse import Pool
+from ._stretch_kernels import POLYNOMIAL, UNUSED_TRIG_VIEWS
 
 __all__ = ["HermiteWindow"]
 
@@ -70,6 +71,7 @@ class HermiteWindow:
     """The polynomial window (degree 2m-1) for one order and number of joints."""
 
     kind = "polynomial"
+    search = POLYNOMIAL  # `stretch_window`'s method
 
     def __init__(self, m: int, nj: int, r_max: int = 3) -> None:
         self.m = m
@@ -113,6 +115,11 @@ class HermiteWindow:
     def pools(self) -> dict[int, Pool]:
         """Reused output slots for one and two segments (one set per replanner)."""
         return {n: Pool(partial(self.slot, n)) for n in (1, 2)}
+
+    @staticmethod
+    def search_views(slot: tuple[Any, ...]) -> tuple[Any, ...]:
+        """The views of `slot` `stretch_window` checks: (stack, scale, par, coef, breaks)."""
+        return (*UNUSED_TRIG_VIEWS, slot[3], slot[1])
 
     def within(
         self, slot: tuple[Any, ...], lim: FloatArray, wide: FloatArray,

@@ -21,6 +21,7 @@ from ..trajectory import Trajectory
 from ._calls import no_polynomial
 from ._info import ReplaceInfo
 from ._knots import Knot, Lineage, lineage_of
+from ._stretch_kernels import stretch_window
 from .hermite_window import HermiteWindow
 from .trig_window import TrigWindow
 
@@ -39,9 +40,12 @@ ORDERS = (3, 4)
 MAX_WINDOW_STRETCH = 100.0
 
 #: The stretch search scans factors ``GROWTH**k`` and then bisects the first bracket
-#: down to `_FACTOR_TOL` (absolute, on the factor).
+#: down to `_FACTOR_TOL` (absolute, on the factor), in one compiled call
+#: (`_stretch_kernels.stretch_window`; `_SEARCH`: its constants).
 _GROWTH = 2.0**0.125
 _FACTOR_TOL = 1e-6
+_SEARCH = np.array([_GROWTH, MAX_WINDOW_STRETCH, _FACTOR_TOL])
+_SEARCH.setflags(write=False)
 
 #: A value may exceed a limit by this fraction of it (rounding): half of
 #: ``check_limits``' default ``rtol``, so that what is accepted here passes there.
@@ -88,9 +92,11 @@ class Replanner:
     its own times; if it crosses a limit, its intervals are stretched by one common
     factor ``k >= 1`` (the knot keeps its relative place; an equalised window stays
     equal), the least one that works: factors ``2**(j/8)`` are scanned and the first
-    bracket bisected to ``1e-6``. Feasibility need not be monotone in ``k`` (the
-    window ends' velocities are fixed, so a longer window can overshoot further), so
-    a smaller working factor between two scanned ones is possible but not sought.
+    bracket bisected to ``1e-6`` (on the factor), the window and its bound at every
+    factor tried in one compiled call for the whole search (`_stretch_kernels`).
+    Feasibility need not be monotone in ``k`` (the window ends' velocities are fixed,
+    so a longer window can overshoot further), so a smaller working factor between
+    two scanned ones is possible but not sought.
     What precedes the window is unchanged; everything after it is the old segments,
     the same coefficients, ``info['added_time']`` seconds later. A request is
     rejected (:class:`~splinetraj.exceptions.InfeasibleLimitsError`, nothing
@@ -486,36 +492,21 @@ class Replanner:
         self._check_fixed(g, data, q, t_start, t_end)
         parts = self._scratch.get(n)
         if parts is None:
-            parts = self._scratch[n] = window.slot(n)
-        scratch = parts[0]
-        span = t_end - t_start
-        h1 = g.t_knot - t_start
-
-        def feasible(factor: float) -> bool:
-            te = t_end + (factor - 1.0) * span
-            tk = 0.5 * (t_start + te) if self._equalize and not g.final else t_start + factor * h1
-            self._kernel(self._ws, data, q, scratch, mode, t_start, tk, te, self._r_max,
-                         self._no_poly, 0, -1.0)
-            return not window.within(parts, lim, wide, active, rep)
-
-        lo = 1.0
-        hi = _GROWTH
-        while not feasible(hi):
-            lo = hi
-            if hi >= MAX_WINDOW_STRETCH:
-                raise InfeasibleLimitsError(
-                    f"no stretch of the window [{fmt(t_start)}, {fmt(t_end)}] s up to "
-                    f"x{MAX_WINDOW_STRETCH:g} meets the limits: at x{hi:.4g}, "
-                    f"{self._violation(rep)}; the trajectory is unchanged"
-                )
-            hi = min(hi * _GROWTH, MAX_WINDOW_STRETCH)
-        while hi - lo > _FACTOR_TOL:
-            mid = 0.5 * (lo + hi)
-            if feasible(mid):
-                hi = mid
-            else:
-                lo = mid
-        return hi
+            fresh = window.slot(n)
+            parts = self._scratch[n] = (fresh[0], window.search_views(fresh))
+        stack, scale, par, coef, breaks = parts[1]
+        factor = stretch_window(
+            window.search, self._m, self._ws, data, q, parts[0], mode, t_start, g.t_knot,
+            t_end, self._r_max, self._no_poly, stack, scale, par, coef, breaks, lim, wide,
+            active, rep, 1 if self._equalize and not g.final else 0, _SEARCH,
+        )
+        if factor < 0.0:
+            raise InfeasibleLimitsError(
+                f"no stretch of the window [{fmt(t_start)}, {fmt(t_end)}] s up to "
+                f"x{MAX_WINDOW_STRETCH:g} meets the limits: at x{-factor:.4g}, "
+                f"{self._violation(rep)}; the trajectory is unchanged"
+            )
+        return factor
 
     def _check_fixed(
         self, g: Knot, data: FloatArray, q: FloatArray, t_start: float, t_end: float

@@ -37,6 +37,7 @@ from ..trig._window_kernels import (
 from ..trig.block import WindowBlock, _segment_grams, order_array
 from ._calls import compiled_entry, no_polynomial
 from ._reuse import Pool
+from ._stretch_kernels import TRIG, UNUSED_COEF
 
 __all__ = ["TrigWindow", "N_CHEBYSHEV", "gram_chebyshev", "inverse_chebyshev"]
 
@@ -107,6 +108,7 @@ class TrigWindow:
     """
 
     kind = "trigonometric"
+    search = TRIG  # `stretch_window`'s method
 
     def __init__(self, m: int, nj: int, r_max: int = 3) -> None:
         self.m = m
@@ -154,6 +156,12 @@ class TrigWindow:
     def pools(self) -> dict[int, Pool]:
         """Reused output slots for one and two segments (one set per replanner)."""
         return {n: Pool(partial(self.slot, n)) for n in (1, 2)}
+
+    @staticmethod
+    def search_views(slot: tuple[Any, ...]) -> tuple[Any, ...]:
+        """The views of `slot` `stretch_window` checks: (stack, scale, par, coef, breaks)."""
+        _, breaks, _, _, scale, par, stack = slot
+        return stack, scale, par, UNUSED_COEF, breaks
 
     def within(
         self, slot: tuple[Any, ...], lim: FloatArray, wide: FloatArray,
