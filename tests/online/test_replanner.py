@@ -433,10 +433,11 @@ def _python_stretch(method: int, m: int, ws: np.ndarray, data: np.ndarray, q: np
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(limited_requests())
 def test_compiled_stretch_search_is_the_python_loop(req: tuple) -> None:
-    """`stretch_window` (one compiled call) returns the factor of the Python loop of one
-    window and one bound per factor, bit for bit, and that factor is the least on the
-    search's terms: it works, every scanned factor below its bracket fails, and a factor
-    at most 1e-6 below it fails."""
+    """`stretch_window` (one compiled call, passing over the scanned factors the mean
+    value theorem rules out) returns the factor of the Python loop of one window and
+    one bound per factor, bit for bit, and that factor is the least on the search's
+    terms: it works, every factor tried below it fails, one of them at most 1e-6
+    below it."""
     seed, index, before, frac, method, order, equalize, move = req
     traj, lim = limited_base(seed)
     times = traj.knot_times

@@ -46,6 +46,50 @@ def _works(factor, method, m, ws, data, q, out, mode, t0, h1, t2, span, r_max, p
     return polynomial_limits(coef, breaks, lim, wide, active, rep) == 0
 
 
+@inline
+def _mean_beyond(change, size, length, lo, hi):  # pragma: no cover - compiled
+    """Whether the mean ``change / length`` of a derivative is beyond ``[lo, hi]`` by
+    more than the rounding of the data (``size``: the magnitude of the values whose
+    difference `change` is) and of the limits could make it."""
+    mean = change / length
+    slack = 1e-12 * size / length
+    return mean > hi + 1e-9 * abs(hi) + slack or mean < lo - 1e-9 * abs(lo) - slack
+
+
+@inline
+def _cannot_work(factor, m, data, q, t0, h1, t2, span, wide, active, equal, final
+                 ):  # pragma: no cover - compiled
+    """Whether the window stretched by `factor` is sure to cross a limit by the mean
+    value theorem: a segment from ``x`` to ``y`` of length ``L`` has the velocity
+    ``(y - x) / L`` somewhere, and over the whole window the velocity and the
+    acceleration are continuous (orders 3 and 4), so the acceleration and the jerk
+    reach the mean that the window's end states impose."""
+    te = t2 + (factor - 1.0) * span
+    tk = 0.5 * (t0 + te) if equal else t0 + factor * h1
+    for j in range(q.shape[0]):
+        if active[1]:
+            lo = wide[1, 0, j]
+            hi = wide[1, 1, j]
+            if final:
+                if _mean_beyond(q[j] - data[0, j], abs(q[j]) + abs(data[0, j]), te - t0, lo, hi):
+                    return True
+            else:
+                if _mean_beyond(q[j] - data[0, j], abs(q[j]) + abs(data[0, j]), tk - t0, lo, hi):
+                    return True
+                if _mean_beyond(data[m + 1, j] - q[j], abs(q[j]) + abs(data[m + 1, j]), te - tk,
+                                lo, hi):
+                    return True
+        if final:
+            continue
+        for r in (2, 3):
+            if active[r]:
+                a = data[r - 1, j]
+                b = data[m + r, j]
+                if _mean_beyond(b - a, abs(a) + abs(b), te - t0, wide[r, 0, j], wide[r, 1, j]):
+                    return True
+    return False
+
+
 @kernel(
     "f8(i8, i8, f8[::1], f8[:, ::1], f8[::1], f8[::1], i8, f8, f8, f8, i8, f8[:, :, ::1],"
     " f8[:, :, :, ::1], f8[::1], f8[:, ::1], f8[:, :, ::1], f8[::1], f8[:, :, ::1],"
@@ -62,6 +106,10 @@ def stretch_window(method, m, ws, data, q, out, mode, t0, t1, t2, r_max, pc, sta
     `out` (`stack`, `s`, `par`, `breaks` for the trigonometric window, `coef` and
     `breaks` for the polynomial one; the other method's are not read).
     ``search``: (growth, the largest factor, the bracket's final width).
+
+    Scanned factors that cannot work by `_cannot_work` (the mean value theorem) are
+    passed over without building their window: they would fail, so the result is
+    the same.
     """
     growth = search[0]
     top = search[1]
@@ -70,6 +118,10 @@ def stretch_window(method, m, ws, data, q, out, mode, t0, t1, t2, r_max, pc, sta
     h1 = t1 - t0
     lo = 1.0
     hi = growth
+    while hi < top and _cannot_work(hi, m, data, q, t0, h1, t2, span, wide, active, equal,
+                                    mode == 2):
+        lo = hi  # as if tried: it fails
+        hi = min(hi * growth, top)
     while not _works(hi, method, m, ws, data, q, out, mode, t0, h1, t2, span, r_max, pc,
                      stack, s, par, coef, breaks, lim, wide, active, rep, equal):
         lo = hi

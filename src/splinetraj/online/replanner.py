@@ -93,7 +93,8 @@ class Replanner:
     factor ``k >= 1`` (the knot keeps its relative place; an equalised window stays
     equal), the least one that works: factors ``2**(j/8)`` are scanned and the first
     bracket bisected to ``1e-6`` (on the factor), the window and its bound at every
-    factor tried in one compiled call for the whole search (`_stretch_kernels`).
+    factor tried in one compiled call for the whole search (`_stretch_kernels`;
+    scanned factors the mean value theorem rules out are passed over unbuilt).
     Feasibility need not be monotone in ``k`` (the window ends' velocities are fixed,
     so a longer window can overshoot further), so a smaller working factor between
     two scanned ones is possible but not sought.
