@@ -34,14 +34,29 @@ def seven_joints(seed: int = 0) -> Trajectory:
     return cubic_spline(np.cumsum(np.r_[0.0, rng.uniform(0.5, 2.0, 5)]), rng.normal(size=(6, 7)))
 
 
+def _peaks(traj: Trajectory, i: int, m: int) -> np.ndarray:
+    """Largest |derivative r| (r = 0..m-1) over the two segments meeting at breakpoint
+    `i`, sampled at 65 points each, per joint."""
+    b = traj.breakpoints
+    x = np.concatenate([np.linspace(b[i - 1], b[i], 65), np.linspace(b[i], b[i + 1], 65)])
+    return np.array([np.abs(np.asarray(traj.evaluate(x, r))).max(axis=0) for r in range(m)])
+
+
 def check_continuity(traj: Trajectory, m: int, idx: list[int] | None = None) -> None:
-    """Derivatives 0..m-1 continuous at breakpoints `idx` (default: every interior one)."""
+    """Derivatives 0..m-1 continuous at breakpoints `idx` (default: every interior one),
+    to `RTOL` relative to the derivative's magnitude there: the largest of 1, its values
+    on both sides and its largest value on the two segments that meet (their
+    coefficients carry rounding of that size; a window whose first segment is short,
+    `now` just before the replaced knot, reaches a jerk of 1e7-1e13 while the junction's
+    is ~1: `test_a_short_first_segment_matches_the_state_to_its_own_rounding`)."""
     idx = list(range(1, traj.n_segments)) if idx is None else idx
     for i in idx:
         left = traj.knot_state(i, "left", m - 1)
         right = traj.knot_state(i, "right", m - 1)
+        peaks = _peaks(traj, i, m)
         for r in range(m):
-            scale = max(1.0, float(np.abs(left[r]).max()), float(np.abs(right[r]).max()))
+            scale = max(1.0, float(np.abs(left[r]).max()), float(np.abs(right[r]).max()),
+                        float(peaks[r].max()))
             err = float(np.abs(left[r] - right[r]).max())
             assert err <= RTOL * scale, (
                 f"derivative {r} jumps by {err:g} (scale {scale:g}) at t={traj.breakpoints[i]}"
@@ -522,3 +537,23 @@ def test_replanned_trajectory_evaluates_the_same_sorted_or_shuffled() -> None:
     allv = traj.evaluate_all(t, 3)
     assert all(np.array_equal(a, traj.evaluate(t, d)) for d, a in enumerate(allv))
     assert traj.evaluate(np.empty(0)).shape == (0, 3)  # no samples, no runs
+
+
+@pytest.mark.parametrize("gap", [0.2, 0.0117, 0.003, 1e-4])
+def test_a_short_first_segment_matches_the_state_to_its_own_rounding(gap: float) -> None:
+    """Found by hypothesis (test_random_requests_on_replanned_trajectories): `now` just
+    before the replaced knot makes the window's first segment `gap` long, and the new
+    position 2 rad away makes its jerk reach 1e7 (gap 0.0117 s) to 2e13 (1e-4 s). The
+    jerk then jumps at the window's start by 5e-8 .. 0.12 against the old trajectory's
+    1.34, i.e. 4-7e-15 of the segment's own largest jerk: the rounding of its
+    coefficients, not a wrong segment. check_continuity measures jumps against that."""
+    traj = cubic_spline([0.0, 1.6875, 3.375], [[0.5], [-0.9], [-1.8]])
+    new = replace_via_point(traj, 1, [-2.9], now=1.6875 - gap, method="trig", order=4)
+    i = window_index(new, new.info["window"][0])
+    jump = np.abs(new.knot_state(i, "left", 3)[3] - new.knot_state(i, "right", 3)[3]).max()
+    assert jump <= 1e-13 * _peaks(new, i, 4)[3].max()
+    for r in range(3):  # position, velocity, acceleration: to the junction's own scale too
+        left, right = new.knot_state(i, "left", 3)[r], new.knot_state(i, "right", 3)[r]
+        assert np.abs(left - right).max() <= 1e-9 * _peaks(new, i, 4)[r].max()
+    check_continuity(new, 4, window_junctions(new))
+
