@@ -8,14 +8,14 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from splinetraj import Limits, check_limits, min_time_spline
 from splinetraj.trig import _slp
 from splinetraj.trig._row_lp import RowGenerationLP, _Rows
 from splinetraj.trig._search_kernels import search_extremes, search_rows
-from splinetraj.trig._slp import Search, _UnitBasis, rest_to_rest
+from splinetraj.trig._slp import MARGIN, Search, _UnitBasis, rest_to_rest
 from splinetraj.trig.limited import per_segment_block
 
 LIM = Limits(max_velocity=[1.0, 1.5], max_acceleration=[2.0, 3.0], max_jerk=[20.0, 30.0],
@@ -362,6 +362,7 @@ def test_the_start_is_scipys_clamped_cubic(n, extra, seed):
 @settings(max_examples=30, deadline=None)
 @given(n=st.integers(2, 8), m=st.integers(3, 6), extra=st.integers(0, 2),
        seed=st.integers(0, 2**32 - 1))
+@example(n=6, m=3, extra=1, seed=299337612)
 def test_the_start_stays_in_the_range(n, m, extra, seed):
     """Via points anywhere in the range, some on its bounds: the start (the cubic drawn
     towards the chord where it leaves the range) keeps every position inside the joint
@@ -381,6 +382,11 @@ def test_the_start_stays_in_the_range(n, m, extra, seed):
     assert np.all(np.isfinite(s.h)) and np.all(s.h > 0)
     _, p_max, _, p_min = s.extremes_of(s.h, s.d, 0)
     assert np.all(p_max <= HI + 1e-12) and np.all(p_min >= LO - 1e-12)
-    on_one_bound = np.any((q[1:] == q[:-1]) & ((q[1:] == LO) | (q[1:] == HI)))
+    # two successive via points of a joint within the search's margin of one bound
+    # (found by hypothesis: 1.0 and 0.99970695 of the range [-1, 1]): the chord between
+    # them, where the free knot starts, is inside the range but may be inside the margin
+    near = MARGIN * (HI - LO)
+    up, down = q >= HI - near, q <= LO + near
+    on_one_bound = np.any((up[1:] & up[:-1]) | (down[1:] & down[:-1]))
     assert s.positions_ok(s.h, s.d) or on_one_bound
     assert s.needed(s.h, s.d) == pytest.approx(1.0, rel=1e-9)
