@@ -1,7 +1,8 @@
 """The extreme search of segment families without a closed form (e.g. trigonometric):
-samples, safeguarded Newton refinement of the bracketed stationary points, and sub-cell
-Taylor bounds of what an unbracketed one could add (issue 16: the whole-cell bound
-``2 M3 delta**3`` was up to 1.9 % of the peak at flat extrema). The default of
+samples, safeguarded Newton refinement of the bracketed stationary points, sub-cells of
+the cells that could hide more (their brackets refined too, rev9), and Taylor bounds of
+what an unbracketed one could add on the sub-cells flat enough to hide one (issue 16:
+the whole-cell bound ``2 M3 delta**3`` was up to 1.9 % of the peak at flat extrema). The default of
 :meth:`splinetraj.segments.SegmentBlock.extremes`; the trigonometric block runs a compiled
 copy of `sampled_extremes` (:mod:`splinetraj.trig._extreme_kernels`, the same bits), so a
 change here must be made there too (``tests/trig/test_extremes_kernel.py`` compares them)."""
@@ -14,7 +15,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["SAMPLE_GRID", "SUBCELLS", "bracket_ends", "sampled_extremes", "subcell_bounds"]
+__all__ = ["SAMPLE_GRID", "SUBCELLS", "bracket_ends", "refine", "sampled_extremes",
+           "subcell_bounds"]
 
 FloatArray = NDArray[np.float64]
 
@@ -53,13 +55,16 @@ def sampled_extremes(
     cell (Rolle) and lies within ``2 * M3 * delta**3`` of its end values, where
     ``delta`` is the cell width and ``M3`` the block's bound of
     ``|derivative r + 3|`` over the segment (`SegmentBlock.derivative_bound`; twice
-    the largest sampled value for a family without one). Such "suspect" cells are
-    cut into ``SUBCELLS`` sub-cells and bounded by Taylor's theorem from each
-    sub-cell's value, slope and curvature (:func:`subcell_bounds`:
-    the remainder ``M3 d**3 / 6`` is ``12 * SUBCELLS**3`` times smaller than the cell's
-    bound); how far they could reach beyond the reported extreme is returned as the
-    accuracy (usually 0; since issue 16 at most ~1e-7 of the peak at flat extrema, was
-    1.9 %). Returns per order
+    the largest sampled value for a family without one). Three stationary points in one
+    cell need the same and change the sign, so a sign change does not clear a cell. Such
+    "suspect" cells are cut into ``SUBCELLS`` sub-cells (:func:`subcell_bounds`): the sign
+    changes between their samples are refined as the cells' are, and only sub-cells that
+    pass the same test at their scale are bounded by Taylor's theorem from their value,
+    slope and curvature (the remainder ``M3 d**3 / 6`` is ``12 * SUBCELLS**3`` times
+    smaller than the cell's bound); how far they could reach beyond the reported extreme
+    is returned as the accuracy: 0 unless a sub-cell is flat to that test (a flat top,
+    or a rest: derivatives ``r + 1`` and ``r + 2`` both 0), then ~``M3 d**3 / 6``, at most
+    ~1e-7 of the peak (was 1.9 % before issue 16). Returns per order
     ``(max_value, max_x, min_value, min_x, accuracy)``.
     """
     n_seg = rows.size
@@ -88,30 +93,9 @@ def sampled_extremes(
             a = xs[i_seg, i_cell, i_joint].copy()
             b = xs[i_seg, i_cell + 1, i_joint].copy()
             fa = left[i_seg, i_cell, i_joint].copy()
-            sel = np.arange(i_seg.size)
-            mid = 0.5 * (a + b)
-            best_x = mid.copy()
-            best_d = np.full(mid.shape, np.inf)
-            for _ in range(_REFINE_STEPS):
-                # Safeguarded Newton on derivative r + 1 (bisection when a Newton step
-                # would leave the bracket), keeping the sign change bracketed and the
-                # point with the smallest |derivative r + 1| seen.
-                d1, d2 = block.evaluate(rows[i_seg], mid, (r + 1, r + 2))
-                d1, d2 = d1[sel, i_joint], d2[sel, i_joint]
-                better = np.abs(d1) < best_d
-                best_x = np.where(better, mid, best_x)
-                best_d = np.where(better, np.abs(d1), best_d)
-                left = np.signbit(d1) == np.signbit(fa)
-                a = np.where(left, mid, a)
-                fa = np.where(left, d1, fa)
-                b = np.where(left, b, mid)
-                with np.errstate(divide="ignore", invalid="ignore"):
-                    newton = mid - d1 / d2
-                inside = np.isfinite(newton) & (newton >= a) & (newton <= b)
-                mid = np.where(inside, newton, 0.5 * (a + b))
-            mid = best_x
+            mid = refine(block, rows[i_seg], i_joint, a, b, fa, r)
             (vm,) = block.evaluate(rows[i_seg], mid, (r,))
-            vm = vm[sel, i_joint]
+            vm = vm[np.arange(i_seg.size), i_joint]
             # Several brackets may share a (segment, joint): give each its own column.
             key = i_seg * n_j + i_joint
             order = np.argsort(key, kind="stable")
@@ -147,7 +131,9 @@ def sampled_extremes(
         m3 = bound[:, None, :]
         d2v = vals[r + 2].reshape(n_seg, n_s, n_j)
         near = (np.abs(dv) <= m3 * delta**2 / 2.0) & (np.abs(d2v) <= m3 * delta)
-        suspect = ~change & near[:, :-1] & near[:, 1:]
+        # A sign change does not clear a cell: three stationary points (max, min, max)
+        # change the sign too, and Newton finds one of them.
+        suspect = near[:, :-1] & near[:, 1:]
         max_t = np.take_along_axis(cx, i_hi, 1)[:, 0]
         min_t = np.take_along_axis(cx, i_lo, 1)[:, 0]
         reach_hi = np.full((n_seg, n_j), -np.inf)
@@ -158,6 +144,35 @@ def sampled_extremes(
         accuracy = np.maximum(np.maximum(reach_hi - max_v, 0.0), np.maximum(min_v - reach_lo, 0.0))
         out[r] = (max_v, max_t, min_v, min_t, accuracy)
     return out
+
+
+def refine(block: Any, seg_rows: NDArray[np.intp], joint: NDArray[np.intp], a: FloatArray,
+           b: FloatArray, fa: FloatArray, r: int) -> FloatArray:
+    """The stationary points of derivative r bracketed by ``[a, b]`` (derivative ``r + 1``
+    changes sign; `fa` its value at `a` as `bracket_ends` reads it) on segments `seg_rows`,
+    joints `joint`: ``_REFINE_STEPS`` safeguarded Newton steps on derivative ``r + 1``
+    (bisection when a Newton step would leave the bracket), keeping the sign change
+    bracketed; returns the point with the smallest ``|derivative r + 1|`` seen."""
+    a, b, fa = a.copy(), b.copy(), fa.copy()
+    sel = np.arange(a.size)
+    mid = 0.5 * (a + b)
+    best_x = mid.copy()
+    best_d = np.full(mid.shape, np.inf)
+    for _ in range(_REFINE_STEPS):
+        d1, d2 = block.evaluate(seg_rows, mid, (r + 1, r + 2))
+        d1, d2 = d1[sel, joint], d2[sel, joint]
+        better = np.abs(d1) < best_d
+        best_x = np.where(better, mid, best_x)
+        best_d = np.where(better, np.abs(d1), best_d)
+        left = np.signbit(d1) == np.signbit(fa)
+        a = np.where(left, mid, a)
+        fa = np.where(left, d1, fa)
+        b = np.where(left, b, mid)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            newton = mid - d1 / d2
+        inside = np.isfinite(newton) & (newton >= a) & (newton <= b)
+        mid = np.where(inside, newton, 0.5 * (a + b))
+    return best_x
 
 
 def bracket_ends(fa: FloatArray, fb: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -189,14 +204,18 @@ def subcell_bounds(
     """Bound derivative r over the suspect cells (segment, cell, joint) of
     `sampled_extremes`, in place.
 
-    Each suspect cell is cut into ``SUBCELLS`` sub-cells of width ``d``; from the value
-    ``f``, slope ``f'`` and curvature ``f''`` at a sub-cell's left end, Taylor's theorem
-    gives ``f(x + u) <= max_{0<=u<=d} (f + f' u + f'' u**2 / 2) + M3 d**3 / 6`` (and the
-    mirror lower bound), with ``M3`` the block's bound of ``|derivative r + 3|``: a bound
-    ``SUBCELLS**3`` times tighter than the whole cell's ``2 M3 delta**3`` (12x more from
-    the constant). The sub-cell samples are values of the function, so they also update
-    the found extremes `found` = (max, max time, min, min time) in place. `offsets`: as
-    in `sampled_extremes`."""
+    Each suspect cell is cut into ``SUBCELLS`` sub-cells of width ``d``. A sub-cell can
+    hold two stationary points or three only if ``|f'| <= M3 d**2 / 2`` and ``|f''| <= M3
+    d`` at both its ends (the cell's Rolle test at its scale; ``f`` derivative r, ``M3``
+    the block's bound of ``|derivative r + 3|``); any other holds at most one, where
+    ``f'`` changes sign between its ends. Those sign changes are refined (:func:`refine`)
+    and their values, like the sub-cell samples, are attained: they update the found
+    extremes `found` = (max, max time, min, min time) in place. On the flat sub-cells
+    Taylor's theorem from the value, slope and curvature at the left end gives ``f(x + u)
+    <= max_{0<=u<=d} (f + f' u + f'' u**2 / 2) + M3 d**3 / 6`` (and the mirror lower
+    bound), which goes to `reach_hi` / `reach_lo` (in place). `offsets`: as in
+    `sampled_extremes`.
+    """
     max_v, max_t, min_v, min_t = found
     n_cells = n_s - 1
     i_s, i_c, i_j = np.nonzero(suspect)
@@ -207,29 +226,61 @@ def subcell_bounds(
     x = (pc[:, None] + np.linspace(0.0, 1.0, k + 1)[None, :]) * width[:, None]  # (P, k+1)
     if offsets is not None:  # parts of segments from local time `offsets`
         x = x + offsets[ps][:, None]
-    f0, f1, f2 = (v.reshape(ps.size, k + 1, -1) for v in block.evaluate(
-        np.repeat(rows[ps], k + 1), x.reshape(-1), (r, r + 1, r + 2)))
-    d = (width / k)[:, None, None]
+    f0, f1, f2 = (v.reshape(ps.size, k + 1, -1)[inv, :, i_j] for v in block.evaluate(
+        np.repeat(rows[ps], k + 1), x.reshape(-1), (r, r + 1, r + 2)))  # (n_suspect, k+1)
+    times = x[inv]
+    n_sus = i_s.size
+    d = (width / k)[inv][:, None]
+    m = m3[i_s, i_j][:, None]
+    # Sub-cells that can hide a stationary point unbracketed (the cell's Rolle test at the
+    # sub-cell's scale): only these are bounded by Taylor; the others hold at most one,
+    # bracketed by a sign change of derivative r + 1 and refined as the cells' are.
+    near = (np.abs(f1) <= m * (d * d) / 2.0) & (np.abs(f2) <= m * d)
+    flat = near[:, :-1] & near[:, 1:]
     a0, a1, a2 = f0[:, :-1], f1[:, :-1], f2[:, :-1]
     end = a0 + a1 * d + 0.5 * a2 * d * d
     with np.errstate(divide="ignore", invalid="ignore"):
         u = -a1 / a2
         vertex = a0 - 0.5 * a1 * a1 / a2
     inside = (u > 0.0) & (u < d)
-    rem = m3[ps][:, None, :] * d**3 / 6.0
+    rem = m * d**3 / 6.0
     up = np.maximum(np.maximum(a0, end), np.where(inside & (a2 < 0), vertex, -np.inf)) + rem
     down = np.minimum(np.minimum(a0, end), np.where(inside & (a2 > 0), vertex, np.inf)) - rem
-    sel_up, sel_down = up.max(axis=1)[inv, i_j], down.min(axis=1)[inv, i_j]  # per suspect
-    np.maximum.at(reach_hi, (i_s, i_j), sel_up)
-    np.minimum.at(reach_lo, (i_s, i_j), sel_down)
-    # The samples themselves are attained values: better extremes where they exceed.
-    vals = f0[inv, :, i_j]  # (n_suspect, k+1)
-    times = x[inv]
-    j_hi, j_lo = vals.argmax(axis=1), vals.argmin(axis=1)
-    for val, t, sign, best, when in ((vals.max(axis=1), times[np.arange(i_s.size), j_hi], 1.0,
-                                      max_v, max_t),
-                                     (vals.min(axis=1), times[np.arange(i_s.size), j_lo], -1.0,
-                                      min_v, min_t)):
+    up = np.where(flat, up, -np.inf).max(axis=1)
+    down = np.where(flat, down, np.inf).min(axis=1)
+    np.maximum.at(reach_hi, (i_s, i_j), up)
+    np.minimum.at(reach_lo, (i_s, i_j), down)
+    # The sign changes of derivative r + 1 between sub-cell samples, refined.
+    left, right = bracket_ends(f1[:, :-1], f1[:, 1:])
+    b_n, b_k = np.nonzero(np.signbit(left) != np.signbit(right))
+    b_hi = np.full(n_sus, -np.inf)
+    b_lo = np.full(n_sus, np.inf)
+    b_hi_t = np.zeros(n_sus)
+    b_lo_t = np.zeros(n_sus)
+    if b_n.size:
+        seg_rows = rows[i_s[b_n]]
+        mid = refine(block, seg_rows, i_j[b_n], times[b_n, b_k], times[b_n, b_k + 1],
+                     left[b_n, b_k], r)
+        (vm,) = block.evaluate(seg_rows, mid, (r,))
+        vm = vm[np.arange(b_n.size), i_j[b_n]]
+        fin = np.isfinite(vm)
+        # per suspect cell, the first largest / smallest (brackets in time order)
+        for sign, best, when in ((1.0, b_hi, b_hi_t), (-1.0, b_lo, b_lo_t)):
+            for n, v, t in zip(b_n[fin].tolist(), vm[fin].tolist(), mid[fin].tolist(),
+                               strict=True):
+                if sign * v > sign * best[n]:
+                    best[n], when[n] = v, t
+    # The samples and the refined points are attained values: better extremes where they
+    # exceed (a sample only where it exceeds the cell's refined points).
+    j_hi, j_lo = f0.argmax(axis=1), f0.argmin(axis=1)
+    all_n = np.arange(n_sus)
+    s_hi, s_lo = f0.max(axis=1), f0.min(axis=1)
+    c_hi = np.where(s_hi > b_hi, s_hi, b_hi)
+    t_hi = np.where(s_hi > b_hi, times[all_n, j_hi], b_hi_t)
+    c_lo = np.where(s_lo < b_lo, s_lo, b_lo)
+    t_lo = np.where(s_lo < b_lo, times[all_n, j_lo], b_lo_t)
+    for val, t, sign, best, when in ((c_hi, t_hi, 1.0, max_v, max_t),
+                                     (c_lo, t_lo, -1.0, min_v, min_t)):
         # Against the running extreme: two suspect cells of one segment and joint can
         # both exceed the extreme found before the sub-cells, and the larger must win.
         for n in np.flatnonzero(sign * (val - best[i_s, i_j]) > 0):

@@ -88,25 +88,48 @@ def _m_top() -> Trajectory:
     return Trajectory([0.0, 3.14159], [block], [0], [0], scalar_joint=True)
 
 
-def test_a_hidden_maximum_lies_within_the_reported_accuracy() -> None:
-    """The sub-cell search misses the hidden maximum by 1.1e-9 (relative), but its
-    accuracy bound covers that: what the accuracy promises holds."""
+def test_a_hidden_maximum_between_sub_cell_samples_is_found() -> None:
+    """The sub-cell samples missed the hidden maximum by 1.1e-9 (relative), 6.8e-10
+    beyond the limit, and the verdict, which ignored the accuracy, passed (review8). The
+    sign changes of the acceleration between sub-cell samples are now refined like the
+    cells' (:func:`splinetraj._sampled.subcell_bounds`): the maximum is found, and fails
+    (the accuracy stays > 0: this top is flat even to the sub-cells' Rolle test)."""
     traj = _m_top()
-    ext = check_limits(traj, Limits(max_velocity=_M_LIMIT)).extremes["velocity"]
+    report = check_limits(traj, Limits(max_velocity=_M_LIMIT))
+    ext = report.extremes["velocity"]
     x = np.linspace(1.50, 1.53, 300_001)
     dense = float(np.max(traj.evaluate(x, 1)))
     assert dense == pytest.approx(_M_TRUE_MAX, rel=1e-15)
     assert dense > _M_LIMIT * (1.0 + 1e-10)  # beyond the limit by 100 rtol (6.8e-10)
-    assert ext.max_value[0, 0] < _M_LIMIT  # the search reports less than the limit
-    assert ext.max_value[0, 0] + ext.accuracy[0, 0] >= dense  # and its bound covers it
+    assert ext.max_value[0, 0] >= dense  # found (to rounding), not only bounded
+    assert ext.max_value[0, 0] == pytest.approx(_M_TRUE_MAX, rel=1e-14)
+    assert ext.max_value[0, 0] + ext.accuracy[0, 0] >= dense
+    assert not report.ok
+
+
+def test_a_hidden_maximum_above_the_limit_fails_the_check() -> None:
+    """Left open by review8 (xfail): the maximum hidden between the sub-cell samples,
+    6.8e-10 beyond the limit, passed. Found by the sub-cell refinement, it fails."""
+    report = check_limits(_m_top(), Limits(max_velocity=_M_LIMIT))
+    assert not report.ok
+    (v,) = report.violations
+    assert v.quantity == "velocity" and v.value == pytest.approx(_M_TRUE_MAX, rel=1e-14)
+    assert v.time == pytest.approx(1.5129922, abs=1e-6)
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "left open (review8): check_limits judges sampled extremes without their accuracy; a "
-    "maximum hidden between sub-cell samples of a suspect cell can exceed the limit by up "
-    "to the accuracy (here 6.8e-10 relative, far above rtol=1e-12) and pass"))
-def test_a_hidden_maximum_above_the_limit_fails_the_check() -> None:
-    assert not check_limits(_m_top(), Limits(max_velocity=_M_LIMIT)).ok
+    "left open (rev9): check_limits judges sampled extremes without their accuracy; this "
+    "top is flat to the sub-cells' Rolle test (accuracy 2.9e-7 of the peak), so a limit "
+    "between the attained maximum and maximum + accuracy passes although the search "
+    "cannot exclude a value beyond it. Counting the accuracy in the verdict fails "
+    "plans whose flat rest ends lie on a bound (the accuracy is one number per segment "
+    "and joint, for both sides; see the rev9 report)"))
+def test_a_passing_check_is_certified_by_the_accuracy() -> None:
+    traj = _m_top()
+    ext = check_limits(traj, Limits(max_velocity=10.0)).extremes["velocity"]
+    top, acc = float(ext.max_value[0, 0]), float(ext.accuracy[0, 0])
+    assert 0.0 < acc < 1e-6 * top
+    assert not check_limits(traj, Limits(max_velocity=top + 0.5 * acc)).ok
 
 
 @pytest.mark.parametrize("h", [1e-106, 1e-107, 1.37e-107, 1e-70, 1e-300])

@@ -339,7 +339,9 @@ def test_accuracy_covers_what_sampling_cannot_see() -> None:
     true_max = omega  # amp * omega
     assert ext.max_value[0, 0] <= true_max + 1e-9
     assert ext.max_value[0, 0] + ext.accuracy[0, 0] >= true_max
-    assert ext.accuracy[0, 0] > 0
+    # the aliased cells are suspect; the sign changes between their sub-cell samples are
+    # refined, so the maximum is found, not only bounded (the accuracy was > 0 before)
+    assert ext.max_value[0, 0] == pytest.approx(true_max, rel=1e-12)
 
 
 def test_subcell_samples_keep_the_largest_of_several_cells() -> None:

@@ -6,7 +6,8 @@ The operations are those of the numpy code, in its order, on the same evaluation
 (`_nb_point` and `_nb_horner1`, which give every joint the same bits): equally spaced
 samples, safeguarded Newton refinement of every sign change of derivative ``r + 1``,
 the candidates in the numpy code's order (samples, then the refined points by cell) so
-that ties go the same way, and the sub-cell Taylor bounds of the "suspect" cells. The
+that ties go the same way, and the sub-cells of the "suspect" cells: their sign changes
+refined, Taylor bounds on the flat ones, then the cell's best refined point and sample. The
 powers (``delta**3`` of the sub-cells, ``z_max**k`` of back segments) come from numpy,
 as in the numpy code. ``tests/trig/test_extremes_kernel.py`` compares both on random
 blocks (NaN and inf coefficients included).
@@ -96,6 +97,35 @@ def _left_sign(f, other):  # pragma: no cover - compiled
 
 
 @inline
+def _refine(stack, s, par, back, i, lo_x, hi_x, fa, r, n_refine, big_m, pt,
+            j):  # pragma: no cover - compiled
+    """The stationary point of derivative r bracketed by ``[lo_x, hi_x]`` (segment i,
+    joint j): :func:`splinetraj._sampled.refine`'s safeguarded Newton steps."""
+    mid = 0.5 * (lo_x + hi_x)
+    best_x = mid
+    best_d = np.inf
+    for _ in range(n_refine):
+        _one_joint(stack, s, par, back, i, mid, r + 1, 2, big_m, pt, j)
+        d1 = pt[0, 0, j]
+        d2 = pt[1, 0, j]
+        if abs(d1) < best_d:
+            best_x = mid
+            best_d = abs(d1)
+        if np.signbit(d1) == np.signbit(fa):
+            lo_x = mid
+            fa = d1
+        else:
+            hi_x = mid
+        inside = False
+        newton = 0.0
+        if d2 != 0.0:
+            newton = mid - d1 / d2
+            inside = math.isfinite(newton) and newton >= lo_x and newton <= hi_x
+        mid = newton if inside else 0.5 * (lo_x + hi_x)
+    return best_x
+
+
+@inline
 def _extremes_impl(stack, s, par, back, rows, h, orders, grid, lin, n_refine, d3, zpow,
                    smax, out, big_m):  # pragma: no cover - compiled
     nj = stack.shape[3]
@@ -148,29 +178,8 @@ def _extremes_impl(stack, s, par, back, rows, h, orders, grid, lin, n_refine, d3
                     fb = _left_sign(vals[o + 1, c + 1, j], vals[o + 1, c, j])
                     if np.signbit(fa) == np.signbit(fb):
                         continue
-                    lo_x = xs[c]
-                    hi_x = xs[c + 1]
-                    mid = 0.5 * (lo_x + hi_x)
-                    best_x = mid
-                    best_d = np.inf
-                    for _ in range(n_refine):
-                        _one_joint(stack, s, par, back, i, mid, r + 1, 2, big_m, pt, j)
-                        d1 = pt[0, 0, j]
-                        d2 = pt[1, 0, j]
-                        if abs(d1) < best_d:
-                            best_x = mid
-                            best_d = abs(d1)
-                        if np.signbit(d1) == np.signbit(fa):
-                            lo_x = mid
-                            fa = d1
-                        else:
-                            hi_x = mid
-                        inside = False
-                        newton = 0.0
-                        if d2 != 0.0:
-                            newton = mid - d1 / d2
-                            inside = math.isfinite(newton) and newton >= lo_x and newton <= hi_x
-                        mid = newton if inside else 0.5 * (lo_x + hi_x)
+                    best_x = _refine(stack, s, par, back, i, xs[c], xs[c + 1], fa, r, n_refine,
+                                     big_m, pt, j)
                     _one_joint(stack, s, par, back, i, best_x, r, 1, big_m, pt, j)
                     vm = pt[0, 0, j]
                     if math.isfinite(vm):
@@ -188,13 +197,13 @@ def _extremes_impl(stack, s, par, back, rows, h, orders, grid, lin, n_refine, d3
                 reach_lo = np.inf
                 # a sub-cell sample replaces the extreme where it exceeds the extreme so far
                 rem = m3 * rem_unit / 6.0
+                sub1 = m3 * (d * d) / 2.0
+                sub2 = m3 * d
                 for c in range(n_s - 1):
-                    fa = vals[o + 1, c, j]
-                    fb = vals[o + 1, c + 1, j]
-                    if np.signbit(_left_sign(fa, fb)) != np.signbit(_left_sign(fb, fa)):
-                        continue
-                    if not (abs(fa) <= lim1 and abs(vals[o + 2, c, j]) <= lim2
-                            and abs(fb) <= lim1 and abs(vals[o + 2, c + 1, j]) <= lim2):
+                    # a sign change does not clear a cell (three stationary points)
+                    if not (abs(vals[o + 1, c, j]) <= lim1 and abs(vals[o + 2, c, j]) <= lim2
+                            and abs(vals[o + 1, c + 1, j]) <= lim1
+                            and abs(vals[o + 2, c + 1, j]) <= lim2):
                         continue
                     for k in range(n_sub + 1):
                         x_sub[k] = (c + lin[k]) * width
@@ -202,9 +211,14 @@ def _extremes_impl(stack, s, par, back, rows, h, orders, grid, lin, n_refine, d3
                         f_sub[0, k] = pt[0, 0, j]
                         f_sub[1, k] = pt[1, 0, j]
                         f_sub[2, k] = pt[2, 0, j]
+                    # Taylor bounds on the sub-cells that pass the Rolle test at their scale
                     up_max = -np.inf
                     down_min = np.inf
                     for k in range(n_sub):
+                        if not (abs(f_sub[1, k]) <= sub1 and abs(f_sub[2, k]) <= sub2
+                                and abs(f_sub[1, k + 1]) <= sub1
+                                and abs(f_sub[2, k + 1]) <= sub2):
+                            continue
                         a0 = f_sub[0, k]
                         a1 = f_sub[1, k]
                         a2 = f_sub[2, k]
@@ -219,10 +233,31 @@ def _extremes_impl(stack, s, par, back, rows, h, orders, grid, lin, n_refine, d3
                                      vertex if (inside and a2 < 0.0) else -np.inf) + rem
                         down = _np_min(_np_min(a0, end),
                                        vertex if (inside and a2 > 0.0) else np.inf) - rem
-                        up_max = up if k == 0 else _np_max(up_max, up)
-                        down_min = down if k == 0 else _np_min(down_min, down)
+                        up_max = _np_max(up_max, up)
+                        down_min = _np_min(down_min, down)
                     reach_hi = _np_max(reach_hi, up_max)
                     reach_lo = _np_min(reach_lo, down_min)
+                    # the sign changes between sub-cell samples, refined: attained values
+                    b_hi = -np.inf
+                    b_lo = np.inf
+                    bx_hi = 0.0
+                    bx_lo = 0.0
+                    for k in range(n_sub):
+                        fa = _left_sign(f_sub[1, k], f_sub[1, k + 1])
+                        fb = _left_sign(f_sub[1, k + 1], f_sub[1, k])
+                        if np.signbit(fa) == np.signbit(fb):
+                            continue
+                        bx = _refine(stack, s, par, back, i, x_sub[k], x_sub[k + 1], fa, r,
+                                     n_refine, big_m, pt, j)
+                        _one_joint(stack, s, par, back, i, bx, r, 1, big_m, pt, j)
+                        vm = pt[0, 0, j]
+                        if math.isfinite(vm):
+                            if vm > b_hi:
+                                b_hi = vm
+                                bx_hi = bx
+                            if vm < b_lo:
+                                b_lo = vm
+                                bx_lo = bx
                     # the largest / smallest sub-cell sample (NaN once one is NaN)
                     k_hi = 0
                     k_lo = 0
@@ -236,12 +271,19 @@ def _extremes_impl(stack, s, par, back, rows, h, orders, grid, lin, n_refine, d3
                         if s_lo == s_lo and (v < s_lo or v != v):
                             s_lo = v
                             k_lo = k
-                    if s_hi > v_hi:
-                        v_hi = s_hi
-                        x_hi = x_sub[k_hi]
-                    if s_lo < v_lo:
-                        v_lo = s_lo
-                        x_lo = x_sub[k_lo]
+                    # a sample counts where it exceeds the cell's refined points
+                    if s_hi > b_hi:
+                        b_hi = s_hi
+                        bx_hi = x_sub[k_hi]
+                    if s_lo < b_lo:
+                        b_lo = s_lo
+                        bx_lo = x_sub[k_lo]
+                    if b_hi > v_hi:
+                        v_hi = b_hi
+                        x_hi = bx_hi
+                    if b_lo < v_lo:
+                        v_lo = b_lo
+                        x_lo = bx_lo
                 out[a, 0, q, j] = v_hi
                 out[a, 1, q, j] = x_hi
                 out[a, 2, q, j] = v_lo
