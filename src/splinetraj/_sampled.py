@@ -65,8 +65,7 @@ def sampled_extremes(
     is returned as the accuracy: 0 unless a sub-cell is flat to that test (a flat top,
     or a rest: derivatives ``r + 1`` and ``r + 2`` both 0), then ~``M3 d**3 / 6``, at most
     ~1e-7 of the peak (was 1.9 % before issue 16). Returns per order
-    ``(max_value, max_x, min_value, min_x, max_accuracy, min_accuracy)``: each side its
-    own accuracy (a rest at the minimum leaves the maximum exact).
+    ``(max_value, max_x, min_value, min_x, accuracy)``.
     """
     n_seg = rows.size
     n_s = _SAMPLES_PER_SEGMENT
@@ -142,8 +141,8 @@ def sampled_extremes(
         if suspect.any():
             subcell_bounds(block, rows, h, r, suspect, m3[:, 0, :], n_s,
                            (max_v, max_t, min_v, min_t), reach_hi, reach_lo, offsets)
-        out[r] = (max_v, max_t, min_v, min_t, np.maximum(reach_hi - max_v, 0.0),
-                  np.maximum(min_v - reach_lo, 0.0))
+        accuracy = np.maximum(np.maximum(reach_hi - max_v, 0.0), np.maximum(min_v - reach_lo, 0.0))
+        out[r] = (max_v, max_t, min_v, min_t, accuracy)
     return out
 
 

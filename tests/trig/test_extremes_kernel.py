@@ -32,7 +32,7 @@ def _assert_same_extremes(block: TrigonometricBlock, rows: np.ndarray, h: np.nda
     ref = SegmentBlock.extremes(block, rows, h, orders)  # the numpy search
     assert list(fast) == list(ref)
     for r in orders:
-        for name, got, want in zip(("max", "max_x", "min", "min_x", "max_acc", "min_acc"), fast[r],
+        for name, got, want in zip(("max", "max_x", "min", "min_x", "accuracy"), fast[r],
                                    ref[r], strict=True):
             assert _same(got, want), (r, name, got, want)
 
@@ -96,8 +96,7 @@ def _assert_same_report(traj: Trajectory, lim: Limits) -> bool:
     assert [repr(v) for v in fast.violations] == [repr(v) for v in ref.violations]
     assert list(fast.extremes) == list(ref.extremes) and list(fast.ratios) == list(ref.ratios)
     for q, e in fast.extremes.items():
-        for field in ("max_value", "max_time", "min_value", "min_time", "max_accuracy",
-                      "min_accuracy"):
+        for field in ("max_value", "max_time", "min_value", "min_time", "accuracy"):
             assert _same(getattr(e, field), getattr(ref.extremes[q], field)), (q, field)
         assert _same(fast.ratios[q], ref.ratios[q])
     assert fast.summary() == ref.summary()
@@ -149,18 +148,16 @@ def _violations_one_by_one(report) -> list[str]:
         r = QUANTITIES.index(q)
         n_j = e.max_value.shape[1]
         lo, hi = lim.lower(q, n_j), lim.upper(q, n_j)
-        top, bottom = e.max_value + e.max_accuracy, e.min_value - e.min_accuracy
-        bad_hi, bad_lo = ~np.isfinite(top), ~np.isfinite(bottom)
+        bad_hi, bad_lo = ~np.isfinite(e.max_value), ~np.isfinite(e.min_value)
         if r == 0:
             slack = rtol * 0.5 * (hi - lo)
-            up = (top > hi + slack) | bad_hi
-            down = (bottom < lo - slack) | bad_lo
+            up = (e.max_value > hi + slack) | bad_hi
+            down = (e.min_value < lo - slack) | bad_lo
         else:
-            up = (top > hi * (1.0 + rtol)) | bad_hi
-            down = (bottom < lo * (1.0 + rtol)) | bad_lo
-        for side_mask, val, tim, lim_arr, acc in ((up, top, e.max_time, hi, e.max_accuracy),
-                                                  (down, bottom, e.min_time, lo,
-                                                   e.min_accuracy)):
+            up = (e.max_value > hi * (1.0 + rtol)) | bad_hi
+            down = (e.min_value < lo * (1.0 + rtol)) | bad_lo
+        for side_mask, val, tim, lim_arr in ((up, e.max_value, e.max_time, hi),
+                                             (down, e.min_value, e.min_time, lo)):
             for s, j in zip(*np.nonzero(side_mask), strict=True):
                 if not np.isfinite(val[s, j]):
                     ratio = np.inf
@@ -170,8 +167,7 @@ def _violations_one_by_one(report) -> list[str]:
                     ratio = val[s, j] / lim_arr[j]
                 found.append(Violation(q, int(j), int(s), float(tim[s, j]), float(val[s, j]),
                                        float(lim_arr[j]), float(ratio),
-                                       lim.joint_names[int(j)] if lim.joint_names else None,
-                                       float(acc[s, j])))
+                                       lim.joint_names[int(j)] if lim.joint_names else None))
     found.sort(key=lambda v: (v.time, QUANTITIES.index(v.quantity), v.joint))
     return [repr(v) for v in found]
 

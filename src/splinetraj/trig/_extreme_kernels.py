@@ -70,10 +70,10 @@ _SIGNATURE = (
 def trig_extremes(stack, s, par, back, rows, h, orders, grid, lin, n_refine, d3, zpow,
                   smax, out):  # pragma: no cover - compiled
     """``out[a, :, q, j]`` = (max value, its local time, min value, its local time,
-    accuracy of the max, accuracy of the min) of derivative ``orders[a]`` on segment
-    ``rows[q]`` of length ``h[q]``, joint j: :func:`splinetraj._sampled.sampled_extremes`
-    (samples at ``h grid``, `n_refine` Newton steps, sub-cells at ``lin``, ``d3[q]`` the
-    cube of a sub-cell's width)."""
+    accuracy) of derivative ``orders[a]`` on segment ``rows[q]`` of length ``h[q]``,
+    joint j: :func:`splinetraj._sampled.sampled_extremes` (samples at ``h grid``,
+    `n_refine` Newton steps, sub-cells at ``lin``, ``d3[q]`` the cube of a sub-cell's
+    width)."""
     _extremes_impl(stack, s, par, back, rows, h, orders, grid, lin, n_refine, d3, zpow,
                    smax, out, (stack.shape[2] - 1) // 2)
 
@@ -288,5 +288,5 @@ def _extremes_impl(stack, s, par, back, rows, h, orders, grid, lin, n_refine, d3
                 out[a, 1, q, j] = x_hi
                 out[a, 2, q, j] = v_lo
                 out[a, 3, q, j] = x_lo
-                out[a, 4, q, j] = _np_max(reach_hi - v_hi, 0.0)
-                out[a, 5, q, j] = _np_max(v_lo - reach_lo, 0.0)
+                out[a, 4, q, j] = _np_max(_np_max(reach_hi - v_hi, 0.0),
+                                          _np_max(v_lo - reach_lo, 0.0))

@@ -399,7 +399,7 @@ class TrigonometricBlock(SegmentBlock):
             return {}
         big_m = self._big_m
         zpow, smax = self._bound_scales(rows)
-        out = np.empty((orders.size, 6, rows.size, self.n_joints))
+        out = np.empty((orders.size, 5, rows.size, self.n_joints))
         grid, lin, n_refine = _SAMPLE_GRID
         d3 = ((h / (grid.size - 1)) / (lin.size - 1)) ** 3  # sampled_extremes' d**3
         kernel = trig_extremes_m4 if big_m == 4 else trig_extremes
