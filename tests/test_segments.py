@@ -38,12 +38,12 @@ def test_polynomial_extremes_are_exact(seed: int, degree: int, r: int) -> None:
     block = PolynomialBlock(c)
     rows = np.array([0, 2, 3])
     h = rng.uniform(0.2, 3.0, rows.size)
-    (mx, mxt, mn, mnt, acc) = block.extremes(rows, h, (r,))[r]
+    (mx, mxt, mn, mnt, acc_hi, acc_lo) = block.extremes(rows, h, (r,))[r]
     dmx, dmn = _dense_extremes(block, rows, h, r)
     scale = np.abs(np.concatenate([dmx, dmn])).max() + 1e-300
     assert np.all(mx >= dmx - 1e-12 * scale) and np.all(mn <= dmn + 1e-12 * scale)
     assert np.allclose(mx, dmx, atol=1e-6 * scale) and np.allclose(mn, dmn, atol=1e-6 * scale)
-    assert np.all(acc == 0.0)
+    assert np.all(acc_hi == 0.0) and np.all(acc_lo == 0.0)
     # the reported times give the reported values
     for j in range(2):
         (at,) = block.evaluate(rows, mxt[:, j], (r,))
@@ -62,11 +62,12 @@ def test_trigonometric_extremes_default_method(order: int) -> None:
     rows = np.arange(traj.n_segments)
     h = np.diff(t)
     for r in (1, 2, 3):
-        mx, _, mn, _, acc = block.extremes(rows, h, (r,))[r]
+        mx, _, mn, _, acc_hi, acc_lo = block.extremes(rows, h, (r,))[r]
         dmx, dmn = _dense_extremes(block, rows, h, r)
         scale = np.abs(np.concatenate([dmx, dmn])).max()
         assert np.all(mx >= dmx - 1e-12 * scale) and np.all(mn <= dmn + 1e-12 * scale)
-        assert np.all(mx - dmx <= 1e-6 * scale + acc) and np.all(dmn - mn <= 1e-6 * scale + acc)
+        assert np.all(mx - dmx <= 1e-6 * scale + acc_hi)
+        assert np.all(dmn - mn <= 1e-6 * scale + acc_lo)
 
 
 def test_costs_agree_with_quadrature() -> None:

@@ -15,8 +15,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["SAMPLE_GRID", "SUBCELLS", "bracket_ends", "refine", "sampled_extremes",
-           "subcell_bounds"]
+__all__ = ["MONOTONE_ORDERS", "SAMPLE_GRID", "SUBCELLS", "bracket_ends", "refine",
+           "sampled_extremes", "subcell_bounds"]
 
 FloatArray = NDArray[np.float64]
 
@@ -26,6 +26,10 @@ SUBCELLS = 32
 
 #: Samples per segment for segment families without exact extremes (>= 2 cells).
 _SAMPLES_PER_SEGMENT = 65
+
+#: Derivatives above the first that `_monotone_bounds` reads at the ends of a flat
+#: sub-cell (a rest of a trigonometric spline of order m has derivatives 1 .. m - 1 zero).
+MONOTONE_ORDERS = 6
 
 #: Safeguarded Newton steps refining a bracketed stationary point (quadratic
 #: convergence; the value error is second order in the location error).
@@ -62,10 +66,12 @@ def sampled_extremes(
     pass the same test at their scale are bounded by Taylor's theorem from their value,
     slope and curvature (the remainder ``M3 d**3 / 6`` is ``12 * SUBCELLS**3`` times
     smaller than the cell's bound); how far they could reach beyond the reported extreme
-    is returned as the accuracy: 0 unless a sub-cell is flat to that test (a flat top,
-    or a rest: derivatives ``r + 1`` and ``r + 2`` both 0), then ~``M3 d**3 / 6``, at most
-    ~1e-7 of the peak (was 1.9 % before issue 16). Returns per order
-    ``(max_value, max_x, min_value, min_x, accuracy)``.
+    is returned as the accuracy: 0 unless a sub-cell is flat to that test, then
+    ~``M3 d**3 / 6`` (at most ~1e-7 of the peak; 1.9 % before issue 16), but at a rest
+    (derivatives ``r + 1`` and ``r + 2`` both 0), flat at every scale, where the sub-cell
+    is shown monotone (`_monotone_bounds`) and the accuracy is rounding-sized. Returns per order
+    ``(max_value, max_x, min_value, min_x, max_accuracy, min_accuracy)``: each side its
+    own accuracy (a rest at the minimum leaves the maximum exact).
     """
     n_seg = rows.size
     n_s = _SAMPLES_PER_SEGMENT
@@ -141,8 +147,8 @@ def sampled_extremes(
         if suspect.any():
             subcell_bounds(block, rows, h, r, suspect, m3[:, 0, :], n_s,
                            (max_v, max_t, min_v, min_t), reach_hi, reach_lo, offsets)
-        accuracy = np.maximum(np.maximum(reach_hi - max_v, 0.0), np.maximum(min_v - reach_lo, 0.0))
-        out[r] = (max_v, max_t, min_v, min_t, accuracy)
+        out[r] = (max_v, max_t, min_v, min_t, np.maximum(reach_hi - max_v, 0.0),
+                  np.maximum(min_v - reach_lo, 0.0))
     return out
 
 
@@ -173,6 +179,47 @@ def refine(block: Any, seg_rows: NDArray[np.intp], joint: NDArray[np.intp], a: F
         inside = np.isfinite(newton) & (newton >= a) & (newton <= b)
         mid = np.where(inside, newton, 0.5 * (a + b))
     return best_x
+
+
+def _monotone_bounds(
+    block: Any, seg_rows: NDArray[np.intp], joint: NDArray[np.intp], r: int, x_l: FloatArray,
+    x_r: FloatArray, f_l: FloatArray, f_r: FloatArray, d: FloatArray,
+) -> tuple[FloatArray, FloatArray]:
+    """Bounds of derivative r on the sub-cells ``[x_l, x_r]`` (width `d`, values `f_l`,
+    `f_r` at the ends) where it is monotone up to a small slope: the first derivative
+    ``f^(k)`` (of f = derivative r, k = 1 .. `MONOTONE_ORDERS`) at an end whose size
+    exceeds ``M d`` (M the block's bound of ``f^(k+1)``) keeps its sign s over the
+    sub-cell, so ``s f' >= sum_{j<k} s f^(j) u**(j-1) / (j-1)! >= -e`` and the values lie
+    within ``e d`` of ``[min(f_l, f_r), max(f_l, f_r)]`` (e: the negative terms; 0 at an
+    exact rest, rounding-sized at a computed one). From the right end the same with
+    ``(-1)**j f^(j)``. ``(+inf, -inf)`` where neither end shows such a derivative, or the
+    family has no bound."""
+    n_k = MONOTONE_ORDERS
+    bounds = [block.derivative_bound(seg_rows, r + k + 1) for k in range(1, n_k + 1)]
+    none = np.full(x_l.shape, np.inf)
+    if any(b is None for b in bounds):
+        return none, -none
+    sel = np.arange(x_l.size)
+    m = [b[sel, joint] for b in bounds]
+    e_best = none.copy()
+    for x, flip in ((x_l, False), (x_r, True)):
+        ders = block.evaluate(seg_rows, x, tuple(range(r + 1, r + n_k + 1)))
+        c = [(-v[sel, joint] if (flip and k % 2) else v[sel, joint])
+             for k, v in enumerate(ders, start=1)]
+        e_side = none.copy()
+        done = np.zeros(x.shape, dtype=bool)
+        for k in range(1, n_k + 1):
+            hit = ~done & (np.abs(c[k - 1]) > m[k - 1] * d)
+            sg = np.where(c[k - 1] > 0.0, 1.0, -1.0)
+            e = np.zeros(x.shape)
+            p = np.ones(x.shape)
+            for j in range(1, k):
+                e = e + np.maximum(-(sg * c[j - 1]), 0.0) * p
+                p = p * d / j
+            e_side = np.where(hit, e, e_side)
+            done |= hit
+        e_best = np.minimum(e_best, e_side)
+    return np.maximum(f_l, f_r) + e_best * d, np.minimum(f_l, f_r) - e_best * d
 
 
 def bracket_ends(fa: FloatArray, fb: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -246,6 +293,13 @@ def subcell_bounds(
     rem = m * d**3 / 6.0
     up = np.maximum(np.maximum(a0, end), np.where(inside & (a2 < 0), vertex, -np.inf)) + rem
     down = np.minimum(np.minimum(a0, end), np.where(inside & (a2 > 0), vertex, np.inf)) - rem
+    f_n, f_k = np.nonzero(flat)
+    if f_n.size:  # a rest can be flat to the Rolle test at every scale: monotone?
+        mono_up, mono_down = _monotone_bounds(block, rows[i_s[f_n]], i_j[f_n], r,
+                                              times[f_n, f_k], times[f_n, f_k + 1],
+                                              f0[f_n, f_k], f0[f_n, f_k + 1], d[f_n, 0])
+        up[f_n, f_k] = np.minimum(up[f_n, f_k], mono_up)
+        down[f_n, f_k] = np.maximum(down[f_n, f_k], mono_down)
     up = np.where(flat, up, -np.inf).max(axis=1)
     down = np.where(flat, down, np.inf).min(axis=1)
     np.maximum.at(reach_hi, (i_s, i_j), up)

@@ -158,12 +158,13 @@ class SegmentBlock(ABC):
         """Extreme values of each derivative on the closed segments `rows` of lengths
         `lengths` (seconds), one-sided at their ends.
 
-        Returns, per derivative ``r``, ``(max_value, max_x, min_value, min_x, accuracy)``,
-        each ``(len(rows), n_joints)``, with ``x`` in local time (seconds; left 0 when
-        ``times=False``) and `accuracy` how far the true extreme may lie beyond the
-        reported one (0: rounding only). This default samples each segment, refines
-        every bracketed stationary point by safeguarded Newton steps and bounds what
-        an unbracketed one could add with :meth:`derivative_bound`
+        Returns, per derivative ``r``, ``(max_value, max_x, min_value, min_x,
+        max_accuracy, min_accuracy)``, each ``(len(rows), n_joints)``, with ``x`` in local
+        time (seconds; left 0 when ``times=False``) and the accuracies how far the true
+        maximum / minimum may lie beyond the reported one (0: rounding only). This
+        default samples each segment, refines every bracketed stationary point by
+        safeguarded Newton steps and bounds what an unbracketed one could add with
+        :meth:`derivative_bound`
         (:func:`splinetraj._sampled.sampled_extremes`); families with closed forms
         override it. Non-finite coefficients give non-finite extremes, quietly (a
         check fails on them; numpy's warnings would only repeat it).
@@ -391,7 +392,7 @@ class PolynomialBlock(SegmentBlock):
         if part is None:  # non-finite coefficients: non-finite extremes, quietly
             with np.errstate(invalid="ignore", over="ignore"):
                 part = _polynomial_extremes(coeffs, lengths, derivatives, times)
-        return {r: (*v, np.zeros_like(v[0])) for r, v in part.items()}
+        return {r: (*v, np.zeros_like(v[0]), np.zeros_like(v[0])) for r, v in part.items()}
 
     def cost(
         self, derivative: int, rows: IntArray | None = None, lengths: FloatArray | None = None

@@ -1,5 +1,5 @@
 """check_limits under review (review8): what let a violating or undefined trajectory pass,
-with a reproducer each; the fixed ones assert the fix, the one left open is marked xfail."""
+with a reproducer each, and the fix each one asserts."""
 
 from __future__ import annotations
 
@@ -113,23 +113,28 @@ def test_a_hidden_maximum_above_the_limit_fails_the_check() -> None:
     report = check_limits(_m_top(), Limits(max_velocity=_M_LIMIT))
     assert not report.ok
     (v,) = report.violations
-    assert v.quantity == "velocity" and v.value == pytest.approx(_M_TRUE_MAX, rel=1e-14)
+    assert v.quantity == "velocity"
+    assert v.value - v.accuracy == pytest.approx(_M_TRUE_MAX, rel=1e-14)  # attained
     assert v.time == pytest.approx(1.5129922, abs=1e-6)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "left open (rev9): check_limits judges sampled extremes without their accuracy; this "
-    "top is flat to the sub-cells' Rolle test (accuracy 2.9e-7 of the peak), so a limit "
-    "between the attained maximum and maximum + accuracy passes although the search "
-    "cannot exclude a value beyond it. Counting the accuracy in the verdict fails "
-    "plans whose flat rest ends lie on a bound (the accuracy is one number per segment "
-    "and joint, for both sides; see the rev9 report)"))
 def test_a_passing_check_is_certified_by_the_accuracy() -> None:
+    """The verdict counts each side's accuracy with its extreme (it ignored it, review8):
+    this top is flat to the sub-cells' Rolle test (accuracy 2.9e-7 of the peak), so a
+    limit between the attained maximum and the maximum plus its accuracy fails, and the
+    violation says what was attained and what cannot be excluded."""
     traj = _m_top()
     ext = check_limits(traj, Limits(max_velocity=10.0)).extremes["velocity"]
-    top, acc = float(ext.max_value[0, 0]), float(ext.accuracy[0, 0])
+    top, acc = float(ext.max_value[0, 0]), float(ext.max_accuracy[0, 0])
     assert 0.0 < acc < 1e-6 * top
-    assert not check_limits(traj, Limits(max_velocity=top + 0.5 * acc)).ok
+    limit = top + 0.5 * acc
+    report = check_limits(traj, Limits(max_velocity=limit))
+    assert not report.ok
+    (v,) = report.violations
+    assert v.accuracy == acc and v.value == top + acc
+    assert "may reach" in str(v) and "attained" in str(v)
+    assert report.max_ratio("velocity") == pytest.approx(v.value / limit, rel=1e-15)
+    assert check_limits(traj, Limits(max_velocity=(top + acc) * (1.0 + 1e-12))).ok
 
 
 @pytest.mark.parametrize("h", [1e-106, 1e-107, 1.37e-107, 1e-70, 1e-300])

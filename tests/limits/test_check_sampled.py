@@ -1,6 +1,7 @@
 """The sampled extreme search of trigonometric blocks (:mod:`splinetraj._sampled`) against
 dense sampling: what it reports is attained, what it bounds holds, and at the limits of
-plans its accuracy is 0 (the sub-cell refinement, rev9)."""
+plans its accuracy is 0 (the sub-cell refinement, rev9), so that the verdict, which counts
+it, is certain and the planners still meet their limits."""
 
 from __future__ import annotations
 
@@ -65,8 +66,8 @@ def test_extremes_are_attained_and_their_accuracy_bounds_dense_samples(traj) -> 
         scale = np.abs(dense).max() + 1e-300
         tol = 1e-12 * scale
         d_hi, d_lo = dense.max(axis=1), dense.min(axis=1)
-        assert np.all(d_hi <= e.max_value + e.accuracy + tol)
-        assert np.all(d_lo >= e.min_value - e.accuracy - tol)
+        assert np.all(d_hi <= e.max_value + e.max_accuracy + tol)
+        assert np.all(d_lo >= e.min_value - e.min_accuracy - tol)
         # what is reported is attained: the value of the segment at the time reported
         (block,) = traj.blocks
         seg = np.repeat(np.arange(traj.n_segments), traj.n_joints)
@@ -76,39 +77,49 @@ def test_extremes_are_attained_and_their_accuracy_bounds_dense_samples(traj) -> 
             (at,) = block.evaluate(seg, local, (r,))
             got = at[np.arange(seg.size), joint].reshape(value.shape)
             np.testing.assert_allclose(got, value, rtol=1e-12, atol=tol)
-        exact = e.accuracy == 0.0
-        assert np.all((d_hi <= e.max_value + tol)[exact])
-        assert np.all((d_lo >= e.min_value - tol)[exact])
-    # limits at the extremes found (positive upper, negative lower limits)
-    e1 = report.extremes["velocity"]
-    hi = np.maximum(e1.max_value.max(axis=0), 1e-6)
-    lo = np.minimum(e1.min_value.min(axis=0), -1e-6)
-    check = check_limits(traj, Limits(max_velocity=hi, min_velocity=lo))
-    assert check.ok
-    if np.all(e1.accuracy == 0.0):  # then the verdict is certain: dense samples agree
-        dense = _dense(traj, 1).reshape(-1, traj.n_joints)
-        scale = np.abs(dense).max()
-        assert np.all(dense <= hi * (1.0 + 1e-12) + 1e-12 * scale)
-        assert np.all(dense >= lo * (1.0 + 1e-12) - 1e-12 * scale)
+        assert np.all((d_hi <= e.max_value + tol)[e.max_accuracy == 0.0])
+        assert np.all((d_lo >= e.min_value - tol)[e.min_accuracy == 0.0])
+    # limits at the extremes found plus their accuracy: the check passes, and it is
+    # certain (dense samples agree); limits at the extremes found pass only if exact
+    for r, (lo_name, hi_name) in ((1, ("min_velocity", "max_velocity")),
+                                  (2, ("min_acceleration", "max_acceleration")),
+                                  (3, ("min_jerk", "max_jerk"))):
+        e = report.extremes[QUANTITIES[r]]
+        dense = _dense(traj, r).reshape(-1, traj.n_joints)
+        scale = np.abs(dense).max() + 1e-300
+        for with_acc in (True, False):
+            hi_v = e.max_value + (e.max_accuracy if with_acc else 0.0)
+            lo_v = e.min_value - (e.min_accuracy if with_acc else 0.0)
+            hi = np.maximum(hi_v.max(axis=0), 1e-9 * scale)
+            lo = np.minimum(lo_v.min(axis=0), -1e-9 * scale)
+            check = check_limits(traj, Limits(**{hi_name: hi, lo_name: lo}))
+            if with_acc:
+                assert check.ok
+            if check.ok:
+                assert np.all(dense <= hi * (1.0 + 1e-12) + 1e-12 * scale)
+                assert np.all(dense >= lo * (1.0 + 1e-12) - 1e-12 * scale)
 
 
 def _assert_exact_at_the_limits(traj: Trajectory, lim: Limits) -> int:
-    """Every extreme within 1e-3 of its limit is exact (accuracy 0), but on a segment
-    that ends at rest: there the accuracy belongs to the other side, the rest itself
-    (the derivative and the next are 0 at the end: flat to the sub-cells' Rolle test,
-    bounded by Taylor), and stays below 1e-7 of the limit. Returns how many are near."""
+    """Every extreme within 1e-3 of its limit is exact (its side's accuracy is 0; a rest,
+    flat to the sub-cells' Rolle test, has an accuracy on its own side only). Returns
+    how many are near."""
     report = check_limits(traj, lim)
     assert report.ok
     at = 0
-    last = traj.n_segments - 1
+    n_j = traj.n_joints
     for q, e in report.extremes.items():
-        near = report.ratios[q] > 1.0 - 1e-3
-        at += int(near.sum())
-        for s, j in zip(*np.nonzero(near & (e.accuracy > 0.0)), strict=True):
-            assert s in (0, last) and q != "position", (q, s, j)
-            rest = min(abs(e.max_value[s, j]), abs(e.min_value[s, j]))
-            assert rest < 1e-12 * max(abs(e.max_value[s, j]), abs(e.min_value[s, j]))
-            assert e.accuracy[s, j] < 1e-7 * abs(lim.upper(q, traj.n_joints)[j])
+        lo, hi = lim.lower(q, n_j), lim.upper(q, n_j)
+        if q == "position":
+            half = 0.5 * hi - 0.5 * lo
+            near_hi = e.max_value > hi - 1e-3 * half
+            near_lo = e.min_value < lo + 1e-3 * half
+        else:
+            near_hi = e.max_value > (1.0 - 1e-3) * hi
+            near_lo = e.min_value < (1.0 - 1e-3) * lo
+        at += int(near_hi.sum() + near_lo.sum())
+        assert np.all(e.max_accuracy[near_hi] == 0.0), q
+        assert np.all(e.min_accuracy[near_lo] == 0.0), q
     return at
 
 
@@ -138,3 +149,26 @@ def test_fixed_time_plans_are_exact_at_their_limits() -> None:
             traj = trig_spline(t, q, limits=lim)
         at += _assert_exact_at_the_limits(traj, lim)
     assert at >= 1
+
+
+def test_a_rest_on_a_bound_is_planned_and_passes() -> None:
+    """A trajectory that starts and ends at rest on a joint bound: the sub-cells next to
+    a rest are flat to the Rolle test at every scale (the derivatives 1 .. m-1 vanish), so
+    a Taylor bound alone leaves an accuracy ~M3 d**3 / 6 on the rest's side, and counted in
+    the verdict the planners could not meet the limits (InfeasibleLimitsError). The rest's
+    first non-zero derivative keeps its sign over the sub-cell (`_monotone_bounds`): the
+    values stay between the ends, the accuracy is rounding-sized."""
+    t = [0.0, 1.0, 2.0, 3.0]
+    q = np.array([[1.0, -1.0], [0.2, 0.4], [-0.5, 0.9], [1.0, -1.0]])
+    lim = Limits(min_position=[-1.0, -1.0], max_position=[1.0, 1.0])
+    for m in (3, 4, 5):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            traj = trig_spline(t, q, order=m, limits=lim)
+        report = check_limits(traj, lim)
+        assert report.ok
+        e = report.extremes["position"]
+        assert float(max(e.max_accuracy.max(), e.min_accuracy.max())) < 1e-15
+    full = Limits(min_position=[-1.0, -1.0], max_position=[1.0, 1.0], max_velocity=2.0,
+                  max_acceleration=10.0, max_jerk=100.0)
+    assert check_limits(min_time_spline(q, full), full).ok

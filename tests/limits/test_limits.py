@@ -356,6 +356,9 @@ def test_subcell_samples_keep_the_largest_of_several_cells() -> None:
             f = np.where(np.isclose(x, 0.25), 5.0, np.where(np.isclose(x, 0.75), 4.0, 0.0))
             return [f[:, None], np.zeros((x.size, 1)), np.zeros((x.size, 1))]
 
+        def derivative_bound(self, rows: Any, derivative: int) -> None:
+            return None  # no bound: no monotone sub-cells
+
     assert SUBCELLS % 2 == 0  # the cells' midpoints 0.25 and 0.75 are sub-cell samples
     found = (np.array([[3.0]]), np.array([[0.0]]), np.array([[-1.0]]), np.array([[0.0]]))
     reach_hi, reach_lo = np.full((1, 1), -np.inf), np.full((1, 1), np.inf)

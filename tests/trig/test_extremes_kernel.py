@@ -32,9 +32,16 @@ def _assert_same_extremes(block: TrigonometricBlock, rows: np.ndarray, h: np.nda
     ref = SegmentBlock.extremes(block, rows, h, orders)  # the numpy search
     assert list(fast) == list(ref)
     for r in orders:
-        for name, got, want in zip(("max", "max_x", "min", "min_x", "accuracy"), fast[r],
+        for name, got, want in zip(("max", "max_x", "min", "min_x", "max_acc", "min_acc"), fast[r],
                                    ref[r], strict=True):
             assert _same(got, want), (r, name, got, want)
+
+
+def test_the_kernels_read_as_many_derivatives_at_a_rest() -> None:
+    from splinetraj import _sampled
+    from splinetraj.trig import _extreme_kernels
+
+    assert _extreme_kernels.MONOTONE_ORDERS == _sampled.MONOTONE_ORDERS
 
 
 @st.composite
@@ -96,7 +103,8 @@ def _assert_same_report(traj: Trajectory, lim: Limits) -> bool:
     assert [repr(v) for v in fast.violations] == [repr(v) for v in ref.violations]
     assert list(fast.extremes) == list(ref.extremes) and list(fast.ratios) == list(ref.ratios)
     for q, e in fast.extremes.items():
-        for field in ("max_value", "max_time", "min_value", "min_time", "accuracy"):
+        for field in ("max_value", "max_time", "min_value", "min_time", "max_accuracy",
+                      "min_accuracy"):
             assert _same(getattr(e, field), getattr(ref.extremes[q], field)), (q, field)
         assert _same(fast.ratios[q], ref.ratios[q])
     assert fast.summary() == ref.summary()
@@ -148,16 +156,18 @@ def _violations_one_by_one(report) -> list[str]:
         r = QUANTITIES.index(q)
         n_j = e.max_value.shape[1]
         lo, hi = lim.lower(q, n_j), lim.upper(q, n_j)
-        bad_hi, bad_lo = ~np.isfinite(e.max_value), ~np.isfinite(e.min_value)
+        top, bottom = e.max_value + e.max_accuracy, e.min_value - e.min_accuracy
+        bad_hi, bad_lo = ~np.isfinite(top), ~np.isfinite(bottom)
         if r == 0:
             slack = rtol * 0.5 * (hi - lo)
-            up = (e.max_value > hi + slack) | bad_hi
-            down = (e.min_value < lo - slack) | bad_lo
+            up = (top > hi + slack) | bad_hi
+            down = (bottom < lo - slack) | bad_lo
         else:
-            up = (e.max_value > hi * (1.0 + rtol)) | bad_hi
-            down = (e.min_value < lo * (1.0 + rtol)) | bad_lo
-        for side_mask, val, tim, lim_arr in ((up, e.max_value, e.max_time, hi),
-                                             (down, e.min_value, e.min_time, lo)):
+            up = (top > hi * (1.0 + rtol)) | bad_hi
+            down = (bottom < lo * (1.0 + rtol)) | bad_lo
+        for side_mask, val, tim, lim_arr, acc in ((up, top, e.max_time, hi, e.max_accuracy),
+                                                  (down, bottom, e.min_time, lo,
+                                                   e.min_accuracy)):
             for s, j in zip(*np.nonzero(side_mask), strict=True):
                 if not np.isfinite(val[s, j]):
                     ratio = np.inf
@@ -167,7 +177,8 @@ def _violations_one_by_one(report) -> list[str]:
                     ratio = val[s, j] / lim_arr[j]
                 found.append(Violation(q, int(j), int(s), float(tim[s, j]), float(val[s, j]),
                                        float(lim_arr[j]), float(ratio),
-                                       lim.joint_names[int(j)] if lim.joint_names else None))
+                                       lim.joint_names[int(j)] if lim.joint_names else None,
+                                       float(acc[s, j])))
     found.sort(key=lambda v: (v.time, QUANTITIES.index(v.quantity), v.joint))
     return [repr(v) for v in found]
 

@@ -34,13 +34,19 @@ class Violation:
         Where the segment's extreme value occurs, seconds.
     value, limit : float
         The extreme value and the limit it crosses (the lower limit for a
-        negative excursion), position unit / s**r.
+        negative excursion), position unit / s**r. For a sampled family (trigonometric
+        segments) the value is the extreme found plus `accuracy`: the largest value the
+        search cannot exclude, so that a check that passes is certain.
     ratio : float
         ``value / limit`` (> 1; for positions: the excursion from the centre of the
         range over the half range). ``ratio - 1`` is the relative excess; ``inf`` for
         a NaN or infinite value (which never passes).
     joint_name : str or None
         The joint's name, when the trajectory or the limits declare names.
+    accuracy : float
+        What `value` adds to the extreme the search attained (``Extremes.max_accuracy``
+        or ``min_accuracy``; 0 for polynomial segments, whose extremes are exact, and
+        usually 0 otherwise).
     """
 
     quantity: str
@@ -51,13 +57,17 @@ class Violation:
     limit: float
     ratio: float
     joint_name: str | None = None
+    accuracy: float = 0.0
 
     def __str__(self) -> str:
         who = f"joint {self.joint}" + (f" ({self.joint_name})" if self.joint_name else "")
-        return (
-            f"{self.quantity} of {who} is {self.value:.6g} at t={self.time:.6g} s "
-            f"(segment {self.segment}); limit {self.limit:.6g}, ratio {self.ratio:.4f}"
-        )
+        if self.accuracy > 0.0:
+            what = (f"may reach {self.value:.6g} near t={self.time:.6g} s (attained "
+                    f"{self.value - self.accuracy:.9g}, accuracy {self.accuracy:.3g})")
+        else:
+            what = f"is {self.value:.6g} at t={self.time:.6g} s"
+        return (f"{self.quantity} of {who} {what} (segment {self.segment}); "
+                f"limit {self.limit:.6g}, ratio {self.ratio:.4f}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -69,9 +79,11 @@ class LimitsCheck:
     violations : tuple of Violation
         Every (quantity, joint, segment) whose extreme crosses a limit, in time order.
     extremes : mapping quantity -> Extremes
-        Exact extremes per segment and joint, for every limited quantity.
+        Exact extremes per segment and joint, for every limited quantity (sampled
+        families: the extremes found and their accuracy).
     ratios : mapping quantity -> (n_segments, n_joints) array
-        Fraction of the limit used (1 = at the limit); the margin is ``1 - ratio``.
+        Fraction of the limit used (1 = at the limit), by the extremes plus their
+        accuracy (what the verdict judges); the margin is ``1 - ratio``.
     limits : Limits
         The limits as checked: in the trajectory's unit and joint order
         (:meth:`Limits.for_trajectory`).
@@ -201,13 +213,17 @@ def check_limits(trajectory: Trajectory, limits: Limits, *, rtol: float = 1e-12)
     vectorised over all segments and joints. For other families (the
     trigonometric segments of eqs 4-7) each segment is sampled at 65 points,
     every sign change of derivative ``r + 1`` is refined by safeguarded Newton
-    steps to machine precision, and ``Extremes.accuracy`` bounds what an
-    unbracketed extremum (two stationary points in one cell) could add: such a
-    cell has ``|derivative r + 2| <= M3 * delta`` and ``|derivative r + 1| <= M3 *
-    delta**2 / 2`` at both ends, and its values stay within ``2 * M3 * delta**3``
-    of the end values (``delta`` the cell width, ``M3`` a bound of
-    ``|derivative r + 3|`` from the segment's coefficients, so the accuracy is a
-    bound too, up to rounding); it is usually exactly 0. The value
+    steps to machine precision, and ``Extremes.max_accuracy`` / ``min_accuracy``
+    bound what an unbracketed extremum (two stationary points in one cell) could
+    add: such a cell has ``|derivative r + 2| <= M3 * delta`` and ``|derivative r +
+    1| <= M3 * delta**2 / 2`` at both ends (``delta`` the cell width, ``M3`` a bound
+    of ``|derivative r + 3|`` from the segment's coefficients); it is cut into
+    sub-cells, whose sign changes are refined and whose flat ones are bounded by
+    Taylor (:mod:`splinetraj._sampled`), so the accuracy is a bound, up to rounding,
+    and exactly 0 unless a sub-cell is flat (a flat top, a rest). The verdict and the
+    ratios count each extreme with its side's accuracy, so a check that passes is
+    certain: no value of the trajectory lies beyond ``(1 + rtol)`` of a limit, up to
+    rounding. The value
     of a trajectory at ``t_0`` and ``t_n`` is checked, not the jump from or to
     rest outside the trajectory (a clamped cubic starts with a non-zero
     acceleration unless its end accelerations are fixed).
@@ -244,22 +260,26 @@ def check_limits(trajectory: Trajectory, limits: Limits, *, rtol: float = 1e-12)
         lo, hi = lim.lower(q, n_j), lim.upper(q, n_j)
         if lo is None or hi is None:  # cannot happen: `orders` hold limited ones only
             continue
-        usage = _position_usage(e, lo, hi) if r == 0 else _usage(e, lo, hi)
+        # The verdict is certified: a sampled family's extreme counts with what its
+        # search cannot exclude beyond it (per side; 0 for polynomials).
+        top, bottom = e.max_value + e.max_accuracy, e.min_value - e.min_accuracy
+        usage = (_position_usage(e, lo, hi, inflate=True) if r == 0
+                 else _usage(e, lo, hi, inflate=True))
         # Non-finite values never pass: NaN compares False, so it is flagged explicitly.
-        bad_hi, bad_lo = ~np.isfinite(e.max_value), ~np.isfinite(e.min_value)
+        bad_hi, bad_lo = ~np.isfinite(top), ~np.isfinite(bottom)
         usage = np.where(bad_hi | bad_lo, np.inf, usage)
         extremes[q] = e
         ratios[q] = readonly(usage)
         if r == 0:
             slack = rtol * (0.5 * hi - 0.5 * lo)  # halves first: hi - lo may overflow
-            up = (e.max_value > hi + slack) | bad_hi
-            down = (e.min_value < lo - slack) | bad_lo
+            up = (top > hi + slack) | bad_hi
+            down = (bottom < lo - slack) | bad_lo
         else:
-            up = (e.max_value > hi * (1.0 + rtol)) | bad_hi
-            down = (e.min_value < lo * (1.0 + rtol)) | bad_lo
-        for side_mask, val, tim, lim_arr in (
-            (up, e.max_value, e.max_time, hi),
-            (down, e.min_value, e.min_time, lo),
+            up = (top > hi * (1.0 + rtol)) | bad_hi
+            down = (bottom < lo * (1.0 + rtol)) | bad_lo
+        for side_mask, val, tim, lim_arr, acc in (
+            (up, top, e.max_time, hi, e.max_accuracy),
+            (down, bottom, e.min_time, lo, e.min_accuracy),
         ):
             s, j = np.nonzero(side_mask)
             if s.size == 0:
@@ -271,18 +291,19 @@ def check_limits(trajectory: Trajectory, limits: Limits, *, rtol: float = 1e-12)
                 else:
                     ratio = v / lim_arr[j]
             ratio = np.where(np.isfinite(v), ratio, np.inf)
-            parts.append((np.full(s.size, r), j, s, tim[s, j], v, lim_arr[j], ratio))
+            parts.append((np.full(s.size, r), j, s, tim[s, j], v, lim_arr[j], ratio,
+                          acc[s, j]))
     found: list[Violation] = []
     if parts:
-        r_v, j_v, s_v, t_v, v_v, l_v, ratio_v = (
+        r_v, j_v, s_v, t_v, v_v, l_v, ratio_v, a_v = (
             np.concatenate(c) for c in zip(*parts, strict=True))
         # in time order, then quantity, then joint (stable: ties keep the order found)
         order = np.lexsort((j_v, r_v, t_v))
         names = lim.joint_names
         found = [
-            Violation(QUANTITIES[r], j, s, t, v, lm, ratio, names[j] if names else None)
-            for r, j, s, t, v, lm, ratio in zip(
-                *(a[order].tolist() for a in (r_v, j_v, s_v, t_v, v_v, l_v, ratio_v)),
+            Violation(QUANTITIES[r], j, s, t, v, lm, ratio, names[j] if names else None, acc)
+            for r, j, s, t, v, lm, ratio, acc in zip(
+                *(a[order].tolist() for a in (r_v, j_v, s_v, t_v, v_v, l_v, ratio_v, a_v)),
                 strict=True)
         ]
     return LimitsCheck(

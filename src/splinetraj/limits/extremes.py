@@ -33,16 +33,23 @@ class Extremes:
         Largest and smallest value on the closed segment (one-sided at its ends).
     max_time, min_time : (n_segments, n_joints) arrays
         Where they occur, seconds.
-    accuracy : (n_segments, n_joints) array
-        How far the true extreme may lie beyond the reported one: 0 (rounding
-        only) for polynomial segments, an estimated bound for sampled families.
+    max_accuracy, min_accuracy : (n_segments, n_joints) arrays
+        How far the true maximum (above) / minimum (below) may lie beyond the reported
+        one: 0 (rounding only) for polynomial segments, a bound for sampled families
+        (:mod:`splinetraj._sampled`), usually 0.
     """
 
     max_value: FloatArray
     max_time: FloatArray
     min_value: FloatArray
     min_time: FloatArray
-    accuracy: FloatArray
+    max_accuracy: FloatArray
+    min_accuracy: FloatArray
+
+    @property
+    def accuracy(self) -> FloatArray:
+        """The larger of `max_accuracy` and `min_accuracy`, per segment and joint."""
+        return np.maximum(self.max_accuracy, self.min_accuracy)
 
     @property
     def peak(self) -> FloatArray:
@@ -59,7 +66,8 @@ def _extremes(
     h = np.diff(breaks)
     n_seg, n_j = traj.n_segments, traj.n_joints
     res = {
-        r: [np.empty((n_seg, n_j)) for _ in range(4)] + [np.zeros((n_seg, n_j))] for r in orders
+        r: [np.empty((n_seg, n_j)) for _ in range(4)] + [np.zeros((n_seg, n_j)) for _ in range(2)]
+        for r in orders
     }
     seg_block = traj.segment_block
     seg_index = traj.segment_index
@@ -77,10 +85,9 @@ def _extremes(
     t0 = breaks[:-1, None]
     out = {}
     for r in orders:
-        mx, mxt, mn, mnt, acc = res[r]
-        out[r] = Extremes(
-            readonly(mx), readonly(mxt + t0), readonly(mn), readonly(mnt + t0), readonly(acc)
-        )
+        mx, mxt, mn, mnt, acc_hi, acc_lo = res[r]
+        out[r] = Extremes(readonly(mx), readonly(mxt + t0), readonly(mn), readonly(mnt + t0),
+                          readonly(acc_hi), readonly(acc_lo))
     return out
 
 
@@ -88,18 +95,22 @@ def _usage(
     ext: Extremes, lower: FloatArray, upper: FloatArray, *, inflate: bool = False
 ) -> FloatArray:
     """Fraction of the limit used per segment and joint (1 = at the limit)."""
-    mx = ext.max_value + (ext.accuracy if inflate else 0.0)
-    mn = ext.min_value - (ext.accuracy if inflate else 0.0)
+    mx = ext.max_value + (ext.max_accuracy if inflate else 0.0)
+    mn = ext.min_value - (ext.min_accuracy if inflate else 0.0)
     return np.maximum(np.maximum(mx, 0.0) / upper, np.minimum(mn, 0.0) / lower)
 
 
-def _position_usage(ext: Extremes, lower: FloatArray, upper: FloatArray) -> FloatArray:
+def _position_usage(
+    ext: Extremes, lower: FloatArray, upper: FloatArray, *, inflate: bool = False
+) -> FloatArray:
     """Position excursion relative to the half range around the centre (1 = at a bound);
     0 for a joint without a range (infinite bounds)."""
     ranged = np.isfinite(upper) & np.isfinite(lower)
     lo, hi = np.where(ranged, lower, -1.0), np.where(ranged, upper, 1.0)
     centre, half = 0.5 * hi + 0.5 * lo, 0.5 * hi - 0.5 * lo  # halves first: no overflow
-    usage = np.maximum(ext.max_value - centre, centre - ext.min_value) / half
+    mx = ext.max_value + (ext.max_accuracy if inflate else 0.0)
+    mn = ext.min_value - (ext.min_accuracy if inflate else 0.0)
+    usage = np.maximum(mx - centre, centre - mn) / half
     return np.where(ranged, usage, 0.0)
 
 

@@ -421,8 +421,8 @@ def _usage_points(traj: Trajectory, lim: Limits) -> tuple[FloatArray, _UsagePoin
         if lo is None or hi is None:  # cannot happen: derivative_orders are limited
             continue
         e = ext[r]
-        up = np.maximum(e.max_value + e.accuracy, 0.0) / hi
-        down = np.minimum(e.min_value - e.accuracy, 0.0) / lo
+        up = np.maximum(e.max_value + e.max_accuracy, 0.0) / hi
+        down = np.minimum(e.min_value - e.min_accuracy, 0.0) / lo
         use_up = up >= down
         parts.append(np.maximum(up, down).reshape(-1) ** (1.0 / r))
         s = np.where(use_up, e.max_time - t0, e.min_time - t0) / h

@@ -23,6 +23,10 @@ from .._compiled import inline, kernel
 from ._eval_kernels import _nb_horner1, _nb_point
 from ._kernels import _nb_zs
 
+#: ``splinetraj._sampled.MONOTONE_ORDERS``, here so that the kernels' source hash holds it
+#: (``tests/trig/test_extremes_kernel.py`` checks they agree).
+MONOTONE_ORDERS = 6
+
 
 @inline
 def _np_max(a, b):  # pragma: no cover - compiled
@@ -70,10 +74,10 @@ _SIGNATURE = (
 def trig_extremes(stack, s, par, back, rows, h, orders, grid, lin, n_refine, d3, zpow,
                   smax, out):  # pragma: no cover - compiled
     """``out[a, :, q, j]`` = (max value, its local time, min value, its local time,
-    accuracy) of derivative ``orders[a]`` on segment ``rows[q]`` of length ``h[q]``,
-    joint j: :func:`splinetraj._sampled.sampled_extremes` (samples at ``h grid``,
-    `n_refine` Newton steps, sub-cells at ``lin``, ``d3[q]`` the cube of a sub-cell's
-    width)."""
+    accuracy of the max, accuracy of the min) of derivative ``orders[a]`` on segment
+    ``rows[q]`` of length ``h[q]``, joint j: :func:`splinetraj._sampled.sampled_extremes`
+    (samples at ``h grid``, `n_refine` Newton steps, sub-cells at ``lin``, ``d3[q]`` the
+    cube of a sub-cell's width)."""
     _extremes_impl(stack, s, par, back, rows, h, orders, grid, lin, n_refine, d3, zpow,
                    smax, out, (stack.shape[2] - 1) // 2)
 
@@ -143,6 +147,9 @@ def _extremes_impl(stack, s, par, back, rows, h, orders, grid, lin, n_refine, d3
     pt = np.empty((3, 1, nj))
     f_sub = np.empty((3, n_sub + 1))
     x_sub = np.empty(n_sub + 1)
+    ptm = np.empty((MONOTONE_ORDERS, 1, nj))
+    cm = np.empty(MONOTONE_ORDERS)
+    mb = np.empty(MONOTONE_ORDERS)
     for q in range(rows.shape[0]):
         i = rows[q]
         hq = h[q]
@@ -158,6 +165,8 @@ def _extremes_impl(stack, s, par, back, rows, h, orders, grid, lin, n_refine, d3
             o = r - r_lo
             for j in range(nj):
                 m3 = _bound(stack, i, r + 3, big_m, zpow, smax, q, j)
+                for k2 in range(MONOTONE_ORDERS):
+                    mb[k2] = _bound(stack, i, r + k2 + 2, big_m, zpow, smax, q, j)
                 # the best samples (non-finite ones never count), first one on ties
                 v_hi = -np.inf
                 v_lo = np.inf
@@ -233,6 +242,31 @@ def _extremes_impl(stack, s, par, back, rows, h, orders, grid, lin, n_refine, d3
                                      vertex if (inside and a2 < 0.0) else -np.inf) + rem
                         down = _np_min(_np_min(a0, end),
                                        vertex if (inside and a2 > 0.0) else np.inf) - rem
+                        # monotone up to a small slope (a rest): `_monotone_bounds`
+                        e_best = np.inf
+                        for side in range(2):
+                            xe = x_sub[k] if side == 0 else x_sub[k + 1]
+                            _one_joint(stack, s, par, back, i, xe, r + 1, MONOTONE_ORDERS,
+                                       big_m, ptm, j)
+                            for k2 in range(MONOTONE_ORDERS):
+                                flip = side == 1 and k2 % 2 == 0  # (-1)**(k2 + 1)
+                                cm[k2] = -ptm[k2, 0, j] if flip else ptm[k2, 0, j]
+                            e_side = np.inf
+                            for k2 in range(1, MONOTONE_ORDERS + 1):
+                                if abs(cm[k2 - 1]) > mb[k2 - 1] * d:
+                                    sg = 1.0 if cm[k2 - 1] > 0.0 else -1.0
+                                    e = 0.0
+                                    p = 1.0
+                                    for j2 in range(1, k2):
+                                        e = e + _np_max(-(sg * cm[j2 - 1]), 0.0) * p
+                                        p = p * d / j2
+                                    e_side = e
+                                    break
+                            e_best = _np_min(e_best, e_side)
+                        f_l = f_sub[0, k]
+                        f_r = f_sub[0, k + 1]
+                        up = _np_min(up, _np_max(f_l, f_r) + e_best * d)
+                        down = _np_max(down, _np_min(f_l, f_r) - e_best * d)
                         up_max = _np_max(up_max, up)
                         down_min = _np_min(down_min, down)
                     reach_hi = _np_max(reach_hi, up_max)
@@ -288,5 +322,5 @@ def _extremes_impl(stack, s, par, back, rows, h, orders, grid, lin, n_refine, d3
                 out[a, 1, q, j] = x_hi
                 out[a, 2, q, j] = v_lo
                 out[a, 3, q, j] = x_lo
-                out[a, 4, q, j] = _np_max(_np_max(reach_hi - v_hi, 0.0),
-                                          _np_max(v_lo - reach_lo, 0.0))
+                out[a, 4, q, j] = _np_max(reach_hi - v_hi, 0.0)
+                out[a, 5, q, j] = _np_max(v_lo - reach_lo, 0.0)

@@ -56,6 +56,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._quadrature import gauss_legendre
+from .._sampled import MONOTONE_ORDERS as _MONOTONE_ORDERS
 from .._sampled import SAMPLE_GRID as _SAMPLE_GRID
 from .._validation import field_array, overflow_guard
 from ..exceptions import IllConditionedError, InputError
@@ -399,13 +400,13 @@ class TrigonometricBlock(SegmentBlock):
             return {}
         big_m = self._big_m
         zpow, smax = self._bound_scales(rows)
-        out = np.empty((orders.size, 5, rows.size, self.n_joints))
+        out = np.empty((orders.size, 6, rows.size, self.n_joints))
         grid, lin, n_refine = _SAMPLE_GRID
         d3 = ((h / (grid.size - 1)) / (lin.size - 1)) ** 3  # sampled_extremes' d**3
         kernel = trig_extremes_m4 if big_m == 4 else trig_extremes
-        kernel(self._stack(int(orders.max()) + 3), self._s, self._par, self._back, rows, h,
-               orders, grid, lin, n_refine, np.ascontiguousarray(d3), np.ascontiguousarray(zpow),
-               smax, out)
+        stack = self._stack(int(orders.max()) + 1 + _MONOTONE_ORDERS)  # the bounds' orders
+        kernel(stack, self._s, self._par, self._back, rows, h, orders, grid, lin, n_refine,
+               np.ascontiguousarray(d3), np.ascontiguousarray(zpow), smax, out)
         return {int(r): tuple(out[a]) for a, r in enumerate(orders)}
 
     def _bound_scales(self, rows: NDArray[np.intp]) -> tuple[FloatArray, FloatArray]:

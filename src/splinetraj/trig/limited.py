@@ -252,14 +252,20 @@ class _Joint:
     g: FloatArray
     rows: list[tuple[int, int, float]] = field(default_factory=list)  # (r, segment, x)
     keys: set[tuple[int, int, float]] = field(default_factory=set)
+    pads: dict[tuple[int, int, float], float] = field(default_factory=dict)
     x: FloatArray | None = None
     dirty: bool = True
     blend: float | None = None  # set once the joint is settled by `_blend_to_anchor`
 
-    def add(self, key: tuple[int, int, float]) -> None:
+    def add(self, key: tuple[int, int, float], pad: float = 0.0) -> None:
+        """Add the row `key`; `pad` (limit units, >= 0) tightens its bounds further:
+        the accuracy of a sampled extreme, which the exact check counts with it."""
         if key not in self.keys:
             self.keys.add(key)
             self.rows.append(key)
+            self.dirty = True
+        if pad > self.pads.get(key, 0.0):
+            self.pads[key] = pad
             self.dirty = True
 
 
@@ -309,9 +315,10 @@ def _assemble(ft: FixedTimes, jp: _Joint, limits: dict[int, tuple[FloatArray, Fl
         const = full @ jp.known
         a = full[:, jp.free]
         dep = _depends(full, jp.free)  # constant rows were checked up front
+        pad = np.array([jp.pads.get(p, 0.0) for p in pts])[dep]
         a_parts.append(a[dep] / scale)
-        lo_parts.append((lo - const[dep]) / scale)
-        hi_parts.append((hi - const[dep]) / scale)
+        lo_parts.append((lo + pad - const[dep]) / scale)
+        hi_parts.append((hi - pad - const[dep]) / scale)
         keys += [key for key, d in zip(pts, dep, strict=True) if d]
     if not keys:
         return np.zeros((0, int(jp.free.sum()))), np.zeros(0), np.zeros(0), []
@@ -509,16 +516,19 @@ def _blend_to_anchor(ft: FixedTimes, lim: Limits, jp: _Joint, joints: list[_Join
 
 
 def _add_extremes(ft: FixedTimes, joints: list[_Joint], report: Any) -> None:
-    """Every extreme beyond or within `_NEAR` of its limit becomes a row of its joint."""
+    """Every extreme beyond or within `_NEAR` of its limit becomes a row of its joint,
+    tightened by twice its accuracy (the check counts the accuracy with the extreme,
+    and it changes a little with the next solution)."""
     t0 = ft.breaks[:-1]
     for q, ext in report.extremes.items():
         r = QUANTITIES.index(q)
         ratio = report.ratios[q]
         for s, j in zip(*np.nonzero(ratio > 1.0 - _NEAR), strict=True):
             jp = joints[j]
-            for tm in (ext.max_time[s, j], ext.min_time[s, j]):
+            for tm, acc in ((ext.max_time[s, j], ext.max_accuracy[s, j]),
+                            (ext.min_time[s, j], ext.min_accuracy[s, j])):
                 x = float(min(max(tm - t0[s], 0.0), ft.breaks[s + 1] - t0[s]))
-                jp.add((r, int(s), x))
+                jp.add((r, int(s), x), 2.0 * float(acc))
 
 
 # ----------------------------------------------------------- diagnostics
