@@ -7,7 +7,8 @@ The operations are those of the numpy code, in its order, on the same evaluation
 samples, safeguarded Newton refinement of every sign change of derivative ``r + 1``,
 the candidates in the numpy code's order (samples, then the refined points by cell) so
 that ties go the same way, and the sub-cells of the "suspect" cells: their sign changes
-refined, Taylor bounds on the flat ones, then the cell's best refined point and sample. The
+refined, Taylor bounds on the flat ones, tightened where a sub-cell is monotone up to a
+small slope (a rest: ``_monotone_bounds``), then the cell's best refined point and sample. The
 powers (``delta**3`` of the sub-cells, ``z_max**k`` of back segments) come from numpy,
 as in the numpy code. ``tests/trig/test_extremes_kernel.py`` compares both on random
 blocks (NaN and inf coefficients included).
