@@ -339,7 +339,9 @@ def test_accuracy_covers_what_sampling_cannot_see() -> None:
     true_max = omega  # amp * omega
     assert ext.max_value[0, 0] <= true_max + 1e-9
     assert ext.max_value[0, 0] + ext.accuracy[0, 0] >= true_max
-    assert ext.accuracy[0, 0] > 0
+    # the aliased cells are suspect; the sign changes between their sub-cell samples are
+    # refined, so the maximum is found, not only bounded (the accuracy was > 0 before)
+    assert ext.max_value[0, 0] == pytest.approx(true_max, rel=1e-12)
 
 
 def test_subcell_samples_keep_the_largest_of_several_cells() -> None:
@@ -353,6 +355,9 @@ def test_subcell_samples_keep_the_largest_of_several_cells() -> None:
             x = np.asarray(x, dtype=float)
             f = np.where(np.isclose(x, 0.25), 5.0, np.where(np.isclose(x, 0.75), 4.0, 0.0))
             return [f[:, None], np.zeros((x.size, 1)), np.zeros((x.size, 1))]
+
+        def derivative_bound(self, rows: Any, derivative: int) -> None:
+            return None  # no bound: no monotone sub-cells
 
     assert SUBCELLS % 2 == 0  # the cells' midpoints 0.25 and 0.75 are sub-cell samples
     found = (np.array([[3.0]]), np.array([[0.0]]), np.array([[-1.0]]), np.array([[0.0]]))
