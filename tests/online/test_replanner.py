@@ -334,6 +334,19 @@ def limited_requests(draw: st.DrawFn) -> tuple:
     return seed, index, before, frac, method, order, equalize, move
 
 
+def limited_request(req: tuple) -> tuple[Trajectory, Limits, int, float, np.ndarray, Replanner]:
+    """A drawn `limited_requests` request: the base trajectory and limits, the index, the
+    time, the new position and a replanner with the limits."""
+    seed, index, before, frac, method, order, equalize, move = req
+    traj, lim = limited_base(seed)
+    times = traj.knot_times
+    now = times[index - 1] - 0.5 if before else times[index - 1] + frac * (
+        times[index] - times[index - 1])
+    pos = np.clip(traj.evaluate(times[index]) + move, -5.5, 5.5)
+    planner = Replanner(traj, order=order, method=method, equalize=equalize, limits=lim)
+    return traj, lim, index, float(now), pos, planner
+
+
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(limited_requests())
 def test_random_replacements_under_random_limits(req: tuple) -> None:
@@ -342,13 +355,8 @@ def test_random_replacements_under_random_limits(req: tuple) -> None:
     before the window it is the old one bit for bit; after it, the old segments (same
     coefficients) `added_time` later; the added time is the least on the search grid
     (a factor 1e-6 smaller does not work)."""
-    seed, index, before, frac, method, order, equalize, move = req
-    traj, lim = limited_base(seed)
+    traj, lim, index, now, pos, planner = limited_request(req)
     times = traj.knot_times
-    now = times[index - 1] - 0.5 if before else times[index - 1] + frac * (
-        times[index] - times[index - 1])
-    pos = np.clip(traj.evaluate(times[index]) + move, -5.5, 5.5)
-    planner = Replanner(traj, order=order, method=method, equalize=equalize, limits=lim)
     try:
         new = planner.replace(index, pos, now=float(now))
     except InfeasibleLimitsError as exc:
@@ -438,13 +446,7 @@ def test_compiled_stretch_search_is_the_python_loop(req: tuple) -> None:
     one bound per factor, bit for bit, and that factor is the least on the search's
     terms: it works, every factor tried below it fails, one of them at most 1e-6
     below it."""
-    seed, index, before, frac, method, order, equalize, move = req
-    traj, lim = limited_base(seed)
-    times = traj.knot_times
-    now = times[index - 1] - 0.5 if before else times[index - 1] + frac * (
-        times[index] - times[index - 1])
-    pos = np.clip(traj.evaluate(times[index]) + move, -5.5, 5.5)
-    planner = Replanner(traj, order=order, method=method, equalize=equalize, limits=lim)
+    traj, lim, index, now, pos, planner = limited_request(req)
     calls: list[tuple[float, float, list[tuple[float, bool]]]] = []
 
     def spy(*args: object) -> float:
